@@ -1,0 +1,45 @@
+//! The one error type of `gdp-core`: every failure names the file or tensor involved and what is wrong.
+
+use std::path::{Path, PathBuf};
+
+/// Everything that can go wrong in `gdp-core`. Library code never panics on user input.
+#[derive(Debug, thiserror::Error)]
+pub enum GdpError {
+    #[error("{path}: {source}")]
+    Io { path: PathBuf, source: std::io::Error },
+
+    #[error("{path}: not a usable audio file: {msg}")]
+    Audio { path: PathBuf, msg: String },
+
+    #[error("{path}: bad weights file: {msg}")]
+    Weights { path: PathBuf, msg: String },
+
+    #[error("{path}: tensor `{name}` has shape {got:?}, expected {expected:?}")]
+    ShapeMismatch { path: PathBuf, name: String, expected: Vec<usize>, got: Vec<usize> },
+
+    #[error("{path}: bad mesh: {msg}")]
+    Mesh { path: PathBuf, msg: String },
+
+    #[error("template {path} has {got} vertices but the model animates {expected}")]
+    VertexCount { path: PathBuf, expected: usize, got: usize },
+
+    #[error("bad style: {0}")]
+    Style(String),
+
+    #[error("{source_name}: bad speech features: {msg}")]
+    Features { source_name: String, msg: String },
+
+    #[error("bad model config: {0}")]
+    Config(String),
+
+    #[error("{path}: bad .npy file: {msg}")]
+    Npy { path: PathBuf, msg: String },
+}
+
+impl GdpError {
+    pub(crate) fn io(path: &Path, source: std::io::Error) -> Self {
+        Self::Io { path: path.to_path_buf(), source }
+    }
+}
+
+pub type Result<T, E = GdpError> = std::result::Result<T, E>;

@@ -1,0 +1,130 @@
+//! Speech features: the frames a front-end produces, their resampling to the animation rate, and
+//! the W-frame windows the network reads.
+
+pub mod npy;
+
+use ndarray::{s, Array2, Array3, ArrayView2};
+
+use crate::error::{GdpError, Result};
+
+/// `[T, D]` speech features at `fps` frames per second.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SpeechFeatures {
+    /// `[T, D]`
+    pub frames: Array2<f32>,
+    pub fps: f32,
+    /// Where they came from (a file path or a front-end name), for error messages.
+    pub source_name: String,
+}
+
+impl SpeechFeatures {
+    pub fn new(frames: Array2<f32>, fps: f32, source_name: impl Into<String>) -> Result<Self> {
+        let source_name = source_name.into();
+        let fail = |msg: String| Err(GdpError::Features { source_name: source_name.clone(), msg });
+        if frames.nrows() == 0 || frames.ncols() == 0 {
+            return fail(format!("empty feature matrix {:?}", frames.dim()));
+        }
+        if !(fps.is_finite() && fps > 0.0) {
+            return fail(format!("frame rate must be positive, got {fps}"));
+        }
+        if let Some(i) = frames.iter().position(|v| !v.is_finite()) {
+            return fail(format!("non-finite value at frame {}, channel {}", i / frames.ncols(), i % frames.ncols()));
+        }
+        Ok(Self { frames, fps, source_name })
+    }
+
+    pub fn num_frames(&self) -> usize {
+        self.frames.nrows()
+    }
+
+    pub fn dim(&self) -> usize {
+        self.frames.ncols()
+    }
+
+    pub fn duration_secs(&self) -> f64 {
+        self.num_frames() as f64 / self.fps as f64
+    }
+
+    /// Linear interpolation to `target_fps` (VOCA resamples DeepSpeech's 50 fps to the scan rate the
+    /// same way). Output frame j sits at time j / target_fps; the clip keeps its duration.
+    pub fn resample(&self, target_fps: f32) -> Result<SpeechFeatures> {
+        if (target_fps - self.fps).abs() < 1e-6 {
+            return Ok(self.clone());
+        }
+        let n_in = self.num_frames();
+        let n_out = ((n_in as f64 * target_fps as f64 / self.fps as f64).round() as usize).max(1);
+        let step = self.fps as f64 / target_fps as f64;
+        let mut out = Array2::zeros((n_out, self.dim()));
+        for (j, mut row) in out.rows_mut().into_iter().enumerate() {
+            let pos = (j as f64 * step).min((n_in - 1) as f64);
+            let lo = pos.floor() as usize;
+            let hi = (lo + 1).min(n_in - 1);
+            let frac = (pos - lo as f64) as f32;
+            row.assign(&(&self.frames.row(lo) * (1.0 - frac) + &self.frames.row(hi) * frac));
+        }
+        SpeechFeatures::new(out, target_fps, self.source_name.clone())
+    }
+}
+
+/// The windows for frames `first..first + count`: `[count, W, D]`, window t covering frames
+/// `t − W/2 .. t + W/2 − 1`, with the first and last frame repeated beyond the clip's ends.
+pub fn windows(frames: ArrayView2<f32>, first: usize, count: usize, window_frames: usize) -> Array3<f32> {
+    let (n, d) = frames.dim();
+    let half = (window_frames / 2) as isize;
+    let mut out = Array3::zeros((count, window_frames, d));
+    for b in 0..count {
+        let centre = (first + b) as isize;
+        for k in 0..window_frames {
+            let src = (centre - half + k as isize).clamp(0, n as isize - 1) as usize;
+            out.slice_mut(s![b, k, ..]).assign(&frames.row(src));
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ndarray::Array;
+
+    fn ramp(n: usize, fps: f32) -> SpeechFeatures {
+        SpeechFeatures::new(Array::from_shape_fn((n, 2), |(t, c)| t as f32 * (c as f32 + 1.0)), fps, "ramp").unwrap()
+    }
+
+    #[test]
+    fn resampling_a_ramp_keeps_it_a_ramp_and_the_duration() {
+        let f = ramp(50, 50.0).resample(60.0).unwrap();
+        assert_eq!(f.num_frames(), 60);
+        for j in 0..59 {
+            // frame j at j/60 s is frame j·50/60 of the 50 fps ramp
+            assert!((f.frames[[j, 0]] - j as f32 * 50.0 / 60.0).abs() < 1e-4);
+            assert!((f.frames[[j, 1]] - 2.0 * j as f32 * 50.0 / 60.0).abs() < 1e-4);
+        }
+    }
+
+    #[test]
+    fn windows_are_centred_with_edge_padding() {
+        let f = ramp(20, 60.0);
+        let w = windows(f.frames.view(), 0, 20, 16);
+        assert_eq!(w.dim(), (20, 16, 2));
+        // frame 10: frames 2..=17
+        let col: Vec<f32> = (0..16).map(|k| w[[10, k, 0]]).collect();
+        assert_eq!(col, (2..18).map(|t| t as f32).collect::<Vec<_>>());
+        // frame 0: eight copies of frame 0, then 1..=7
+        assert_eq!(w[[0, 0, 0]], 0.0);
+        assert_eq!(w[[0, 8, 0]], 0.0);
+        assert_eq!(w[[0, 9, 0]], 1.0);
+        // last frame: 11..=19 then repeats of 19
+        assert_eq!(w[[19, 15, 0]], 19.0);
+        assert_eq!(w[[19, 0, 0]], 11.0);
+    }
+
+    #[test]
+    fn rejects_empty_and_non_finite_features() {
+        assert!(SpeechFeatures::new(Array2::zeros((0, 3)), 50.0, "x").unwrap_err().to_string().contains("empty"));
+        let mut a = Array2::zeros((3, 3));
+        a[[2, 1]] = f32::NAN;
+        let e = SpeechFeatures::new(a, 50.0, "feat.npy").unwrap_err().to_string();
+        assert!(e.contains("feat.npy") && e.contains("frame 2, channel 1"), "{e}");
+    }
+}

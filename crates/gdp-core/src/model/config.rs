@@ -1,0 +1,107 @@
+//! `GdpNetConfig`: every size and switch of the network, stored as JSON in the weights' metadata
+//! under the key `gdpnet_config`.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{GdpError, Result};
+
+/// The training-only identity constraint between the latent r and the MGCN code r̂ (paper eq. 4–7).
+/// Recorded so a file says how it was trained; inference is the same for all three.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum Constraint {
+    #[default]
+    None,
+    Hsic,
+    Huber,
+}
+
+/// Sizes and switches of GDPnet. Paper symbols in brackets.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GdpNetConfig {
+    /// Speech frames in the window centred on each animation frame [W]; a multiple of 16 so the four
+    /// stride-2 convolutions and the 2× average pools of the dense connections divide it exactly.
+    pub window_frames: usize,
+    /// Speech feature channels [D] (384 for Whisper tiny.en, 29 for DeepSpeech).
+    pub feature_dim: usize,
+    /// Training subject names; their count is the one-hot length [S].
+    pub subject_names: Vec<String>,
+    /// Mesh vertices [N]; the output layer predicts 3N displacements.
+    pub num_vertices: usize,
+    /// Animation frame rate.
+    pub fps: f32,
+    /// Frame rate of the speech features the model was trained on.
+    pub feature_fps: f32,
+    /// The front-end the model was trained with (`whisper-tiny.en`, `mfcc`, `precomputed`).
+    pub front_end: String,
+    /// Filters of the four encoder convolutions (VOCA: 32, 32, 64, 64).
+    pub conv_filters: Vec<usize>,
+    /// Width of the encoder's tanh FC layer (128).
+    pub encoder_hidden: usize,
+    /// Latent code r [64].
+    pub latent_dim: usize,
+    /// Widths of the decoder's tanh FC layers (128, 50); the last is the PCA output basis size.
+    pub decoder_hidden: Vec<usize>,
+    /// Dense connections between the convolutions (eq. 1).
+    pub dense: bool,
+    /// Squeeze-excitation gates after each decoder layer (eq. 2–3).
+    pub attention: bool,
+    /// How r was tied to the MGCN code during training.
+    #[serde(default)]
+    pub constraint: Constraint,
+    /// Epsilon of the input batch-norm.
+    pub batch_norm_eps: f32,
+}
+
+impl GdpNetConfig {
+    pub const METADATA_KEY: &'static str = "gdpnet_config";
+
+    pub fn num_subjects(&self) -> usize {
+        self.subject_names.len()
+    }
+
+    pub fn from_json(json: &str) -> Result<Self> {
+        let cfg: Self = serde_json::from_str(json).map_err(|e| GdpError::Config(format!("{e}")))?;
+        cfg.validate()?;
+        Ok(cfg)
+    }
+
+    pub fn validate(&self) -> Result<()> {
+        let fail = |m: String| Err(GdpError::Config(m));
+        if self.window_frames == 0 || self.window_frames % 16 != 0 {
+            return fail(format!("window_frames must be a positive multiple of 16, got {}", self.window_frames));
+        }
+        if self.conv_filters.len() != 4 {
+            return fail(format!("conv_filters must list 4 layers, got {}", self.conv_filters.len()));
+        }
+        if self.decoder_hidden.len() != 2 {
+            return fail(format!("decoder_hidden must list 2 layers, got {}", self.decoder_hidden.len()));
+        }
+        let sizes = [self.feature_dim, self.num_subjects(), self.num_vertices, self.encoder_hidden, self.latent_dim];
+        if sizes.contains(&0) || self.conv_filters.contains(&0) || self.decoder_hidden.iter().any(|&d| d < 2) {
+            return fail("feature_dim, subjects, num_vertices and all layer widths must be positive".into());
+        }
+        if !(self.fps > 0.0 && self.feature_fps > 0.0) {
+            return fail(format!("fps ({}) and feature_fps ({}) must be positive", self.fps, self.feature_fps));
+        }
+        Ok(())
+    }
+
+    /// Input channels of conv layer `l`: the style-tagged features, plus with dense connections all
+    /// earlier conv outputs.
+    pub fn conv_in_channels(&self, layer: usize) -> usize {
+        let base = self.feature_dim + self.num_subjects();
+        if self.dense {
+            base + self.conv_filters[..layer].iter().sum::<usize>()
+        } else if layer == 0 {
+            base
+        } else {
+            self.conv_filters[layer - 1]
+        }
+    }
+
+    /// Length of the flattened encoder output before the style is appended again.
+    pub fn conv_flat_len(&self) -> usize {
+        self.conv_filters[3] * (self.window_frames / 16)
+    }
+}

@@ -1,0 +1,163 @@
+//! `GdpNet`: speech windows + speaking style → per-vertex displacements.
+//!
+//! ```text
+//! windows [B, W, D] ─batch-norm─┬─ ⧺ style [B, W, S] ─ 4 × conv(3×1, /2) ─ flatten ⧺ style ─ FC tanh ─ FC → r [B, 64]
+//! r ─ (FC tanh ─ SE gate) × 2 ─ FC (PCA basis) → displacements [B, 3N]
+//! ```
+
+pub mod config;
+pub mod decoder;
+pub mod encoder;
+
+use std::path::Path;
+
+use ndarray::{concatenate, s, Array2, Array3, ArrayView3, Axis};
+
+use crate::animation::Animation;
+use crate::error::{GdpError, Result};
+use crate::features::{windows, SpeechFeatures};
+use crate::mesh::Template;
+use crate::nn::ChannelAffine;
+use crate::style::Style;
+use crate::weights::Weights;
+
+pub use config::{Constraint, GdpNetConfig};
+use decoder::Decoder;
+use encoder::Encoder;
+
+/// Animation frames processed together; bounds working memory independently of the clip length.
+pub const DEFAULT_BATCH_FRAMES: usize = 256;
+
+/// The loaded network, ready for inference.
+#[derive(Debug, Clone)]
+pub struct GdpNet {
+    config: GdpNetConfig,
+    input_norm: ChannelAffine,
+    encoder: Encoder,
+    decoder: Decoder,
+}
+
+impl GdpNet {
+    /// Loads a safetensors file written by `training/` (config in its metadata).
+    pub fn load(path: impl AsRef<Path>) -> Result<Self> {
+        Self::from_weights(&Weights::open(path)?)
+    }
+
+    pub fn from_weights(w: &Weights) -> Result<Self> {
+        let json = w.metadata().remove(GdpNetConfig::METADATA_KEY).ok_or_else(|| GdpError::Weights {
+            path: w.path().to_path_buf(),
+            msg: format!("no `{}` entry in the metadata: not a GDPnet model", GdpNetConfig::METADATA_KEY),
+        })?;
+        let config = GdpNetConfig::from_json(&json)
+            .map_err(|e| GdpError::Weights { path: w.path().to_path_buf(), msg: e.to_string() })?;
+        let d = config.feature_dim;
+        let input_norm = ChannelAffine::from_batch_norm(
+            &w.vector("input_norm.weight", d)?,
+            &w.vector("input_norm.bias", d)?,
+            &w.vector("input_norm.running_mean", d)?,
+            &w.vector("input_norm.running_var", d)?,
+            config.batch_norm_eps,
+        );
+        let encoder = Encoder::load(w, &config)?;
+        let decoder = Decoder::load(w, &config)?;
+        Ok(Self { config, input_norm, encoder, decoder })
+    }
+
+    pub fn config(&self) -> &GdpNetConfig {
+        &self.config
+    }
+
+    /// Resolves a command-line style spec against this model's subjects (see [`Style::parse`]).
+    pub fn style(&self, spec: &str) -> Result<Style> {
+        Style::parse(spec, &self.config.subject_names)
+    }
+
+    /// Windows `[B, W, D]` → displacements `[B, 3N]`.
+    pub fn forward_windows(&self, windows: ArrayView3<f32>, style: &Style) -> Result<Array2<f32>> {
+        let mut out = Array2::zeros((windows.dim().0, 3 * self.config.num_vertices));
+        self.forward_windows_into(windows, style, &mut out)?;
+        Ok(out)
+    }
+
+    fn forward_windows_into(&self, windows: ArrayView3<f32>, style: &Style, out: &mut Array2<f32>) -> Result<()> {
+        let cfg = &self.config;
+        style.check_len(cfg.num_subjects())?;
+        let (batch, w, d) = windows.dim();
+        if (w, d) != (cfg.window_frames, cfg.feature_dim) {
+            return Err(GdpError::Features {
+                source_name: "windows".into(),
+                msg: format!("windows are {w}×{d}, the model expects {}×{}", cfg.window_frames, cfg.feature_dim),
+            });
+        }
+        let mut normed = windows.as_standard_layout().into_owned().into_shape_with_order((batch * w, d)).expect("contiguous");
+        self.input_norm.apply(normed.view_mut());
+        let normed = normed.into_shape_with_order((batch, w, d)).expect("contiguous");
+        let style_row = ndarray::ArrayView1::from(style.weights());
+        let style_rows = style_row.broadcast((batch, cfg.num_subjects())).expect("broadcast").to_owned();
+        let style_tiled = style_row.broadcast((batch, w, cfg.num_subjects())).expect("broadcast");
+        let x0: Array3<f32> = concatenate(Axis(2), &[normed.view(), style_tiled]).expect("same batch and length");
+        let latent = self.encoder.forward(x0, &style_rows);
+        self.decoder.forward_into(latent.view(), out.view_mut());
+        Ok(())
+    }
+
+    /// Displacements `[T, 3N]` for every animation frame of `features` (resampled to the model's
+    /// fps), computed in batches of `batch_frames` so working memory does not grow with the clip.
+    pub fn animate(&self, features: &SpeechFeatures, style: &Style) -> Result<Array2<f32>> {
+        let frames = self.animation_features(features)?;
+        let mut out = Array2::zeros((frames.num_frames(), 3 * self.config.num_vertices));
+        self.animate_blocks(&frames, style, DEFAULT_BATCH_FRAMES, |first, block| {
+            out.slice_mut(s![first..first + block.nrows(), ..]).assign(&block);
+        })?;
+        Ok(out)
+    }
+
+    /// The features resampled to the animation frame rate, checked against the model's D.
+    pub fn animation_features(&self, features: &SpeechFeatures) -> Result<SpeechFeatures> {
+        if features.dim() != self.config.feature_dim {
+            return Err(GdpError::Features {
+                source_name: features.source_name.clone(),
+                msg: format!(
+                    "{} channels per frame, but the model was trained on {} ({} front-end)",
+                    features.dim(),
+                    self.config.feature_dim,
+                    self.config.front_end
+                ),
+            });
+        }
+        features.resample(self.config.fps)
+    }
+
+    /// Streams displacements block by block: `on_block(first_frame, [B, 3N])`. `frames` must
+    /// already be at the model's fps (see [`GdpNet::animation_features`]).
+    pub fn animate_blocks(
+        &self,
+        frames: &SpeechFeatures,
+        style: &Style,
+        batch_frames: usize,
+        mut on_block: impl FnMut(usize, &Array2<f32>),
+    ) -> Result<()> {
+        let total = frames.num_frames();
+        let batch_frames = batch_frames.max(1);
+        let mut block = Array2::zeros((0, 3 * self.config.num_vertices));
+        let mut first = 0;
+        while first < total {
+            let count = batch_frames.min(total - first);
+            let win = windows(frames.frames.view(), first, count, self.config.window_frames);
+            if block.nrows() != count {
+                block = Array2::zeros((count, 3 * self.config.num_vertices));
+            }
+            self.forward_windows_into(win.view(), style, &mut block)?;
+            on_block(first, &block);
+            first += count;
+        }
+        Ok(())
+    }
+
+    /// The template animated by `features` in `style`.
+    pub fn animate_template(&self, features: &SpeechFeatures, style: &Style, template: &Template) -> Result<Animation> {
+        template.check_vertex_count(self.config.num_vertices)?;
+        let displacements = self.animate(features, style)?;
+        Animation::from_displacements(template, displacements, self.config.fps)
+    }
+}

@@ -1,0 +1,98 @@
+//! 1-D convolution over time as im2col + one parallel matrix product.
+
+use ndarray::{s, Array1, Array2, Array3, ArrayView3};
+
+use super::{activation::Activation, linear::matmul_into};
+
+/// A 1-D convolution on time-major, channel-last maps (`[B, L, C]`), zero padding on both sides.
+#[derive(Debug, Clone)]
+pub struct Conv1d {
+    /// `[K · C_in, C_out]`, row `k · C_in + c` holds tap `k` of input channel `c`.
+    pub weight_cols: Array2<f32>,
+    /// `[C_out]`
+    pub bias: Array1<f32>,
+    pub kernel: usize,
+    pub stride: usize,
+    pub padding: usize,
+}
+
+impl Conv1d {
+    /// From PyTorch's `Conv1d.weight` `[C_out, C_in, K]` and `bias` `[C_out]`.
+    pub fn from_torch(weight: ndarray::ArrayView3<f32>, bias: Array1<f32>, stride: usize, padding: usize) -> Self {
+        let (c_out, c_in, kernel) = weight.dim();
+        let mut weight_cols = Array2::zeros((kernel * c_in, c_out));
+        for o in 0..c_out {
+            for c in 0..c_in {
+                for k in 0..kernel {
+                    weight_cols[[k * c_in + c, o]] = weight[[o, c, k]];
+                }
+            }
+        }
+        Self { weight_cols, bias, kernel, stride, padding }
+    }
+
+    pub fn in_channels(&self) -> usize {
+        self.weight_cols.nrows() / self.kernel
+    }
+
+    pub fn out_channels(&self) -> usize {
+        self.weight_cols.ncols()
+    }
+
+    pub fn out_len(&self, len: usize) -> usize {
+        (len + 2 * self.padding).saturating_sub(self.kernel) / self.stride + 1
+    }
+
+    /// `[B, L, C_in]` → `[B, L_out, C_out]` with the activation fused.
+    pub fn forward(&self, x: ArrayView3<f32>, act: Activation) -> Array3<f32> {
+        let (batch, len, c_in) = x.dim();
+        let len_out = self.out_len(len);
+        let mut cols = Array2::<f32>::zeros((batch * len_out, self.kernel * c_in));
+        for b in 0..batch {
+            for t in 0..len_out {
+                let mut row = cols.row_mut(b * len_out + t);
+                for k in 0..self.kernel {
+                    let pos = (t * self.stride + k) as isize - self.padding as isize;
+                    if pos >= 0 && (pos as usize) < len {
+                        row.slice_mut(s![k * c_in..(k + 1) * c_in]).assign(&x.slice(s![b, pos as usize, ..]));
+                    }
+                }
+            }
+        }
+        let mut out = Array2::zeros((batch * len_out, self.out_channels()));
+        matmul_into(cols.view(), self.weight_cols.view(), Some(&self.bias), act, out.view_mut());
+        out.into_shape_with_order((batch, len_out, self.out_channels())).expect("row-major reshape of a fresh array")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ndarray::Array;
+
+    #[test]
+    fn strided_padded_conv_matches_direct_sum() {
+        let w = Array::from_shape_fn((4, 3, 3), |(o, c, k)| (o as f32 - 1.5) * 0.1 + c as f32 * 0.2 - k as f32 * 0.05);
+        let b = Array::from_shape_fn(4, |o| o as f32 * 0.01);
+        let conv = Conv1d::from_torch(w.view(), b.clone(), 2, 1);
+        let x = Array::from_shape_fn((2, 8, 3), |(bb, t, c)| (bb * 5 + t * 3 + c) as f32 * 0.1);
+        let y = conv.forward(x.view(), Activation::Identity);
+        assert_eq!(y.dim(), (2, 4, 4));
+        for bb in 0..2 {
+            for t in 0..4 {
+                for o in 0..4 {
+                    let mut acc = b[o];
+                    for k in 0..3 {
+                        let pos = (t * 2 + k) as isize - 1;
+                        if (0..8).contains(&pos) {
+                            for c in 0..3 {
+                                acc += w[[o, c, k]] * x[[bb, pos as usize, c]];
+                            }
+                        }
+                    }
+                    assert!((y[[bb, t, o]] - acc).abs() < 1e-5);
+                }
+            }
+        }
+    }
+}

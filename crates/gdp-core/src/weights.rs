@@ -1,0 +1,119 @@
+//! Safetensors weight files: shape-checked tensor lookup by PyTorch module path, config in metadata.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+use ndarray::{Array1, Array2, Array3, ArrayD, IxDyn};
+use safetensors::tensor::{Dtype, Metadata};
+use safetensors::SafeTensors;
+
+use crate::error::{GdpError, Result};
+
+/// A whole safetensors file in memory, parsed and validated once.
+///
+/// Tensor names are the PyTorch module paths of `training/` (`encoder.conv_layers.0.weight`), so
+/// the same file is loaded by `torch` and by this crate.
+pub struct Weights {
+    path: PathBuf,
+    bytes: Vec<u8>,
+    data_start: usize,
+    header: Metadata,
+}
+
+impl std::fmt::Debug for Weights {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Weights").field("path", &self.path).field("tensors", &self.header.tensors().len()).finish()
+    }
+}
+
+impl Weights {
+    pub fn open(path: impl AsRef<Path>) -> Result<Self> {
+        let path = path.as_ref();
+        let bytes = std::fs::read(path).map_err(|e| GdpError::io(path, e))?;
+        Self::from_bytes(path, bytes)
+    }
+
+    /// `path` is only used in error messages.
+    pub fn from_bytes(path: impl AsRef<Path>, bytes: Vec<u8>) -> Result<Self> {
+        let path = path.as_ref().to_path_buf();
+        // `deserialize` checks the header, every offset and that the data section has the right length.
+        SafeTensors::deserialize(&bytes).map_err(|e| GdpError::Weights { path: path.clone(), msg: e.to_string() })?;
+        let (header_len, header) = SafeTensors::read_metadata(&bytes)
+            .map_err(|e| GdpError::Weights { path: path.clone(), msg: e.to_string() })?;
+        Ok(Self { path, bytes, data_start: 8 + header_len, header })
+    }
+
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// The string metadata of the file (`__metadata__`).
+    pub fn metadata(&self) -> HashMap<String, String> {
+        self.header.metadata().clone().unwrap_or_default()
+    }
+
+    pub fn names(&self) -> Vec<String> {
+        let mut names: Vec<String> = self.header.tensors().into_keys().collect();
+        names.sort();
+        names
+    }
+
+    pub fn contains(&self, name: &str) -> bool {
+        self.header.info(name).is_some()
+    }
+
+    /// The shape stored for `name`.
+    pub fn shape(&self, name: &str) -> Result<Vec<usize>> {
+        self.header.info(name).map(|i| i.shape.clone()).ok_or_else(|| self.missing(name))
+    }
+
+    fn missing(&self, name: &str) -> GdpError {
+        GdpError::Weights { path: self.path.clone(), msg: format!("tensor `{name}` is missing") }
+    }
+
+    /// Tensor `name` as f32 (f32, f16 and bf16 are accepted), checked against `expected` shape.
+    pub fn tensor(&self, name: &str, expected: &[usize]) -> Result<ArrayD<f32>> {
+        let info = self.header.info(name).ok_or_else(|| self.missing(name))?;
+        if info.shape != expected {
+            return Err(GdpError::ShapeMismatch {
+                path: self.path.clone(),
+                name: name.to_string(),
+                expected: expected.to_vec(),
+                got: info.shape.clone(),
+            });
+        }
+        let (start, end) = info.data_offsets;
+        let raw = &self.bytes[self.data_start + start..self.data_start + end];
+        let values: Vec<f32> = match info.dtype {
+            Dtype::F32 => raw.chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect(),
+            Dtype::F16 => raw.chunks_exact(2).map(|b| half::f16::from_le_bytes([b[0], b[1]]).to_f32()).collect(),
+            Dtype::BF16 => raw.chunks_exact(2).map(|b| half::bf16::from_le_bytes([b[0], b[1]]).to_f32()).collect(),
+            other => {
+                return Err(GdpError::Weights {
+                    path: self.path.clone(),
+                    msg: format!("tensor `{name}` has dtype {other:?}; only F32, F16 and BF16 are supported"),
+                })
+            }
+        };
+        if let Some(bad) = values.iter().position(|v| !v.is_finite()) {
+            return Err(GdpError::Weights {
+                path: self.path.clone(),
+                msg: format!("tensor `{name}` holds a non-finite value at flat index {bad}"),
+            });
+        }
+        ArrayD::from_shape_vec(IxDyn(expected), values)
+            .map_err(|e| GdpError::Weights { path: self.path.clone(), msg: format!("tensor `{name}`: {e}") })
+    }
+
+    pub fn vector(&self, name: &str, len: usize) -> Result<Array1<f32>> {
+        Ok(self.tensor(name, &[len])?.into_dimensionality().expect("shape was checked"))
+    }
+
+    pub fn matrix(&self, name: &str, rows: usize, cols: usize) -> Result<Array2<f32>> {
+        Ok(self.tensor(name, &[rows, cols])?.into_dimensionality().expect("shape was checked"))
+    }
+
+    pub fn tensor3(&self, name: &str, dims: [usize; 3]) -> Result<Array3<f32>> {
+        Ok(self.tensor(name, &dims)?.into_dimensionality().expect("shape was checked"))
+    }
+}

@@ -11,11 +11,11 @@ pub mod encoder;
 
 use std::path::Path;
 
-use ndarray::{concatenate, s, Array2, Array3, ArrayView3, Axis};
+use ndarray::{s, Array2, ArrayView2, ArrayView3};
 
 use crate::animation::Animation;
 use crate::error::{GdpError, Result};
-use crate::features::{windows, SpeechFeatures};
+use crate::features::{window_rows, SpeechFeatures};
 use crate::mesh::Template;
 use crate::nn::ChannelAffine;
 use crate::style::Style;
@@ -32,7 +32,6 @@ pub const DEFAULT_BATCH_FRAMES: usize = 256;
 #[derive(Debug, Clone)]
 pub struct GdpNet {
     config: GdpNetConfig,
-    input_norm: ChannelAffine,
     encoder: Encoder,
     decoder: Decoder,
 }
@@ -58,9 +57,9 @@ impl GdpNet {
             &w.vector("input_norm.running_var", d)?,
             config.batch_norm_eps,
         );
-        let encoder = Encoder::load(w, &config)?;
+        let encoder = Encoder::load(w, &config, &input_norm)?;
         let decoder = Decoder::load(w, &config)?;
-        Ok(Self { config, input_norm, encoder, decoder })
+        Ok(Self { config, encoder, decoder })
     }
 
     pub fn config(&self) -> &GdpNetConfig {
@@ -81,7 +80,6 @@ impl GdpNet {
 
     fn forward_windows_into(&self, windows: ArrayView3<f32>, style: &Style, out: &mut Array2<f32>) -> Result<()> {
         let cfg = &self.config;
-        style.check_len(cfg.num_subjects())?;
         let (batch, w, d) = windows.dim();
         if (w, d) != (cfg.window_frames, cfg.feature_dim) {
             return Err(GdpError::Features {
@@ -89,14 +87,14 @@ impl GdpNet {
                 msg: format!("windows are {w}×{d}, the model expects {}×{}", cfg.window_frames, cfg.feature_dim),
             });
         }
-        let mut normed = windows.as_standard_layout().into_owned().into_shape_with_order((batch * w, d)).expect("contiguous");
-        self.input_norm.apply(normed.view_mut());
-        let normed = normed.into_shape_with_order((batch, w, d)).expect("contiguous");
-        let style_row = ndarray::ArrayView1::from(style.weights());
-        let style_rows = style_row.broadcast((batch, cfg.num_subjects())).expect("broadcast").to_owned();
-        let style_tiled = style_row.broadcast((batch, w, cfg.num_subjects())).expect("broadcast");
-        let x0: Array3<f32> = concatenate(Axis(2), &[normed.view(), style_tiled]).expect("same batch and length");
-        let latent = self.encoder.forward(x0, &style_rows);
+        let rows = windows.as_standard_layout().into_owned().into_shape_with_order((batch * w, d)).expect("contiguous");
+        self.forward_rows(rows.view(), batch, w, style, out)
+    }
+
+    /// The network on `batch` windows over feature rows `[R, D]`, window b starting at row b·stride.
+    fn forward_rows(&self, rows: ArrayView2<f32>, batch: usize, stride: usize, style: &Style, out: &mut Array2<f32>) -> Result<()> {
+        style.check_len(self.config.num_subjects())?;
+        let latent = self.encoder.forward(rows, batch, stride, style.weights());
         self.decoder.forward_into(latent.view(), out.view_mut());
         Ok(())
     }
@@ -143,11 +141,12 @@ impl GdpNet {
         let mut first = 0;
         while first < total {
             let count = batch_frames.min(total - first);
-            let win = windows(frames.frames.view(), first, count, self.config.window_frames);
+            // The sliding windows of frames first..first+count share these count + W − 1 rows.
+            let rows = window_rows(frames.frames.view(), first, count, self.config.window_frames);
             if block.nrows() != count {
                 block = Array2::zeros((count, 3 * self.config.num_vertices));
             }
-            self.forward_windows_into(win.view(), style, &mut block)?;
+            self.forward_rows(rows.view(), count, 1, style, &mut block)?;
             on_block(first, &block);
             first += count;
         }

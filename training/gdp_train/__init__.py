@@ -1,0 +1,1 @@
+"""PyTorch side of GDPnet-rs. Module paths here are the tensor names of the Rust loader."""

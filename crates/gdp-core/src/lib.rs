@@ -23,6 +23,7 @@
 
 pub mod animation;
 pub mod atomic;
+pub mod audio;
 pub mod error;
 pub mod features;
 pub mod mesh;
@@ -32,6 +33,7 @@ pub mod style;
 pub mod weights;
 
 pub use animation::Animation;
+pub use audio::AudioClip;
 pub use error::{GdpError, Result};
 pub use features::SpeechFeatures;
 pub use mesh::Template;

@@ -1,11 +1,31 @@
 //! Speech features: the frames a front-end produces, their resampling to the animation rate, and
 //! the W-frame windows the network reads.
 
+pub mod mel;
+pub mod mfcc;
 pub mod npy;
+pub mod precomputed;
+pub mod whisper;
 
 use ndarray::{s, Array2, Array3, ArrayView2};
 
+use crate::audio::AudioClip;
 use crate::error::{GdpError, Result};
+
+pub use mfcc::Mfcc;
+pub use precomputed::Precomputed;
+pub use whisper::WhisperEncoder;
+
+/// Anything that turns a clip into speech features: [`WhisperEncoder`] (the default), [`Mfcc`]
+/// (the no-pretraining baseline) and [`Precomputed`] (features from a file, e.g. DeepSpeech's).
+pub trait FrontEnd: Send + Sync {
+    /// The name stored in a model's config (`front_end`).
+    fn name(&self) -> &str;
+    /// Channels per frame [D].
+    fn dim(&self) -> usize;
+    /// `[T, D]` features of the clip.
+    fn features(&self, clip: &AudioClip) -> Result<SpeechFeatures>;
+}
 
 /// `[T, D]` speech features at `fps` frames per second.
 #[derive(Debug, Clone, PartialEq)]

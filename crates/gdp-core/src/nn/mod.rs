@@ -2,6 +2,7 @@
 //! every layer above them is written in terms of batched matrix products.
 
 pub mod activation;
+pub mod attention;
 pub mod conv1d;
 pub mod linear;
 pub mod norm;

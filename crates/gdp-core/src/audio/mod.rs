@@ -1,0 +1,7 @@
+//! Audio in: decoding WAV/FLAC into a 16 kHz mono `AudioClip`, band-limited resampling, and the
+//! noise injector used to test robustness.
+
+pub mod clip;
+pub mod resample;
+
+pub use clip::AudioClip;

@@ -1,0 +1,96 @@
+//! The Rust Whisper front-end against the reference: log-mel as openai-whisper computes it and the
+//! encoder as PyPI ctranslate2 runs it (tests/data/whisper, written by `python -m gdp_train.whisper_golden`).
+
+use std::path::PathBuf;
+
+use gdp_core::features::{FrontEnd, WhisperEncoder};
+use gdp_core::{AudioClip, Weights};
+use ndarray::{s, Array2, ArrayView2};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn encoder() -> WhisperEncoder {
+    WhisperEncoder::load(root().join("assets/models/whisper-tiny.en-encoder.safetensors")).unwrap()
+}
+
+fn golden() -> (Array2<f32>, Array2<f32>) {
+    let g = Weights::open(root().join("tests/data/whisper/espeak_fox_golden.safetensors")).unwrap();
+    let [bands, frames] = g.shape("mel").unwrap()[..] else { panic!() };
+    let mel = g.matrix("mel", bands, frames).unwrap().reversed_axes().as_standard_layout().into_owned();
+    let [t, d] = g.shape("features").unwrap()[..] else { panic!() };
+    (mel, g.matrix("features", t, d).unwrap())
+}
+
+/// The smallest per-frame cosine similarity between two `[T, D]` matrices.
+fn min_cosine(a: ArrayView2<f32>, b: ArrayView2<f32>) -> f32 {
+    assert_eq!(a.dim(), b.dim());
+    a.outer_iter()
+        .zip(b.outer_iter())
+        .map(|(x, y)| x.dot(&y) / (x.dot(&x).sqrt() * y.dot(&y).sqrt()))
+        .fold(1.0, f32::min)
+}
+
+#[test]
+fn log_mel_matches_whisper() {
+    let clip = AudioClip::load(root().join("tests/data/speech/espeak_fox_16k.wav")).unwrap();
+    let (mel_ref, _) = golden();
+    let mel = encoder().log_mel(&clip);
+    assert_eq!(mel.dim(), mel_ref.dim());
+    let err = (&mel - &mel_ref).mapv(f32::abs).fold(0.0f32, |a, &v| a.max(v));
+    eprintln!("log-mel max abs error {err:.2e}");
+    assert!(err < 2e-4, "log-mel max abs error {err}");
+}
+
+#[test]
+fn encoder_matches_ctranslate2() {
+    let (mel_ref, feats_ref) = golden();
+    let enc = encoder();
+    let feats = enc.encode_mel(mel_ref.view()).unwrap();
+    let cos = min_cosine(feats.view(), feats_ref.view());
+    let err = (&feats - &feats_ref).mapv(f32::abs).fold(0.0f32, |a, &v| a.max(v));
+    eprintln!("encoder vs ctranslate2 on the same mel: min per-frame cosine {cos:.6}, max abs error {err:.2e}");
+    assert!(cos >= 0.9999, "min per-frame cosine {cos}");
+}
+
+#[test]
+fn whole_front_end_from_the_wav_matches_the_reference() {
+    let clip = AudioClip::load(root().join("tests/data/speech/espeak_fox_16k.wav")).unwrap();
+    let (_, feats_ref) = golden();
+    let feats = encoder().features(&clip).unwrap();
+    assert_eq!(feats.fps, 50.0);
+    let cos = min_cosine(feats.frames.view(), feats_ref.view());
+    eprintln!("WAV → features vs reference: min per-frame cosine {cos:.6}");
+    assert!(cos >= 0.999, "min per-frame cosine {cos}");
+}
+
+#[test]
+fn long_clips_are_chunked_and_match_per_chunk_features_away_from_the_seams() {
+    let clip = AudioClip::load(root().join("tests/data/speech/espeak_fox_16k.wav")).unwrap();
+    // 13 copies of a 5.1 s clip: 66 s, three 30 s chunks. (Equal loudness, so the log-mel's
+    // clip-wide "max − 8" floor is the same for the whole clip and for one chunk cut from it.)
+    let samples: Vec<f32> = (0..13).flat_map(|_| clip.samples().iter().copied()).collect();
+    let long = AudioClip::from_samples(samples, 16_000, "long").unwrap();
+    let enc = encoder();
+    let feats = enc.features(&long).unwrap();
+    assert_eq!(feats.num_frames(), enc.log_mel(&long).nrows().div_ceil(2));
+    // The second chunk starts at mel frame 2500 (25 s) and covers 30 s; its cross-fades span 25–30 s
+    // and 50–55 s. Between them (32–48 s, inside the chunk's own context) the features are the chunk's.
+    let chunk = long.slice_secs(25.0, 55.0).unwrap();
+    let own = enc.features(&chunk).unwrap();
+    let (a, b) = (32 * 50, 48 * 50);
+    let cos = min_cosine(feats.frames.slice(s![a..b, ..]), own.frames.slice(s![a - 1250..b - 1250, ..]));
+    eprintln!("long clip vs its own chunk away from the seams: min cosine {cos:.6}");
+    assert!(cos >= 0.999, "{cos}");
+    // Across the seams the output is the cross-fade of the two chunks' own encodings.
+    let mel = enc.log_mel(&long);
+    let first = enc.encode_mel(mel.slice(s![0..3000, ..])).unwrap();
+    let second = enc.encode_mel(mel.slice(s![2500..5500, ..])).unwrap();
+    for j in [1250usize, 1300, 1499] {
+        let w = (j - 1250) as f32 / 250.0 + 0.5 / 250.0;
+        let want = &first.row(j) * (1.0 - w) + &second.row(j - 1250) * w;
+        let err = (&feats.frames.row(j) - &want).mapv(f32::abs).fold(0.0f32, |a, &v| a.max(v));
+        assert!(err < 1e-4, "frame {j}: cross-fade off by {err}");
+    }
+}

@@ -1,0 +1,19 @@
+#!/usr/bin/env bash
+# Installs the Debian packages the build, the tests and the viewer need (skips what is present).
+set -euo pipefail
+packages=(
+  pkg-config libasound2-dev                                   # audio playback (rodio/cpal → ALSA)
+  mesa-vulkan-drivers libvulkan1 libgl1-mesa-dri libegl1 libegl-mesa0  # lavapipe software Vulkan
+  xvfb xauth                                                  # windows without a display
+  python3-venv                                                # the training venv
+)
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "installing: ${missing[*]}" >&2
+  sudo_cmd=""; [ "$(id -u)" -ne 0 ] && sudo_cmd="sudo"
+  $sudo_cmd apt-get update -q
+  DEBIAN_FRONTEND=noninteractive $sudo_cmd apt-get install -y -q --no-install-recommends "${missing[@]}"
+fi

@@ -1,0 +1,10 @@
+#!/usr/bin/env bash
+# Runs every test: the Rust workspace (headless) and the Python trainer's pytest suite.
+set -euo pipefail
+root="$(cd "$(dirname "$0")/.." && pwd)"
+cd "$root"
+bash scripts/install-system-packages.sh
+venv="$(bash scripts/python-env.sh)"
+export NODEVICE_SELECT=1
+cargo test --workspace
+(cd training && "$venv/bin/python" -m pytest -q)

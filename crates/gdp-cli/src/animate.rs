@@ -3,20 +3,46 @@
 use std::path::PathBuf;
 
 use anyhow::{bail, Context, Result};
-use gdp_core::{features::npy::read_features_npy, GdpNet, Template};
+use gdp_core::features::{front_end_by_name, FrontEnd, Precomputed};
+use gdp_core::{AudioClip, GdpNet, SpeechFeatures, Template};
 
 use crate::defaults;
 
 #[derive(clap::Args)]
-pub struct AnimateArgs {
-    /// Speech clip (WAV). Not usable until the speech front-end lands; use --features meanwhile.
+pub struct SpeechArgs {
+    /// Speech clip: WAV (8/16/24/32-bit PCM or 32-bit float, any rate 8–192 kHz, any channels) or FLAC.
     pub audio: Option<PathBuf>,
-    /// Precomputed speech features, a [T, D] float .npy (e.g. DeepSpeech features), instead of audio.
-    #[arg(long, conflicts_with = "audio")]
+    /// Precomputed speech features, a [T, D] float .npy (e.g. DeepSpeech), instead of (or checked against) the audio.
+    #[arg(long)]
     pub features: Option<PathBuf>,
     /// Frame rate of --features.
     #[arg(long, default_value_t = 50.0)]
     pub features_fps: f32,
+    /// Whisper tiny.en encoder weights. Default: assets/models/whisper-tiny.en-encoder.safetensors.
+    #[arg(long)]
+    pub whisper: Option<PathBuf>,
+}
+
+impl SpeechArgs {
+    /// The speech features for a model trained with the `front_end` front-end.
+    pub fn features(&self, front_end: &str) -> Result<SpeechFeatures> {
+        let clip = self.audio.as_ref().map(AudioClip::load).transpose()?;
+        match (&self.features, clip) {
+            (Some(f), Some(clip)) => Ok(Precomputed::load(f, self.features_fps)?.features(&clip)?),
+            (Some(f), None) => Ok(Precomputed::load(f, self.features_fps)?.features_without_audio().clone()),
+            (None, Some(clip)) => {
+                let fe = front_end_by_name(front_end, &defaults::whisper_path(self.whisper.clone())?)?;
+                Ok(fe.features(&clip)?)
+            }
+            (None, None) => bail!("give a speech clip (WAV or FLAC) or --features F.npy"),
+        }
+    }
+}
+
+#[derive(clap::Args)]
+pub struct AnimateArgs {
+    #[command(flatten)]
+    pub speech: SpeechArgs,
     /// Model weights (.safetensors). Default: assets/models/gdpnet-default.safetensors.
     #[arg(long)]
     pub model: Option<PathBuf>,
@@ -32,18 +58,14 @@ pub struct AnimateArgs {
 }
 
 pub fn run(args: AnimateArgs) -> Result<()> {
-    let model_path = defaults::model_path(args.model)?;
-    let net = GdpNet::load(&model_path)?;
+    let net = GdpNet::load(defaults::model_path(args.model)?)?;
     let template = Template::load(defaults::template_path(args.template)?)?;
     let style = net.style(&args.style)?;
-    let features = match (&args.features, &args.audio) {
-        (Some(f), _) => read_features_npy(f, args.features_fps)?,
-        (None, Some(a)) => bail!("{}: audio input needs the speech front-end, which is not built yet; pass --features F.npy", a.display()),
-        (None, None) => bail!("give a speech clip or --features F.npy"),
-    };
     let started = std::time::Instant::now();
+    let features = args.speech.features(&net.config().front_end)?;
+    let front_end_secs = started.elapsed().as_secs_f64();
     let animation = net.animate_template(&features, &style, &template)?;
-    let secs = started.elapsed().as_secs_f64();
+    let total_secs = started.elapsed().as_secs_f64();
     let is_npy = args.out.extension().is_some_and(|e| e.eq_ignore_ascii_case("npy"));
     if is_npy {
         animation.write_npy(&args.out)?;
@@ -51,13 +73,39 @@ pub fn run(args: AnimateArgs) -> Result<()> {
         animation.write_obj_sequence(&args.out).with_context(|| format!("writing OBJ frames to {}", args.out.display()))?;
     }
     eprintln!(
-        "{} frames ({:.2} s of speech at {} fps, {} vertices) in {:.3} s -> {}",
+        "{} frames ({:.2} s at {} fps, {} vertices) in {:.3} s (front-end {:.3} s) -> {}",
         animation.num_frames(),
         animation.duration_secs(),
         animation.fps,
         animation.num_vertices(),
-        secs,
+        total_secs,
+        front_end_secs,
         args.out.display()
     );
+    Ok(())
+}
+
+#[derive(clap::Args)]
+pub struct FeaturesArgs {
+    /// Speech clip (WAV or FLAC).
+    pub audio: PathBuf,
+    /// `whisper-tiny.en` (384-d) or `mfcc` (39-d), both at 50 fps.
+    #[arg(long, default_value = "whisper-tiny.en")]
+    pub front_end: String,
+    /// Whisper tiny.en encoder weights. Default: the shipped conversion.
+    #[arg(long)]
+    pub whisper: Option<PathBuf>,
+    /// Output `.npy` ([T, D] float32).
+    #[arg(long, short)]
+    pub out: PathBuf,
+}
+
+/// `gdp features`: the speech features of a clip, as the trainer caches them.
+pub fn features(args: FeaturesArgs) -> Result<()> {
+    let clip = AudioClip::load(&args.audio)?;
+    let whisper = if args.front_end == "mfcc" { PathBuf::new() } else { defaults::whisper_path(args.whisper)? };
+    let feats = front_end_by_name(&args.front_end, &whisper)?.features(&clip)?;
+    gdp_core::features::npy::write_matrix_npy(&args.out, &feats.frames)?;
+    eprintln!("{} frames × {} at {} fps -> {}", feats.num_frames(), feats.dim(), feats.fps, args.out.display());
     Ok(())
 }

@@ -16,6 +16,7 @@ pub fn assets_dir() -> PathBuf {
 
 pub const DEFAULT_MODEL: &str = "models/gdpnet-default.safetensors";
 pub const DEFAULT_TEMPLATE: &str = "face/mediapipe_face.obj";
+pub const DEFAULT_WHISPER: &str = "models/whisper-tiny.en-encoder.safetensors";
 
 fn resolve(given: Option<PathBuf>, default: &str, what: &str, flag: &str) -> Result<PathBuf> {
     if let Some(p) = given {
@@ -34,4 +35,8 @@ pub fn model_path(given: Option<PathBuf>) -> Result<PathBuf> {
 
 pub fn template_path(given: Option<PathBuf>) -> Result<PathBuf> {
     resolve(given, DEFAULT_TEMPLATE, "template", "--template")
+}
+
+pub fn whisper_path(given: Option<PathBuf>) -> Result<PathBuf> {
+    resolve(given, DEFAULT_WHISPER, "Whisper encoder", "--whisper")
 }

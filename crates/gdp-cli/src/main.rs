@@ -2,6 +2,7 @@
 
 mod animate;
 mod bench;
+mod bench_front_end;
 mod defaults;
 
 use clap::{Parser, Subcommand};
@@ -17,8 +18,12 @@ struct Cli {
 enum Command {
     /// Animate a face from speech and write the result (.npy [T, N, 3] or a folder of OBJ frames).
     Animate(animate::AnimateArgs),
+    /// Compute a clip's speech features (Whisper or MFCC, 50 fps) into a [T, D] .npy.
+    Features(animate::FeaturesArgs),
     /// Time GdpNet against PyTorch on the same weights, in one run, and print the ratios.
     Bench(bench::BenchArgs),
+    /// Time the Rust Whisper front-end against ctranslate2 on the same audio, in one run.
+    BenchFrontEnd(bench_front_end::BenchFrontEndArgs),
     /// Print a model's configuration (sizes, switches, subject names).
     Info {
         /// Model weights (.safetensors).
@@ -30,7 +35,9 @@ enum Command {
 fn main() -> anyhow::Result<()> {
     match Cli::parse().command {
         Command::Animate(args) => animate::run(args),
+        Command::Features(args) => animate::features(args),
         Command::Bench(args) => bench::run(args),
+        Command::BenchFrontEnd(args) => bench_front_end::run(args),
         Command::Info { model } => {
             let path = defaults::model_path(model)?;
             let net = gdp_core::GdpNet::load(&path)?;

@@ -27,6 +27,19 @@ pub trait FrontEnd: Send + Sync {
     fn features(&self, clip: &AudioClip) -> Result<SpeechFeatures>;
 }
 
+/// The audio front-end a model's config names (`whisper-tiny.en` or `mfcc`); Whisper's weights are
+/// read from `whisper_weights`.
+pub fn front_end_by_name(name: &str, whisper_weights: &std::path::Path) -> Result<Box<dyn FrontEnd>> {
+    match name {
+        "whisper-tiny.en" => Ok(Box::new(WhisperEncoder::load(whisper_weights)?)),
+        "mfcc" => Ok(Box::new(Mfcc::default())),
+        other => Err(GdpError::Features {
+            source_name: other.into(),
+            msg: "this front-end cannot compute features from audio; pass precomputed features (--features F.npy)".into(),
+        }),
+    }
+}
+
 /// `[T, D]` speech features at `fps` frames per second.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SpeechFeatures {

@@ -4,7 +4,9 @@
 use std::path::Path;
 
 use ndarray::Array2;
-use ndarray_npy::ReadNpyExt;
+use ndarray_npy::{ReadNpyExt, WriteNpyExt};
+
+use crate::atomic::write_atomically;
 
 use crate::error::{GdpError, Result};
 
@@ -27,4 +29,9 @@ pub fn read_matrix_npy(path: &Path) -> Result<Array2<f32>> {
             Err(_) => Err(bad(format!("expected a 2-D float32 or float64 array [T, D]: {first}"))),
         },
     }
+}
+
+/// Writes `[T, D]` float32 atomically.
+pub fn write_matrix_npy(path: &Path, matrix: &Array2<f32>) -> Result<()> {
+    write_atomically(path, |w| matrix.write_npy(w).map_err(std::io::Error::other))
 }

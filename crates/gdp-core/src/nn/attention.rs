@@ -1,7 +1,10 @@
 //! Multi-head scaled dot-product self-attention, heads in parallel.
 
-use ndarray::{linalg::general_mat_mul, s, Array2, ArrayView2, Axis};
+use ndarray::{s, Array2, ArrayView2, Axis};
 use rayon::prelude::*;
+
+use super::activation::{fast_exp, Activation};
+use super::linear::matmul_into;
 
 /// `qkv` `[T, 3C]` (queries, keys, values side by side, as a fused projection emits them) →
 /// `[T, C]`, each of `heads` heads attending over all T positions (no mask).
@@ -10,29 +13,22 @@ pub fn self_attention(qkv: ArrayView2<f32>, heads: usize) -> Array2<f32> {
     let c = c3 / 3;
     let dh = c / heads;
     let scale = 1.0 / (dh as f32).sqrt();
-    let per_head: Vec<Array2<f32>> = (0..heads)
-        .into_par_iter()
-        .map(|h| {
-            let q = qkv.slice(s![.., h * dh..(h + 1) * dh]);
-            let k = qkv.slice(s![.., c + h * dh..c + (h + 1) * dh]);
-            let v = qkv.slice(s![.., 2 * c + h * dh..2 * c + (h + 1) * dh]);
-            let mut scores = Array2::<f32>::zeros((t, t));
-            general_mat_mul(scale, &q, &k.t(), 0.0, &mut scores);
-            for mut row in scores.axis_iter_mut(Axis(0)) {
-                let max = row.fold(f32::NEG_INFINITY, |a, &b| a.max(b));
-                row.mapv_inplace(|x| (x - max).exp());
-                let sum = row.sum();
-                row /= sum;
-            }
-            let mut out = Array2::<f32>::zeros((t, dh));
-            general_mat_mul(1.0, &scores, &v, 0.0, &mut out);
-            out
-        })
-        .collect();
     let mut out = Array2::zeros((t, c));
-    for (h, o) in per_head.into_iter().enumerate() {
-        out.slice_mut(s![.., h * dh..(h + 1) * dh]).assign(&o);
-    }
+    let mut head_outs: Vec<_> = out.axis_chunks_iter_mut(Axis(1), dh).collect();
+    head_outs.par_iter_mut().enumerate().for_each(|(h, head_out)| {
+        let q = qkv.slice(s![.., h * dh..(h + 1) * dh]);
+        let k = qkv.slice(s![.., c + h * dh..c + (h + 1) * dh]);
+        let v = qkv.slice(s![.., 2 * c + h * dh..2 * c + (h + 1) * dh]);
+        let mut scores = Array2::<f32>::zeros((t, t));
+        matmul_into(q, k.t(), None, Activation::Identity, scores.view_mut());
+        scores.axis_iter_mut(Axis(0)).into_par_iter().for_each(|mut row| {
+            let max = row.fold(f32::NEG_INFINITY, |a, &b| a.max(b));
+            row.mapv_inplace(|x| fast_exp((x - max) * scale));
+            let inv = 1.0 / row.sum();
+            row *= inv;
+        });
+        matmul_into(scores.view(), v, None, Activation::Identity, head_out.view_mut());
+    });
     out
 }
 

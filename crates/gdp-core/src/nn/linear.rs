@@ -1,19 +1,45 @@
 //! Fully connected layers and the rayon-parallel matrix product everything else is built on.
 
-use ndarray::{linalg::general_mat_mul, s, Array1, Array2, ArrayView2, ArrayViewMut2, Axis};
+use ndarray::{Array1, Array2, ArrayView2, ArrayViewMut2, Axis};
 use rayon::prelude::*;
 
 use super::activation::Activation;
 
-/// Rows handed to one rayon task; small enough to balance, big enough to amortise packing.
-const ROWS_PER_TASK: usize = 32;
-/// Below this many rows the product is split over output columns instead (batch-1 inference).
-const COLUMNS_PER_TASK: usize = 2048;
+/// Below this many multiply-adds a product runs on the calling thread.
+const PARALLEL_MIN_MACS: usize = 1 << 17;
+/// Rows per rayon task when applying the bias and activation.
+const ROWS_PER_TASK: usize = 64;
 
-/// `out = act(x · w + bias)`, split across the rayon pool.
+/// `out = x · w` with the `gemm` crate's kernel.
+fn gemm_serial(x: ArrayView2<f32>, w: ArrayView2<f32>, mut out: ArrayViewMut2<f32>, parallelism: gemm::Parallelism) {
+    let (m, k) = x.dim();
+    let n = w.ncols();
+    if k == 0 {
+        out.fill(0.0);
+        return;
+    }
+    let (xs, ws) = (x.strides(), w.strides());
+    let os = [out.strides()[0], out.strides()[1]];
+    // SAFETY: the three views are valid for their shapes and strides, `out` is borrowed
+    // mutably and cannot alias `x` or `w`, and the dimensions passed match those views
+    // (checked by the caller). With `read_dst = false`, `out`'s previous contents are not read.
+    unsafe {
+        gemm::gemm(
+            m, n, k,
+            out.as_mut_ptr(), os[1], os[0], false,
+            x.as_ptr(), xs[1], xs[0],
+            w.as_ptr(), ws[1], ws[0],
+            0.0, 1.0, false, false, false,
+            parallelism,
+        );
+    }
+}
+
+/// `out = act(x · w + bias)`.
 ///
-/// Shapes: `x` `[B, I]`, `w` `[I, O]`, `bias` `[O]`, `out` `[B, O]`. Large batches are split into row
-/// blocks; small batches with wide outputs (the 50 → 3N output layer at batch 1) into column blocks.
+/// Shapes: `x` `[B, I]`, `w` `[I, O]`, `bias` `[O]`, `out` `[B, O]`; any strides. The product is
+/// the `gemm` crate's blocked kernel (AVX-512/AVX2/NEON chosen at run time) spread over the rayon
+/// pool; the bias and activation follow in one parallel pass over row blocks.
 pub fn matmul_into(
     x: ArrayView2<f32>,
     w: ArrayView2<f32>,
@@ -21,41 +47,33 @@ pub fn matmul_into(
     act: Activation,
     mut out: ArrayViewMut2<f32>,
 ) {
-    debug_assert_eq!(x.ncols(), w.nrows());
-    debug_assert_eq!(out.dim(), (x.nrows(), w.ncols()));
-    let rows = x.nrows();
-    let cols = w.ncols();
+    let (m, k) = x.dim();
+    let n = w.ncols();
+    assert!(w.nrows() == k && out.dim() == (m, n), "matmul_into: [{m}, {k}] · {:?} into {:?}", w.dim(), out.dim());
+    if m == 0 || n == 0 {
+        return;
+    }
     let threads = rayon::current_num_threads();
-    let finish = |mut block: ArrayViewMut2<f32>, col0: usize| {
+    if threads > 1 && m * n * k >= PARALLEL_MIN_MACS && m >= 2 * ROWS_PER_TASK {
+        // Row blocks, one per thread: each block packs the weights once, no nested parallelism.
+        let rows = m.div_ceil(threads).max(ROWS_PER_TASK);
+        out.axis_chunks_iter_mut(Axis(0), rows)
+            .into_par_iter()
+            .zip(x.axis_chunks_iter(Axis(0), rows).into_par_iter())
+            .for_each(|(o, xb)| gemm_serial(xb, w, o, gemm::Parallelism::None));
+    } else {
+        let parallelism = if threads > 1 && m * n * k >= PARALLEL_MIN_MACS { gemm::Parallelism::Rayon(threads) } else { gemm::Parallelism::None };
+        gemm_serial(x, w, out.view_mut(), parallelism);
+    }
+    if bias.is_none() && act == Activation::Identity {
+        return;
+    }
+    out.axis_chunks_iter_mut(Axis(0), ROWS_PER_TASK).into_par_iter().for_each(|mut block| {
         if let Some(b) = bias {
-            let b = b.slice(s![col0..col0 + block.ncols()]);
-            block.rows_mut().into_iter().for_each(|mut r| r += &b);
+            block.rows_mut().into_iter().for_each(|mut r| r += b);
         }
         act.apply_rows(block);
-    };
-    if threads > 1 && rows >= 2 * ROWS_PER_TASK {
-        let chunk = rows.div_ceil(threads * 4).max(ROWS_PER_TASK);
-        out.axis_chunks_iter_mut(Axis(0), chunk)
-            .into_par_iter()
-            .zip(x.axis_chunks_iter(Axis(0), chunk).into_par_iter())
-            .for_each(|(mut o, xb)| {
-                general_mat_mul(1.0, &xb, &w, 0.0, &mut o);
-                finish(o, 0);
-            });
-    } else if threads > 1 && cols >= 2 * COLUMNS_PER_TASK {
-        let chunk = cols.div_ceil(threads).max(COLUMNS_PER_TASK);
-        out.axis_chunks_iter_mut(Axis(1), chunk)
-            .into_par_iter()
-            .zip(w.axis_chunks_iter(Axis(1), chunk).into_par_iter())
-            .enumerate()
-            .for_each(|(i, (mut o, wb))| {
-                general_mat_mul(1.0, &x, &wb, 0.0, &mut o);
-                finish(o, i * chunk);
-            });
-    } else {
-        general_mat_mul(1.0, &x, &w, 0.0, &mut out);
-        finish(out, 0);
-    }
+    });
 }
 
 /// A dense layer `y = x · Wᵀ + b`, weight stored transposed (`[in, out]`) for row-major products.

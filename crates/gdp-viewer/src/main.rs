@@ -1,16 +1,126 @@
-//! gdp-viewer: the talking-face window (wgpu + egui). Until the viewer lands this binary only
-//! parses its arguments and says what is missing.
+//! gdp-viewer: speech in, a talking 3D face out — in a window (wgpu + egui, runs on lavapipe) or
+//! headless (`--render-frames`, `--video`).
 
+mod gpu;
+mod headless;
+mod offscreen;
+mod pipeline;
+mod render;
+
+use std::path::PathBuf;
+
+use anyhow::{bail, Context, Result};
 use clap::Parser;
+use gdp_core::audio::Noise;
 
 #[derive(Parser)]
-#[command(name = "gdp-viewer", version, about = "GDPnet talking-face viewer (not built yet: this binary only checks its arguments; use `gdp animate` meanwhile)")]
-struct Args {
-    /// Speech clip (WAV or FLAC).
-    clip: std::path::PathBuf,
+#[command(name = "gdp-viewer", version, about = "Speech-driven 3D facial animation (GDPnet): a window with the talking face, or headless rendering")]
+pub struct Args {
+    /// Speech clip: WAV (any PCM, 8–192 kHz, any channels) or FLAC.
+    pub clip: Option<PathBuf>,
+    /// Model weights. Default: assets/models/gdpnet-default.safetensors.
+    #[arg(long)]
+    pub model: Option<PathBuf>,
+    /// Neutral face (.obj/.ply) with the model's vertex count. Default: assets/face/mediapipe_face.obj.
+    #[arg(long)]
+    pub template: Option<PathBuf>,
+    /// Precomputed [T, D] speech features (.npy) instead of running the front-end on the clip.
+    #[arg(long)]
+    pub features: Option<PathBuf>,
+    /// Frame rate of --features.
+    #[arg(long, default_value_t = 50.0)]
+    pub features_fps: f32,
+    /// Whisper encoder weights. Default: assets/models/whisper-tiny.en-encoder.safetensors.
+    #[arg(long)]
+    pub whisper: Option<PathBuf>,
+    /// Show a ready animation ([T, N, 3] .npy at --animation-fps, on --template) instead of running a model.
+    #[arg(long, conflicts_with_all = ["model", "features"])]
+    pub animation: Option<PathBuf>,
+    /// Frame rate of --animation.
+    #[arg(long, default_value_t = 60.0)]
+    pub animation_fps: f32,
+    /// Speaking style: subject name, index, or blend `A=0.5,B=0.5`.
+    #[arg(long, default_value = "0")]
+    pub style: String,
+    /// Write one PNG per frame into DIR instead of opening a window.
+    #[arg(long, value_name = "DIR")]
+    pub render_frames: Option<PathBuf>,
+    /// Write an MP4 with the clip's audio (needs ffmpeg on PATH) instead of opening a window.
+    #[arg(long, value_name = "OUT.mp4")]
+    pub video: Option<PathBuf>,
+    /// Image size for --render-frames / --video, WIDTHxHEIGHT.
+    #[arg(long, default_value = "640x640", value_parser = parse_size)]
+    pub size: (u32, u32),
+    /// Draw the wireframe over the face.
+    #[arg(long)]
+    pub wireframe: bool,
 }
 
-fn main() -> anyhow::Result<()> {
+fn parse_size(s: &str) -> Result<(u32, u32), String> {
+    let (w, h) = s.split_once('x').ok_or_else(|| format!("`{s}` is not WIDTHxHEIGHT"))?;
+    let parse = |v: &str| v.parse::<u32>().ok().filter(|&v| (16..=8192).contains(&v)).ok_or_else(|| format!("`{v}` is not a size in 16..=8192"));
+    Ok((parse(w)?, parse(h)?))
+}
+
+/// The animation to show when it does not come from a model (`--animation`).
+fn precomputed_animation(args: &Args) -> Result<Option<gdp_core::Animation>> {
+    let Some(path) = &args.animation else { return Ok(None) };
+    let template = gdp_core::Template::load(pipeline::default_or(args.template.clone(), "face/mediapipe_face.obj", "--template")?)?;
+    let frames: ndarray::Array3<f32> = ndarray_npy_read(path)?;
+    if frames.dim().1 != template.num_vertices() || frames.dim().2 != 3 {
+        bail!("{}: animation is {:?} but the template has {} vertices", path.display(), frames.dim(), template.num_vertices());
+    }
+    Ok(Some(gdp_core::Animation { frames, fps: args.animation_fps, triangles: template.triangles }))
+}
+
+fn ndarray_npy_read(path: &std::path::Path) -> Result<ndarray::Array3<f32>> {
+    let bytes = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
+    <ndarray::Array3<f32> as ndarray_npy::ReadNpyExt>::read_npy(bytes.as_slice()).with_context(|| format!("{}: not a [T, N, 3] float32 .npy", path.display()))
+}
+
+fn main() -> Result<()> {
     let args = Args::parse();
-    anyhow::bail!("the viewer is not built yet; animate {} with `gdp animate` instead", args.clip.display())
+    let headless = args.render_frames.is_some() || args.video.is_some();
+    if let Some(animation) = precomputed_animation(&args)? {
+        if let Some(dir) = &args.render_frames {
+            let n = headless::render_frames(&animation, dir, args.size, args.wireframe)?;
+            eprintln!("wrote {n} frames to {}", dir.display());
+        }
+        if let Some(out) = &args.video {
+            let clip = args.clip.as_ref().map(gdp_core::AudioClip::load).transpose()?;
+            headless::render_video(&animation, clip.as_ref(), out, args.size, args.wireframe)?;
+            eprintln!("wrote {}", out.display());
+        }
+        if !headless {
+            bail!("--animation is shown headless only for now: add --render-frames DIR or --video OUT.mp4");
+        }
+        return Ok(());
+    }
+    let pipeline = pipeline::Pipeline::load(
+        &pipeline::default_or(args.model.clone(), "models/gdpnet-default.safetensors", "--model")?,
+        &pipeline::default_or(args.template.clone(), "face/mediapipe_face.obj", "--template")?,
+        args.clip.as_deref(),
+        args.features.as_deref().map(|f| (f, args.features_fps)),
+        &pipeline::default_or(args.whisper.clone(), "models/whisper-tiny.en-encoder.safetensors", "--whisper")?,
+    )?;
+    let style = pipeline.net.style(&args.style)?;
+    if headless {
+        let animated = pipeline.animate(&style, Noise::None)?;
+        eprintln!(
+            "{} frames: front-end {:.3} s, network {:.3} s",
+            animated.animation.num_frames(),
+            animated.front_end_secs,
+            animated.network_secs
+        );
+        if let Some(dir) = &args.render_frames {
+            let n = headless::render_frames(&animated.animation, dir, args.size, args.wireframe)?;
+            eprintln!("wrote {n} frames to {}", dir.display());
+        }
+        if let Some(out) = &args.video {
+            headless::render_video(&animated.animation, pipeline.clip.as_ref(), out, args.size, args.wireframe)?;
+            eprintln!("wrote {}", out.display());
+        }
+        return Ok(());
+    }
+    bail!("the window is not built yet; use --render-frames DIR")
 }

@@ -2,6 +2,8 @@
 //! noise injector used to test robustness.
 
 pub mod clip;
+pub mod noise;
 pub mod resample;
 
 pub use clip::AudioClip;
+pub use noise::{Noise, NoiseInjector};

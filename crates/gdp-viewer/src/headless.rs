@@ -1,0 +1,84 @@
+//! `--render-frames DIR` and `--video OUT.mp4`: the animation rendered offscreen, one PNG per
+//! frame, and (with ffmpeg on PATH) an MP4 with the clip's audio muxed in.
+
+use std::path::Path;
+use std::process::Command;
+
+use anyhow::{bail, Context, Result};
+use gdp_core::{Animation, AudioClip};
+
+use crate::offscreen::Offscreen;
+use crate::render::{FaceGeometry, OrbitCamera};
+
+/// Bounds of all frames, so the camera does not move during the clip.
+pub fn bounds(animation: &Animation) -> (glam::Vec3, glam::Vec3) {
+    let mut lo = glam::Vec3::splat(f32::INFINITY);
+    let mut hi = glam::Vec3::splat(f32::NEG_INFINITY);
+    for v in animation.frames.index_axis(ndarray::Axis(0), 0).outer_iter() {
+        let p = glam::Vec3::new(v[0], v[1], v[2]);
+        lo = lo.min(p);
+        hi = hi.max(p);
+    }
+    (lo, hi)
+}
+
+/// Positions of frame `t` as `[N]` points.
+pub fn frame_points(animation: &Animation, t: usize) -> Vec<[f32; 3]> {
+    animation.frames.index_axis(ndarray::Axis(0), t).outer_iter().map(|v| [v[0], v[1], v[2]]).collect()
+}
+
+pub fn render_frames(animation: &Animation, dir: &Path, size: (u32, u32), wireframe: bool) -> Result<usize> {
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    let geometry = FaceGeometry::new(&animation.triangles, animation.num_vertices());
+    let mut offscreen = Offscreen::new(geometry, size.0, size.1)?;
+    eprintln!("rendering {} frames on {}", animation.num_frames(), offscreen.adapter);
+    let (lo, hi) = bounds(animation);
+    let camera = OrbitCamera::framing(lo, hi);
+    for t in 0..animation.num_frames() {
+        let image = offscreen.render(&frame_points(animation, t), None, &camera, wireframe)?;
+        let path = dir.join(format!("frame_{t:05}.png"));
+        let tmp = dir.join(format!(".frame_{t:05}.png.tmp"));
+        image.save_with_format(&tmp, image::ImageFormat::Png).with_context(|| format!("writing {}", tmp.display()))?;
+        std::fs::rename(&tmp, &path).with_context(|| format!("writing {}", path.display()))?;
+    }
+    Ok(animation.num_frames())
+}
+
+/// Renders to a temporary folder and encodes `out` with ffmpeg, muxing `clip` when given.
+pub fn render_video(animation: &Animation, clip: Option<&AudioClip>, out: &Path, size: (u32, u32), wireframe: bool) -> Result<()> {
+    if Command::new("ffmpeg").arg("-version").output().is_err() {
+        bail!("--video needs ffmpeg on PATH (Debian: apt install ffmpeg); --render-frames DIR writes PNGs without it");
+    }
+    let dir = std::env::temp_dir().join(format!("gdp-video-{}", std::process::id()));
+    render_frames(animation, &dir, size, wireframe)?;
+    let mut cmd = Command::new("ffmpeg");
+    cmd.args(["-loglevel", "error", "-y", "-framerate", &animation.fps.to_string(), "-i"]).arg(dir.join("frame_%05d.png"));
+    if let Some(clip) = clip {
+        let wav = dir.join("audio.wav");
+        write_wav(&wav, clip)?;
+        cmd.arg("-i").arg(&wav).args(["-c:a", "aac", "-shortest"]);
+    }
+    let tmp = out.with_extension("tmp.mp4");
+    cmd.args(["-c:v", "libx264", "-pix_fmt", "yuv420p"]).arg(&tmp);
+    let status = cmd.status().context("running ffmpeg")?;
+    let _ = std::fs::remove_dir_all(&dir);
+    if !status.success() {
+        bail!("ffmpeg failed ({status}) writing {}", out.display());
+    }
+    std::fs::rename(&tmp, out).with_context(|| format!("writing {}", out.display()))?;
+    Ok(())
+}
+
+fn write_wav(path: &Path, clip: &AudioClip) -> Result<()> {
+    let spec = hound_spec();
+    let mut w = hound::WavWriter::create(path, spec)?;
+    for &s in clip.samples() {
+        w.write_sample((s.clamp(-1.0, 1.0) * 32767.0) as i16)?;
+    }
+    w.finalize()?;
+    Ok(())
+}
+
+fn hound_spec() -> hound::WavSpec {
+    hound::WavSpec { channels: 1, sample_rate: AudioClip::SAMPLE_RATE_HZ, bits_per_sample: 16, sample_format: hound::SampleFormat::Int }
+}

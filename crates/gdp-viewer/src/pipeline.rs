@@ -1,0 +1,102 @@
+//! `Pipeline`: everything between the clip and the animation the viewer shows — the model, its
+//! front-end, the template, and the noise injector — so the window and the headless paths share it.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{bail, Context, Result};
+use gdp_core::audio::{Noise, NoiseInjector};
+use gdp_core::features::{front_end_by_name, FrontEnd, Precomputed};
+use gdp_core::{Animation, AudioClip, GdpNet, SpeechFeatures, Style, Template};
+
+/// The shipped files, relative to the workspace.
+pub fn asset(relative: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets").join(relative)
+}
+
+pub fn default_or(given: Option<PathBuf>, relative: &str, flag: &str) -> Result<PathBuf> {
+    if let Some(p) = given {
+        return Ok(p);
+    }
+    let p = asset(relative);
+    if !p.exists() {
+        bail!("the default {} is missing from this checkout; pass {flag} PATH", p.display());
+    }
+    Ok(p)
+}
+
+/// A finished animation and what it cost.
+pub struct Animated {
+    pub animation: Animation,
+    pub front_end_secs: f64,
+    pub network_secs: f64,
+}
+
+pub struct Pipeline {
+    pub net: GdpNet,
+    pub template: Template,
+    pub clip: Option<AudioClip>,
+    front_end: Option<Box<dyn FrontEnd>>,
+    precomputed: Option<SpeechFeatures>,
+    babble: Option<AudioClip>,
+}
+
+impl Pipeline {
+    pub fn load(model: &Path, template: &Path, clip: Option<&Path>, features: Option<(&Path, f32)>, whisper: &Path) -> Result<Self> {
+        let net = GdpNet::load(model)?;
+        let template = Template::load(template)?;
+        template.check_vertex_count(net.config().num_vertices)?;
+        let clip = clip.map(AudioClip::load).transpose()?;
+        let precomputed = match (features, &clip) {
+            (Some((f, fps)), Some(c)) => Some(Precomputed::load(f, fps)?.features(c)?),
+            (Some((f, fps)), None) => Some(Precomputed::load(f, fps)?.features_without_audio().clone()),
+            (None, _) => None,
+        };
+        if clip.is_none() && precomputed.is_none() {
+            bail!("give a speech clip (WAV or FLAC) or --features F.npy");
+        }
+        let front_end = match precomputed {
+            Some(_) => None,
+            None => Some(front_end_by_name(&net.config().front_end, whisper)?),
+        };
+        let babble_path = asset("noise/babble.wav");
+        let babble = babble_path.exists().then(|| AudioClip::load(&babble_path)).transpose()?;
+        Ok(Self { net, template, clip, front_end, precomputed, babble })
+    }
+
+    /// Whether the clip's audio can be degraded (not with precomputed features).
+    pub fn supports_noise(&self) -> bool {
+        self.front_end.is_some() && self.clip.is_some()
+    }
+
+    pub fn has_babble(&self) -> bool {
+        self.babble.is_some()
+    }
+
+    /// The clip after `noise` (the clean clip for `Noise::None`).
+    pub fn noisy_clip(&self, noise: Noise, seed: u64) -> Result<Option<AudioClip>> {
+        let Some(clip) = &self.clip else { return Ok(None) };
+        let mut injector = NoiseInjector::new(noise, seed);
+        if let Some(b) = &self.babble {
+            injector = injector.with_babble(b);
+        }
+        Ok(Some(injector.apply(clip)?))
+    }
+
+    /// Runs the front-end on the (noisy) clip and the network in `style`.
+    pub fn animate(&self, style: &Style, noise: Noise) -> Result<Animated> {
+        let t0 = Instant::now();
+        let features = match (&self.precomputed, &self.front_end) {
+            (Some(f), _) => f.clone(),
+            (None, Some(fe)) => {
+                let clip = self.noisy_clip(noise, 7)?.context("no clip")?;
+                fe.features(&clip)?
+            }
+            (None, None) => bail!("no speech input"),
+        };
+        let front_end_secs = t0.elapsed().as_secs_f64();
+        let t1 = Instant::now();
+        let animation = self.net.animate_template(&features, style, &self.template)?;
+        Ok(Animated { animation, front_end_secs, network_secs: t1.elapsed().as_secs_f64() })
+    }
+}

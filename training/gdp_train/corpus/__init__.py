@@ -1,0 +1,1 @@
+"""The synthetic talking-face corpus: rigs, articulation teacher, TTS speech, writers."""

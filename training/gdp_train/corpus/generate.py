@@ -1,0 +1,115 @@
+"""Generates the VOCASET-shaped synthetic corpus on the MediaPipe rig, deterministically from a seed.
+
+    python -m gdp_train.corpus.generate --out corpus/mediapipe --seed 0          # 12 subjects x 40 sentences
+    python -m gdp_train.corpus.generate --out /tmp/smoke --smoke                 # 2 subjects x 2 sentences
+
+Layout (DESIGN.md section 5): subjects.json; per subject template.npy [N, 3] (mm) and
+sequences/<id>/{audio.wav, verts.npy [T, N, 3] float32 @ 60 fps, weights.npy [T, K], phones.tsv}.
+Subjects are voice x speaking style x identity; the split is 8 train / 2 val / 2 test subjects, and
+the val and test subjects speak sentences no training subject speaks.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+from . import sentences, teacher, tts
+from .rig import Rig, load_mediapipe
+
+SPLITS = ["train"] * 8 + ["val"] * 2 + ["test"] * 2
+
+
+def subject_specs(seed: int, count: int) -> list[dict]:
+    rng = np.random.default_rng(seed)
+    voices = [f"flite:{v}" for v in tts.FLITE_VOICES]
+    specs = []
+    for i in range(count):
+        specs.append({
+            "name": f"S{i:02d}",
+            "voice": voices[i % len(voices)],
+            "stretch": float(rng.uniform(0.9, 1.15)),
+            "style": {
+                "gain": float(rng.uniform(0.75, 1.25)),
+                "jaw_vs_lip": float(rng.uniform(0.2, 0.8)),
+                "asymmetry": float(rng.uniform(-0.2, 0.2)),
+                "smile_bias": float(rng.uniform(0.0, 0.25)),
+                "offset_s": float(rng.uniform(-0.02, 0.02)),
+                "anticipation_s": float(rng.uniform(0.02, 0.1)),
+            },
+            "identity": {"width": float(rng.uniform(0.93, 1.07)), "height": float(rng.uniform(0.94, 1.06)),
+                         "depth": float(rng.uniform(0.95, 1.05)), "jaw": float(rng.uniform(0.95, 1.06))},
+            "split": SPLITS[i] if count == 12 else ("train" if i < max(1, count - 1) else "val"),
+        })
+    return specs
+
+
+def identity_template(rig: Rig, identity: dict) -> np.ndarray:
+    """A distinct face: anisotropic scaling about the mouth, a longer or shorter lower face."""
+    v = rig.neutral.astype(np.float64).copy()
+    centre = v[rig.lower_lip].mean(axis=0)
+    v = centre + (v - centre) * np.array([identity["width"], identity["height"], identity["depth"]])
+    below = v[:, 1] < centre[1]
+    v[below, 1] = centre[1] + (v[below, 1] - centre[1]) * identity["jaw"]
+    return v.astype(np.float32)
+
+
+def write_sequence(folder: Path, rig: Rig, template: np.ndarray, spec: dict, text: str) -> int:
+    folder.mkdir(parents=True, exist_ok=True)
+    phones = tts.synthesize(spec["voice"], text, folder / "audio.wav", spec["stretch"])
+    n = teacher.frame_count(phones[-1][2])
+    w = teacher.weights(phones, n, rig.shape_names, teacher.Style(**spec["style"]))
+    # Deltas are applied to the subject's own face, scaled like it.
+    verts = rig.weights_to_vertices(w, neutral=template)
+    np.save(folder / "verts.npy", verts)
+    np.save(folder / "weights.npy", w)
+    (folder / "phones.tsv").write_text("phone\tstart_s\tend_s\n" + "".join(f"{p}\t{s:.3f}\t{e:.3f}\n" for p, s, e in phones))
+    (folder / "text.txt").write_text(text + "\n")
+    return n
+
+
+def generate(out: Path, seed: int, subjects: int, per_subject: int) -> dict:
+    rig = load_mediapipe()
+    specs = subject_specs(seed, subjects)
+    # Training subjects share one sentence pool; val and test subjects get disjoint ones.
+    pool = sentences.make_sentences(per_subject * 3, seed)
+    pools = {"train": pool[:per_subject], "val": pool[per_subject : 2 * per_subject], "test": pool[2 * per_subject :]}
+    out.mkdir(parents=True, exist_ok=True)
+    started, frames, total = time.time(), 0, subjects * per_subject
+    done = 0
+    for spec in specs:
+        folder = out / spec["name"]
+        template = identity_template(rig, spec["identity"])
+        folder.mkdir(parents=True, exist_ok=True)
+        np.save(folder / "template.npy", template)
+        for j, text in enumerate(pools[spec["split"]]):
+            frames += write_sequence(folder / "sequences" / f"{j:03d}", rig, template, spec, text)
+            done += 1
+            elapsed = time.time() - started
+            print(f"\r{done}/{total} sequences, {frames} frames, {elapsed:.0f} s, ~{elapsed / done * (total - done):.0f} s left", end="", flush=True)
+    print()
+    meta = {"rig": rig.name, "fps": teacher.FPS, "seed": seed, "shape_names": rig.shape_names, "num_vertices": rig.num_vertices,
+            "subjects": specs, "frames": frames, "seconds": round(time.time() - started, 1)}
+    (out / "subjects.json").write_text(json.dumps(meta, indent=1))
+    return meta
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--out", type=Path, required=True)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--smoke", action="store_true", help="2 subjects x 2 sentences, for tests")
+    ap.add_argument("--subjects", type=int, default=12)
+    ap.add_argument("--sentences", type=int, default=40)
+    args = ap.parse_args()
+    subjects, per = (2, 2) if args.smoke else (args.subjects, args.sentences)
+    meta = generate(args.out, args.seed, subjects, per)
+    print(f"{args.out}: {len(meta['subjects'])} subjects, {meta['frames']} frames in {meta['seconds']} s")
+
+
+if __name__ == "__main__":
+    main()

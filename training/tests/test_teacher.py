@@ -1,0 +1,72 @@
+"""The articulation teacher's properties, checked on the mesh it drives."""
+
+import numpy as np
+import pytest
+
+from gdp_train.corpus import teacher
+from gdp_train.corpus.rig import load_mediapipe
+
+
+@pytest.fixture(scope="module")
+def rig():
+    return load_mediapipe()
+
+
+def timeline(phones, dur=0.09, lead=0.3):
+    out, t = [("pau", 0.0, lead)], lead
+    for p in phones:
+        out.append((p, t, t + dur))
+        t += dur
+    out.append(("pau", t, t + 0.4))
+    return out
+
+
+STYLES = [teacher.Style(), teacher.Style(gain=1.25, jaw_vs_lip=0.8, asymmetry=0.2), teacher.Style(gain=0.75, jaw_vs_lip=0.2, offset_s=0.02)]
+
+
+@pytest.mark.parametrize("style", STYLES)
+def test_lips_meet_at_every_bilabial_centre(rig, style):
+    words = ["aa", "m", "aa", "p", "ae", "b", "iy", "m", "ow", "p", "aa", "b", "ay", "m", "ah"]
+    phones = timeline(words)
+    n = teacher.frame_count(phones[-1][2])
+    verts = rig.weights_to_vertices(teacher.weights(phones, n, rig.shape_names, style))
+    gap = rig.lip_gap_mm(verts)
+    for p, s, e in phones:
+        if p in ("m", "b", "p"):
+            centre = int(round((0.5 * (s + e) + style.offset_s) * teacher.FPS))
+            assert gap[centre] < 1.0, f"{p} at {s:.2f}s: lip gap {gap[centre]:.2f} mm"
+    # ...and really open on the vowels around them.
+    assert gap.max() > 3.0
+
+
+def test_open_vowels_open_the_jaw_more_than_close_ones(rig):
+    def jaw(vowel):
+        phones = timeline(["hh", vowel, "d"], dur=0.15)
+        w = teacher.weights(phones, teacher.frame_count(phones[-1][2]), rig.shape_names)
+        return w[:, rig.index("jawOpen")].max()
+
+    assert jaw("aa") > jaw("ae") > jaw("iy")
+    assert jaw("aa") > 2.5 * jaw("iy")
+
+
+def test_rounding_is_anticipated_and_silence_relaxes(rig):
+    phones = timeline(["s", "t", "r", "uw"], dur=0.1, lead=0.6)
+    n = teacher.frame_count(phones[-1][2])
+    w = teacher.weights(phones, n, rig.shape_names)
+    pucker = w[:, rig.index("mouthPucker")]
+    s_centre = int(0.65 * teacher.FPS)  # "s", two phones before "uw"
+    assert pucker[s_centre] > 0.15, "lips already round during the s of 'strew'"
+    assert np.abs(w[-3:]).max() < 0.05, "back at rest after the final pause"
+    assert np.abs(w[:3]).max() < 0.05, "at rest before speech"
+
+
+def test_labiodentals_tuck_the_lower_lip(rig):
+    phones = timeline(["aa", "f", "aa"], dur=0.12)
+    w = teacher.weights(phones, teacher.frame_count(phones[-1][2]), rig.shape_names)
+    centre = int(round((0.3 + 0.18) * teacher.FPS))
+    assert w[centre, rig.index("mouthRollLower")] > 0.5
+
+
+def test_unknown_phones_are_rejected():
+    with pytest.raises(ValueError, match="unknown ARPAbet phone 'qq'"):
+        teacher.normalise_phone("qq")

@@ -87,25 +87,44 @@ pub fn run(args: AnimateArgs) -> Result<()> {
 
 #[derive(clap::Args)]
 pub struct FeaturesArgs {
-    /// Speech clip (WAV or FLAC).
-    pub audio: PathBuf,
+    /// Speech clip (WAV or FLAC); or use --list.
+    #[arg(required_unless_present = "list")]
+    pub audio: Option<PathBuf>,
     /// `whisper-tiny.en` (384-d) or `mfcc` (39-d), both at 50 fps.
     #[arg(long, default_value = "whisper-tiny.en")]
     pub front_end: String,
     /// Whisper tiny.en encoder weights. Default: the shipped conversion.
     #[arg(long)]
     pub whisper: Option<PathBuf>,
-    /// Output `.npy` ([T, D] float32).
-    #[arg(long, short)]
-    pub out: PathBuf,
+    /// Output `.npy` ([T, D] float32) for the single clip.
+    #[arg(long, short, required_unless_present = "list")]
+    pub out: Option<PathBuf>,
+    /// A text file of `INPUT.wav<TAB>OUTPUT.npy` lines, all computed with one loaded model.
+    #[arg(long, conflicts_with_all = ["audio", "out"])]
+    pub list: Option<PathBuf>,
 }
 
-/// `gdp features`: the speech features of a clip, as the trainer caches them.
+/// `gdp features`: the speech features of clips, as the trainer caches them.
 pub fn features(args: FeaturesArgs) -> Result<()> {
-    let clip = AudioClip::load(&args.audio)?;
     let whisper = if args.front_end == "mfcc" { PathBuf::new() } else { defaults::whisper_path(args.whisper)? };
-    let feats = front_end_by_name(&args.front_end, &whisper)?.features(&clip)?;
-    gdp_core::features::npy::write_matrix_npy(&args.out, &feats.frames)?;
-    eprintln!("{} frames × {} at {} fps -> {}", feats.num_frames(), feats.dim(), feats.fps, args.out.display());
+    let front_end = front_end_by_name(&args.front_end, &whisper)?;
+    let jobs: Vec<(PathBuf, PathBuf)> = match (&args.list, args.audio, args.out) {
+        (Some(list), _, _) => std::fs::read_to_string(list)
+            .with_context(|| format!("reading {}", list.display()))?
+            .lines()
+            .filter(|l| !l.trim().is_empty())
+            .map(|l| {
+                let (a, o) = l.split_once('\t').with_context(|| format!("{}: `{l}` is not INPUT<TAB>OUTPUT", list.display()))?;
+                Ok((PathBuf::from(a), PathBuf::from(o)))
+            })
+            .collect::<Result<_>>()?,
+        (None, Some(a), Some(o)) => vec![(a, o)],
+        _ => bail!("give a clip and --out, or --list"),
+    };
+    for (i, (audio, out)) in jobs.iter().enumerate() {
+        let feats = front_end.features(&AudioClip::load(audio)?)?;
+        gdp_core::features::npy::write_matrix_npy(out, &feats.frames)?;
+        eprintln!("[{}/{}] {} frames × {} at {} fps -> {}", i + 1, jobs.len(), feats.num_frames(), feats.dim(), feats.fps, out.display());
+    }
     Ok(())
 }

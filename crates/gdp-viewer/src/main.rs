@@ -1,10 +1,13 @@
 //! gdp-viewer: speech in, a talking 3D face out — in a window (wgpu + egui, runs on lavapipe) or
 //! headless (`--render-frames`, `--video`).
 
+mod app;
 mod gpu;
 mod headless;
 mod offscreen;
+mod panel;
 mod pipeline;
+mod playback;
 mod render;
 
 use std::path::PathBuf;
@@ -122,5 +125,39 @@ fn main() -> Result<()> {
         }
         return Ok(());
     }
-    bail!("the window is not built yet; use --render-frames DIR")
+    run_window(pipeline, style)
+}
+
+fn run_window(pipeline: pipeline::Pipeline, style: gdp_core::Style) -> Result<()> {
+    let first = pipeline.animate(&style, Noise::None)?;
+    let mut wgpu_options = egui_wgpu::WgpuConfiguration::default();
+    if let egui_wgpu::WgpuSetup::CreateNew(create) = &mut wgpu_options.wgpu_setup {
+        // A hardware GPU when present, else lavapipe: eframe's default would refuse a CPU adapter.
+        create.native_adapter_selector = Some(std::sync::Arc::new(|adapters, _surface| {
+            gpu::pick_adapter(adapters).ok_or_else(|| "no graphics adapter (install mesa-vulkan-drivers for lavapipe)".to_string())
+        }));
+    }
+    let options = eframe::NativeOptions {
+        viewport: eframe::egui::ViewportBuilder::default().with_inner_size([1280.0, 760.0]).with_title("GDPnet viewer"),
+        renderer: eframe::Renderer::Wgpu,
+        depth_buffer: 32,
+        wgpu_options,
+        ..Default::default()
+    };
+    let mut setup_error = None;
+    let result = eframe::run_native(
+        "GDPnet viewer",
+        options,
+        Box::new(|cc| match app::ViewerApp::new(cc, pipeline, style, first) {
+            Ok(app) => Ok(Box::new(app)),
+            Err(e) => {
+                setup_error = Some(e.to_string());
+                Err(e.into())
+            }
+        }),
+    );
+    if let Some(e) = setup_error {
+        bail!("could not start the viewer: {e}");
+    }
+    result.map_err(|e| anyhow::anyhow!("could not open a window: {e} (no display? run under xvfb-run, or use --render-frames DIR)"))
 }

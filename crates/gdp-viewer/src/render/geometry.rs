@@ -13,7 +13,7 @@ pub struct Vertex {
     pub color: [f32; 3],
 }
 
-pub const SKIN: [f32; 3] = [0.80, 0.62, 0.52];
+pub const SKIN: [f32; 3] = [0.56, 0.37, 0.29];
 const INTERIOR: [f32; 3] = [0.09, 0.02, 0.03];
 /// How far behind a hole's rim its cap's apex sits, as a fraction of the hole's width.
 const CAP_DEPTH: f32 = 0.6;
@@ -88,10 +88,6 @@ impl FaceGeometry {
         edges.sort_unstable();
         edges.dedup();
         Self { triangles: triangles.to_vec(), holes, edges, num_vertices }
-    }
-
-    pub fn num_vertices(&self) -> usize {
-        self.num_vertices
     }
 
     /// Triangle indices: the face, then one fan per hole over the cap vertices appended after it.

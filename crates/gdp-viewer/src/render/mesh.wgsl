@@ -52,7 +52,7 @@ fn fs_main(v: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f3
     let diffuse = max(dot(n, key), 0.0) * 0.85 + max(dot(n, fill), 0.0) * 0.2;
     let h = normalize(key + to_eye);
     let spec = pow(max(dot(n, h), 0.0), 40.0) * 0.12;
-    var c = v.color * (0.18 + diffuse) + vec3<f32>(spec);
+    var c = v.color * (0.10 + diffuse) + vec3<f32>(spec);
     if (!front) {
         c = v.color * 0.25;
     }

@@ -1,0 +1,275 @@
+//! `ViewerApp`: the window — the talking face in a wgpu paint callback beside the control panel.
+//! Style and noise changes re-run the front-end and the network on a worker thread; the new
+//! animation is swapped in when ready, so the UI never freezes.
+
+use std::sync::mpsc::{channel, Receiver};
+use std::sync::Arc;
+use std::time::Instant;
+
+use eframe::egui;
+use gdp_core::audio::Noise;
+use gdp_core::{Animation, Style};
+
+use crate::panel::{self, NoiseChoice};
+use crate::pipeline::{Animated, Pipeline};
+use crate::playback::{AudioOut, Playback};
+use crate::render::{FaceGeometry, MeshRenderer, OrbitCamera, Uniforms};
+
+/// Result of a background run: the animation for the chosen noise, and the clean one to compare with.
+struct Job {
+    result: Receiver<anyhow::Result<(Animated, Option<Animation>)>>,
+    started: Instant,
+}
+
+pub struct ViewerApp {
+    pub pipeline: Arc<Pipeline>,
+    pub animation: Arc<Animation>,
+    pub clean: Arc<Animation>,
+    geometry: FaceGeometry,
+    pub camera: OrbitCamera,
+    pub playback: Playback,
+    pub style_weights: Vec<f32>,
+    pub noise: NoiseChoice,
+    pub compare: bool,
+    pub wireframe: bool,
+    pub adapter: String,
+    pub audio_note: String,
+    pub status: String,
+    pub last_inference: String,
+    pub frame_ms: f32,
+    job: Option<Job>,
+    dirty: bool,
+    last_frame: Instant,
+    gamma_in_shader: bool,
+}
+
+impl ViewerApp {
+    pub fn new(cc: &eframe::CreationContext<'_>, pipeline: Pipeline, style: Style, first: Animated) -> anyhow::Result<Self> {
+        let rs = cc.wgpu_render_state.as_ref().ok_or_else(|| anyhow::anyhow!("eframe started without wgpu"))?;
+        let geometry = FaceGeometry::new(&first.animation.triangles, first.animation.num_vertices());
+        rs.renderer.write().callback_resources.insert(MeshRenderer::new(&rs.device, rs.target_format, &geometry));
+        let info = rs.adapter.get_info();
+        let (lo, hi) = crate::headless::bounds(&first.animation);
+        let (audio, audio_note) = match &pipeline.clip {
+            Some(clip) => match AudioOut::open(clip) {
+                Ok(a) => (Some(a), "audio: playing on the default output".to_string()),
+                Err(e) => {
+                    eprintln!("no audio output ({e}); playing silently");
+                    (None, "audio: no output device, silent".to_string())
+                }
+            },
+            None => (None, "audio: none (precomputed features)".to_string()),
+        };
+        let animation = Arc::new(first.animation);
+        let last_inference = format!("front-end {:.0} ms, network {:.0} ms", first.front_end_secs * 1e3, first.network_secs * 1e3);
+        let mut playback = Playback::new(animation.duration_secs(), audio);
+        playback.set_playing(true);
+        Ok(Self {
+            pipeline: Arc::new(pipeline),
+            clean: Arc::clone(&animation),
+            animation,
+            geometry,
+            camera: OrbitCamera::framing(lo, hi),
+            playback,
+            style_weights: style.weights().to_vec(),
+            noise: NoiseChoice::default(),
+            compare: false,
+            wireframe: false,
+            adapter: crate::gpu::describe(&info),
+            audio_note,
+            status: String::new(),
+            last_inference,
+            frame_ms: 0.0,
+            job: None,
+            dirty: false,
+            last_frame: Instant::now(),
+            gamma_in_shader: !rs.target_format.is_srgb(),
+        })
+    }
+
+    /// Asks for a new animation with the current style and noise (debounced to one job at a time).
+    pub fn request_update(&mut self) {
+        self.dirty = true;
+    }
+
+    fn start_job(&mut self) {
+        let style = match Style::blend(self.style_weights.clone()) {
+            Ok(s) => s,
+            Err(e) => {
+                self.status = e.to_string();
+                return;
+            }
+        };
+        let noise = self.noise.to_noise();
+        let pipeline = Arc::clone(&self.pipeline);
+        let (tx, rx) = channel();
+        std::thread::spawn(move || {
+            let result = pipeline.animate(&style, noise).and_then(|noisy| {
+                let clean = if noise == Noise::None { None } else { Some(pipeline.animate(&style, Noise::None)?.animation) };
+                Ok((noisy, clean))
+            });
+            let _ = tx.send(result);
+        });
+        self.job = Some(Job { result: rx, started: Instant::now() });
+        self.dirty = false;
+        self.status = "computing…".into();
+    }
+
+    fn poll_job(&mut self) {
+        let Some(job) = &self.job else { return };
+        let Ok(result) = job.result.try_recv() else { return };
+        let wall = job.started.elapsed().as_secs_f64();
+        self.job = None;
+        match result {
+            Ok((animated, clean)) => {
+                self.last_inference = format!(
+                    "front-end {:.0} ms, network {:.0} ms ({:.0} ms total)",
+                    animated.front_end_secs * 1e3,
+                    animated.network_secs * 1e3,
+                    wall * 1e3
+                );
+                self.animation = Arc::new(animated.animation);
+                self.clean = clean.map(Arc::new).unwrap_or_else(|| Arc::clone(&self.animation));
+                let position = self.playback.position_secs();
+                if let (Some(audio), Ok(Some(clip))) = (&mut self.playback.audio, self.pipeline.noisy_clip(self.noise.to_noise(), 7)) {
+                    audio.replace(&clip, position);
+                }
+                self.status.clear();
+            }
+            Err(e) => self.status = format!("error: {e:#}"),
+        }
+    }
+
+    /// Per-vertex colours: the clean-vs-noisy distance as a colour map (blue 0 → red ≥ 2 mm).
+    fn compare_colors(&self, frame: usize) -> Option<Vec<[f32; 3]>> {
+        if !self.compare {
+            return None;
+        }
+        let a = self.animation.frames.index_axis(ndarray::Axis(0), frame.min(self.animation.num_frames() - 1));
+        let b = self.clean.frames.index_axis(ndarray::Axis(0), frame.min(self.clean.num_frames() - 1));
+        Some(
+            a.outer_iter()
+                .zip(b.outer_iter())
+                .map(|(p, q)| {
+                    let d = ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt();
+                    colormap(d / panel::COMPARE_MAX_MM)
+                })
+                .collect(),
+        )
+    }
+
+    fn view_ui(&mut self, ui: &mut egui::Ui) {
+        let (rect, response) = ui.allocate_exact_size(ui.available_size(), egui::Sense::click_and_drag());
+        if response.dragged() {
+            let d = response.drag_delta();
+            self.camera.drag(d.x, d.y);
+        }
+        if response.hovered() {
+            let scroll = ui.input(|i| i.smooth_scroll_delta.y);
+            if scroll != 0.0 {
+                self.camera.zoom(scroll);
+            }
+        }
+        if response.double_clicked() {
+            self.camera.reset();
+        }
+        let t = self.playback.position_secs();
+        let frame = ((t * self.animation.fps as f64) as usize).min(self.animation.num_frames() - 1);
+        let positions = crate::headless::frame_points(&self.animation, frame);
+        let colors = self.compare_colors(frame);
+        let vertices = Arc::new(self.geometry.vertices(&positions, colors.as_deref()));
+        let eye = self.camera.eye();
+        let uniforms = Uniforms {
+            view_proj: self.camera.view_proj(rect.width() / rect.height().max(1.0)).to_cols_array_2d(),
+            eye: [eye.x, eye.y, eye.z, 1.0],
+            params: [if self.gamma_in_shader { 1.0 } else { 0.0 }, 0.35, 0.0, 0.0],
+        };
+        ui.painter().add(egui_wgpu::Callback::new_paint_callback(rect, FaceCallback { vertices, uniforms, wireframe: self.wireframe }));
+    }
+
+    fn keys_ui(&mut self, ctx: &egui::Context) {
+        ctx.input(|i| {
+            if i.key_pressed(egui::Key::Space) {
+                let playing = !self.playback.playing;
+                self.playback.set_playing(playing);
+            }
+            if i.key_pressed(egui::Key::R) {
+                self.camera.reset();
+            }
+            if i.key_pressed(egui::Key::W) {
+                self.wireframe = !self.wireframe;
+            }
+            if i.key_pressed(egui::Key::C) {
+                self.compare = !self.compare;
+            }
+            if i.key_pressed(egui::Key::L) {
+                self.playback.looping = !self.playback.looping;
+            }
+            let step = if i.key_pressed(egui::Key::ArrowRight) { 1.0 } else if i.key_pressed(egui::Key::ArrowLeft) { -1.0 } else { 0.0 };
+            if step != 0.0 {
+                let t = self.playback.position_secs() + step;
+                self.playback.seek(t);
+            }
+        });
+    }
+}
+
+/// Blue → green → yellow → red for x in [0, 1].
+pub fn colormap(x: f32) -> [f32; 3] {
+    let x = x.clamp(0.0, 1.0);
+    let stops = [[0.18, 0.30, 0.75], [0.20, 0.70, 0.45], [0.95, 0.85, 0.25], [0.85, 0.15, 0.10]];
+    let pos = x * 3.0;
+    let i = (pos.floor() as usize).min(2);
+    let f = pos - i as f32;
+    let (a, b) = (stops[i], stops[i + 1]);
+    [a[0] + (b[0] - a[0]) * f, a[1] + (b[1] - a[1]) * f, a[2] + (b[2] - a[2]) * f]
+}
+
+/// Hands one frame to the long-lived `MeshRenderer` held in egui-wgpu's callback resources.
+struct FaceCallback {
+    vertices: Arc<Vec<crate::render::geometry::Vertex>>,
+    uniforms: Uniforms,
+    wireframe: bool,
+}
+
+impl egui_wgpu::CallbackTrait for FaceCallback {
+    fn prepare(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        _screen: &egui_wgpu::ScreenDescriptor,
+        _encoder: &mut wgpu::CommandEncoder,
+        resources: &mut egui_wgpu::CallbackResources,
+    ) -> Vec<wgpu::CommandBuffer> {
+        if let Some(r) = resources.get_mut::<MeshRenderer>() {
+            r.update(device, queue, &self.vertices, &self.uniforms);
+        }
+        Vec::new()
+    }
+
+    fn paint(&self, _info: egui::PaintCallbackInfo, pass: &mut wgpu::RenderPass<'static>, resources: &egui_wgpu::CallbackResources) {
+        if let Some(r) = resources.get::<MeshRenderer>() {
+            r.draw(pass, self.wireframe);
+        }
+    }
+}
+
+impl eframe::App for ViewerApp {
+    fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+        let now = Instant::now();
+        self.frame_ms = self.frame_ms * 0.9 + (now - self.last_frame).as_secs_f32() * 1e3 * 0.1;
+        self.last_frame = now;
+        let ctx = ui.ctx().clone();
+        self.poll_job();
+        if self.dirty && self.job.is_none() {
+            self.start_job();
+        }
+        self.keys_ui(&ctx);
+        self.playback.tick(now);
+        egui::Panel::left("controls").resizable(false).exact_size(300.0).show(ui, |ui| panel::controls_ui(self, ui));
+        egui::CentralPanel::default().frame(egui::Frame::NONE.fill(egui::Color32::from_rgb(40, 43, 51))).show(ui, |ui| self.view_ui(ui));
+        if self.playback.playing || self.job.is_some() {
+            ctx.request_repaint();
+        }
+    }
+}

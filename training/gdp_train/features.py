@@ -1,0 +1,48 @@
+"""Speech features for the trainer, computed by the Rust front-end (`gdp features`) so training and
+inference see the same numbers, cached next to each clip as features_<front-end>.npy [T, D] @ 50 fps."""
+
+from __future__ import annotations
+
+import subprocess
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[2]
+GDP = ROOT / "target/release/gdp"
+
+
+def gdp_binary() -> Path:
+    """The release `gdp` CLI, built on first use."""
+    if not GDP.exists():
+        subprocess.run(["cargo", "build", "--release", "-p", "gdp-cli"], cwd=ROOT, check=True)
+    return GDP
+
+
+def cache_path(audio: Path, front_end: str) -> Path:
+    return audio.with_name(f"features_{front_end}.npy")
+
+
+def ensure_features(audios: list[Path], front_end: str) -> list[Path]:
+    """Computes the missing caches in one `gdp features --list` call; returns every cache path."""
+    outs = [cache_path(a, front_end) for a in audios]
+    todo = [(a, o) for a, o in zip(audios, outs) if not o.exists()]
+    if todo:
+        with tempfile.NamedTemporaryFile("w", suffix=".tsv", delete=False) as f:
+            f.writelines(f"{a}\t{o}\n" for a, o in todo)
+        subprocess.run([str(gdp_binary()), "features", "--front-end", front_end, "--list", f.name], check=True)
+    return outs
+
+
+def resample(frames: np.ndarray, src_fps: float, dst_fps: float) -> np.ndarray:
+    """Linear interpolation to dst_fps, exactly as gdp_core::SpeechFeatures::resample: [T, D] -> [T', D]."""
+    if abs(src_fps - dst_fps) < 1e-6:
+        return frames
+    n_in = len(frames)
+    n_out = max(1, int(round(n_in * dst_fps / src_fps)))
+    pos = np.minimum(np.arange(n_out) * (src_fps / dst_fps), n_in - 1)
+    lo = np.floor(pos).astype(np.int64)
+    hi = np.minimum(lo + 1, n_in - 1)
+    frac = (pos - lo).astype(np.float32)[:, None]
+    return (frames[lo] * (1 - frac) + frames[hi] * frac).astype(np.float32)

@@ -1,0 +1,128 @@
+"""Trains GDPnet on a corpus and exports the best checkpoint (by validation vertex error) in the
+safetensors layout gdp-core loads.
+
+    python -m gdp_train.train --corpus ../data/corpus-mediapipe --config configs/default.toml \
+        --out ../assets/models/gdpnet-default.safetensors
+
+L = L_r + lambda_v * L_v (paper eq. 9-10) over pairs of consecutive frames; Adam. The output layer
+starts from the top PCA components of the training displacements scaled by their standard deviations
+(bias zero). The MGCN identity constraint (lambda_c * L_c) is not part of this trainer yet.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from . import losses
+from .data import Corpus, FrameData
+from .model import GdpNet, GdpNetConfig, save_gdpnet
+
+
+def pca_init(model: GdpNet, targets: torch.Tensor, k: int, max_frames: int = 20000, seed: int = 0) -> None:
+    """output.weight [3N, k] = top-k principal directions x their standard deviations; bias 0."""
+    g = torch.Generator().manual_seed(seed)
+    idx = torch.randperm(len(targets), generator=g)[:max_frames]
+    x = targets[idx].double()
+    x = x - x.mean(dim=0, keepdim=True)
+    _, s, vt = torch.linalg.svd(x, full_matrices=False)
+    std = s[:k] / np.sqrt(len(x))
+    with torch.no_grad():
+        model.output.weight.copy_((vt[:k].T * std).float())
+        model.output.bias.zero_()
+
+
+def mean_vertex_error_mm(model: GdpNet, data: FrameData, batch: int = 1024) -> float:
+    """Eq. 11: mean over frames and vertices of the L2 distance, in mm."""
+    model.eval()
+    total, count = 0.0, 0
+    with torch.inference_mode():
+        for i in range(0, len(data), batch):
+            idx = torch.arange(i, min(i + batch, len(data)))
+            pred = model(data.windows[idx], data.one_hot(idx))
+            err = (pred - data.targets[idx]).view(len(idx), -1, 3).norm(dim=2)
+            total += float(err.sum())
+            count += err.numel()
+    model.train()
+    return total / max(count, 1)
+
+
+def train(corpus_dir: Path, cfg: dict, out: Path, log: Path | None = None) -> dict:
+    t = cfg["train"]
+    torch.manual_seed(t["seed"])
+    torch.set_num_threads(t.get("threads", 2))
+    corpus = Corpus(corpus_dir, cfg["data"]["front_end"], cfg["data"]["feature_fps"])
+    window = cfg["model"]["window_frames"]
+    train_seqs, val_seqs = corpus.sequences("train"), corpus.sequences("val")
+    subjects = corpus.train_subjects
+    train_data = FrameData(train_seqs, window, len(subjects))
+    val_data = FrameData(val_seqs, window, len(subjects))
+    gcfg = GdpNetConfig(
+        feature_dim=train_data.windows.shape[2],
+        subject_names=subjects,
+        num_vertices=train_data.targets.shape[1] // 3,
+        window_frames=window,
+        fps=corpus.fps,
+        feature_fps=cfg["data"]["feature_fps"],
+        front_end=cfg["data"]["front_end"],
+        dense=cfg["model"]["dense"],
+        attention=cfg["model"]["attention"],
+    )
+    model = GdpNet(gcfg)
+    pca_init(model, train_data.targets, t["pca_components"], seed=t["seed"])
+    opt = torch.optim.Adam(model.parameters(), lr=t["lr"])
+    g = torch.Generator().manual_seed(t["seed"])
+    history, best, best_state, started = [], float("inf"), None, time.time()
+    for epoch in range(t["epochs"]):
+        losses_epoch = []
+        for idx in train_data.pair_batches(t["batch_pairs"], g):
+            pred = model(train_data.windows[idx], train_data.one_hot(idx))
+            target = train_data.targets[idx]
+            loss = losses.reconstruction(pred, target) + t["lambda_v"] * losses.velocity(pred, target)
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+            losses_epoch.append(float(loss))
+        val = mean_vertex_error_mm(model, val_data)
+        elapsed = time.time() - started
+        if val < best:
+            best, best_time = val, elapsed
+            best_state = {k: v.clone() for k, v in model.state_dict().items()}
+        history.append({"epoch": epoch + 1, "loss": float(np.mean(losses_epoch)), "val_mm": val, "secs": round(elapsed, 1)})
+        eta = elapsed / (epoch + 1) * (t["epochs"] - epoch - 1)
+        print(f"epoch {epoch + 1}/{t['epochs']}: loss {np.mean(losses_epoch):.3f}, val {val:.4f} mm (best {best:.4f}), {elapsed:.0f} s, ~{eta:.0f} s left", flush=True)
+    model.load_state_dict(best_state)
+    model.eval()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_suffix(".tmp")
+    save_gdpnet(model, str(tmp))
+    tmp.replace(out)
+    report = {"best_val_mm": best, "secs_to_best": round(best_time, 1), "train_frames": len(train_data), "val_frames": len(val_data), "history": history}
+    if log:
+        log.write_text(json.dumps(report, indent=1))
+    return report
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--corpus", type=Path, required=True)
+    ap.add_argument("--config", type=Path, default=Path(__file__).resolve().parents[1] / "configs/default.toml")
+    ap.add_argument("--out", type=Path, required=True)
+    ap.add_argument("--epochs", type=int, help="override [train] epochs")
+    ap.add_argument("--log", type=Path, help="write the per-epoch history as JSON")
+    args = ap.parse_args()
+    cfg = tomllib.loads(args.config.read_text())
+    if args.epochs is not None:
+        cfg["train"]["epochs"] = args.epochs
+    report = train(args.corpus, cfg, args.out, args.log)
+    print(f"best val {report['best_val_mm']:.4f} mm after {report['secs_to_best']} s -> {args.out}")
+
+
+if __name__ == "__main__":
+    main()

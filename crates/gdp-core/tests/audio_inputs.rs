@@ -1,5 +1,7 @@
 //! AudioClip decoding: every supported WAV flavour, FLAC, and a clear error for every bad input.
 
+#![allow(clippy::unwrap_used)]
+
 use std::path::PathBuf;
 
 use gdp_core::AudioClip;

@@ -1,6 +1,8 @@
 //! GdpNet forward against PyTorch golden files (tests/data/gdpnet, written by
 //! `python -m gdp_train.golden`), for every ablation variant; and the loader's errors on bad files.
 
+#![allow(clippy::unwrap_used)]
+
 use std::collections::HashMap;
 use std::path::PathBuf;
 

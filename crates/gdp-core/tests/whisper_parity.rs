@@ -1,6 +1,8 @@
 //! The Rust Whisper front-end against the reference: log-mel as openai-whisper computes it and the
 //! encoder as PyPI ctranslate2 runs it (tests/data/whisper, written by `python -m gdp_train.whisper_golden`).
 
+#![allow(clippy::unwrap_used)]
+
 use std::path::PathBuf;
 
 use gdp_core::features::{FrontEnd, WhisperEncoder};

@@ -1,14 +1,7 @@
 //! gdp-viewer: speech in, a talking 3D face out — in a window (wgpu + egui, runs on lavapipe) or
 //! headless (`--render-frames`, `--video`).
 
-mod app;
-mod gpu;
-mod headless;
-mod offscreen;
-mod panel;
-mod pipeline;
-mod playback;
-mod render;
+use gdp_viewer::{app, gpu, headless, pipeline};
 
 use std::path::PathBuf;
 

@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .mediapipe_face import write_obj
 from .rig import MEDIAPIPE_RIG, ROOT
 
 CANONICAL = ROOT / "assets/face/mediapipe_canonical.obj"
@@ -171,14 +172,10 @@ class Author:
 
 
 def write_template(path: Path, v: np.ndarray, uvs: np.ndarray, tris: np.ndarray) -> None:
-    lines = ["# GDPnet-rs default face: MediaPipe canonical mesh (Apache-2.0) with closed lips, in mm.",
-             "# Vertex i = MediaPipe landmark i. Written by training/gdp_train/corpus/mediapipe_shapes.py."]
-    lines += [f"v {x:.5f} {y:.5f} {z:.5f}" for x, y, z in v]
-    lines += [f"vt {a:.6f} {b:.6f}" for a, b in uvs]
-    lines += [f"f {a + 1}/{a + 1} {b + 1}/{b + 1} {c + 1}/{c + 1}" for a, b, c in tris]
-    tmp = path.with_suffix(".tmp")
-    tmp.write_text("\n".join(lines) + "\n")
-    tmp.replace(path)
+    write_obj(path, v, uvs, tris, [
+        "# GDPnet-rs default face: MediaPipe canonical mesh (Apache-2.0) with closed lips, in mm.",
+        "# Vertex i = MediaPipe landmark i. Written by training/gdp_train/corpus/mediapipe_shapes.py.",
+    ])
 
 
 def open_mouth(tris: np.ndarray) -> np.ndarray:

@@ -6,4 +6,7 @@ mod ply;
 pub mod template;
 
 pub use normals::vertex_normals;
+
+/// Positions and triangles as a file reader returns them.
+type MeshData = (Vec<[f32; 3]>, Vec<[u32; 3]>);
 pub use template::Template;

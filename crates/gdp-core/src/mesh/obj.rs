@@ -7,7 +7,7 @@ use std::path::Path;
 
 use crate::error::{GdpError, Result};
 
-pub(super) fn parse(path: &Path, text: &str) -> Result<(Vec<[f32; 3]>, Vec<[u32; 3]>)> {
+pub(super) fn parse(path: &Path, text: &str) -> Result<super::MeshData> {
     let fail = |line: usize, msg: String| GdpError::Mesh { path: path.to_path_buf(), msg: format!("line {line}: {msg}") };
     let mut vertices = Vec::new();
     let mut triangles = Vec::new();

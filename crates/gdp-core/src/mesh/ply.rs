@@ -89,7 +89,7 @@ impl Body<'_> {
 
 const END_HEADER: &[u8] = b"end_header";
 
-pub(super) fn parse(path: &Path, bytes: &[u8]) -> Result<(Vec<[f32; 3]>, Vec<[u32; 3]>)> {
+pub(super) fn parse(path: &Path, bytes: &[u8]) -> Result<super::MeshData> {
     let fail = |msg: String| GdpError::Mesh { path: path.to_path_buf(), msg };
     if !bytes.starts_with(b"ply") {
         return Err(fail("not a PLY file (no `ply` magic)".into()));

@@ -105,7 +105,7 @@ impl GdpNet {
         let frames = self.animation_features(features)?;
         let mut out = Array2::zeros((frames.num_frames(), 3 * self.config.num_vertices));
         self.animate_blocks(&frames, style, DEFAULT_BATCH_FRAMES, |first, block| {
-            out.slice_mut(s![first..first + block.nrows(), ..]).assign(&block);
+            out.slice_mut(s![first..first + block.nrows(), ..]).assign(block);
         })?;
         Ok(out)
     }

@@ -1,0 +1,11 @@
+//! gdp-viewer as a library: the renderer, the offscreen path and the app, so tests and other
+//! programs can render GDPnet animations without a window.
+
+pub mod app;
+pub mod gpu;
+pub mod headless;
+pub mod offscreen;
+pub mod panel;
+pub mod pipeline;
+pub mod playback;
+pub mod render;

@@ -88,7 +88,7 @@ def train(corpus_dir: Path, cfg: dict, out: Path, log: Path | None = None) -> di
             opt.zero_grad()
             loss.backward()
             opt.step()
-            losses_epoch.append(float(loss))
+            losses_epoch.append(float(loss.detach()))
         val = mean_vertex_error_mm(model, val_data)
         elapsed = time.time() - started
         if val < best:

@@ -29,7 +29,8 @@ pub struct Args {
     /// Whisper encoder weights. Default: assets/models/whisper-tiny.en-encoder.safetensors.
     #[arg(long)]
     pub whisper: Option<PathBuf>,
-    /// Show a ready animation ([T, N, 3] .npy at --animation-fps, on --template) instead of running a model.
+    /// Render a ready animation ([T, N, 3] .npy at --animation-fps, on --template) instead of running a
+    /// model; with --render-frames or --video (style and noise need the model, so no window).
     #[arg(long, conflicts_with_all = ["model", "features"])]
     pub animation: Option<PathBuf>,
     /// Frame rate of --animation.
@@ -88,7 +89,7 @@ fn main() -> Result<()> {
             eprintln!("wrote {}", out.display());
         }
         if !headless {
-            bail!("--animation is shown headless only for now: add --render-frames DIR or --video OUT.mp4");
+            bail!("--animation renders headless: add --render-frames DIR or --video OUT.mp4");
         }
         return Ok(());
     }

@@ -34,13 +34,22 @@ pub fn render_frames(animation: &Animation, dir: &Path, size: (u32, u32), wirefr
     eprintln!("rendering {} frames on {}", animation.num_frames(), offscreen.adapter);
     let (lo, hi) = bounds(animation);
     let camera = OrbitCamera::framing(lo, hi);
+    let mut render_secs = 0.0;
     for t in 0..animation.num_frames() {
+        let started = std::time::Instant::now();
         let image = offscreen.render(&frame_points(animation, t), None, &camera, wireframe)?;
+        render_secs += started.elapsed().as_secs_f64();
         let path = dir.join(format!("frame_{t:05}.png"));
         let tmp = dir.join(format!(".frame_{t:05}.png.tmp"));
         image.save_with_format(&tmp, image::ImageFormat::Png).with_context(|| format!("writing {}", tmp.display()))?;
         std::fs::rename(&tmp, &path).with_context(|| format!("writing {}", path.display()))?;
     }
+    eprintln!(
+        "{}×{}: {:.1} ms a frame to render and read back (normals, caps, draw), PNG encoding not counted",
+        size.0,
+        size.1,
+        render_secs * 1e3 / animation.num_frames().max(1) as f64
+    );
     Ok(animation.num_frames())
 }
 

@@ -125,6 +125,9 @@ fn main() -> Result<()> {
 fn run_window(pipeline: pipeline::Pipeline, style: gdp_core::Style) -> Result<()> {
     let first = pipeline.animate(&style, Noise::None)?;
     let mut wgpu_options = egui_wgpu::WgpuConfiguration::default();
+    // Repaints are requested only while playing or computing; without vsync a software
+    // rasteriser is not held to the display's refresh on top of its own cost.
+    wgpu_options.surface.present_mode = wgpu::PresentMode::AutoNoVsync;
     if let egui_wgpu::WgpuSetup::CreateNew(create) = &mut wgpu_options.wgpu_setup {
         // A hardware GPU when present, else lavapipe: eframe's default would refuse a CPU adapter.
         create.native_adapter_selector = Some(std::sync::Arc::new(|adapters, _surface| {

@@ -35,7 +35,7 @@ class Corpus:
     def sequences(self, split: str) -> list[Sequence]:
         subjects = [s for s in self.meta["subjects"] if s["split"] == split]
         folders = [(s, f) for s in subjects for f in sorted((self.root / s["name"] / "sequences").iterdir())]
-        feats = ensure_features([f / "audio.wav" for _, f in folders], self.front_end)
+        feats = ensure_features([next(f.glob("audio.*")) for _, f in folders], self.front_end)
         out = []
         for (s, folder), fpath in zip(folders, feats):
             template = np.load(self.root / s["name"] / "template.npy")

@@ -1,0 +1,70 @@
+"""Teacher targets for real recordings: every clip in ../shared/data/real_speech with an alignment
+(MFA TextGrid or pocketsphinx .tsv) is driven through the teacher with its real phone timings, in the
+corpus layout (one subject "real", split "real"), so models trained on TTS can be scored on real voices.
+The output stays outside the repository (it derives from the shared recordings).
+
+    python -m gdp_train.corpus.real_speech --data ../../shared/data/real_speech --out ../data/real-speech
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+from pathlib import Path
+
+import numpy as np
+
+from . import teacher
+from .alignments import read_pocketsphinx_tsv, read_textgrid
+from .rig import load_mediapipe
+
+
+def aligned_clips(folder: Path) -> list[tuple[Path, list[tuple[str, float, float]]]]:
+    """(audio, phones) for each recording that has a TextGrid or a pocketsphinx alignment."""
+    out = []
+    for audio in sorted(list(folder.glob("*.wav")) + list(folder.glob("*.flac"))):
+        grid, tsv = audio.with_suffix(".TextGrid"), audio.parent / f"{audio.stem}.pocketsphinx_align.tsv"
+        if grid.exists():
+            out.append((audio, read_textgrid(grid)))
+        elif tsv.exists():
+            out.append((audio, read_pocketsphinx_tsv(tsv)))
+        else:
+            print(f"skipping {audio.name}: no alignment (only a transcript)")
+    return out
+
+
+def build(data: Path, out: Path) -> dict:
+    rig = load_mediapipe()
+    subject = out / "real"
+    (subject / "sequences").mkdir(parents=True, exist_ok=True)
+    np.save(subject / "template.npy", rig.neutral)
+    clips = []
+    for k, (audio, phones) in enumerate(aligned_clips(data)):
+        seq = subject / "sequences" / f"{k:03d}"
+        seq.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(audio, seq / f"audio{audio.suffix}")
+        n = teacher.frame_count(phones[-1][2])
+        w = teacher.weights(phones, n, rig.shape_names)
+        np.save(seq / "weights.npy", w)
+        np.save(seq / "verts.npy", rig.weights_to_vertices(w))
+        (seq / "phones.tsv").write_text("phone\tstart_s\tend_s\n" + "".join(f"{p}\t{s:.3f}\t{e:.3f}\n" for p, s, e in phones))
+        clips.append({"sequence": seq.name, "source": audio.name, "frames": n})
+    meta = {"rig": rig.name, "fps": teacher.FPS, "shape_names": rig.shape_names, "num_vertices": rig.num_vertices,
+            "subjects": [{"name": "real", "split": "real", "clips": clips}]}
+    (out / "subjects.json").write_text(json.dumps(meta, indent=1))
+    return meta
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--data", type=Path, required=True)
+    ap.add_argument("--out", type=Path, required=True)
+    args = ap.parse_args()
+    meta = build(args.data, args.out)
+    for c in meta["subjects"][0]["clips"]:
+        print(f"{c['source']}: {c['frames']} frames")
+
+
+if __name__ == "__main__":
+    main()

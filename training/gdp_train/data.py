@@ -24,9 +24,15 @@ class Sequence:
 
 
 class Corpus:
-    def __init__(self, root: Path, front_end: str = "whisper-tiny.en", feature_fps: float = 50.0):
+    """A corpus folder. For corpora stored as weights only (ICT-FaceKit) the displacements are
+    rebuilt from the rig as weights @ deltas, restricted to `region` ("mouth" or "face", the
+    vertex sets of vertex_indices.json), since all 26,719 vertices would not fit in memory."""
+
+    def __init__(self, root: Path, front_end: str = "whisper-tiny.en", feature_fps: float = 50.0, region: str = "face"):
         self.root = root
         self.meta = json.loads((root / "subjects.json").read_text())
+        self.region = region
+        self._rig = None
         self.fps = float(self.meta["fps"])
         self.front_end = front_end
         self.feature_fps = feature_fps
@@ -38,15 +44,46 @@ class Corpus:
         feats = ensure_features([next(f.glob("audio.*")) for _, f in folders], self.front_end)
         out = []
         for (s, folder), fpath in zip(folders, feats):
-            template = np.load(self.root / s["name"] / "template.npy")
-            verts = np.load(folder / "verts.npy")
             f = resample(np.load(fpath), self.feature_fps, self.fps)
-            n = min(len(f), len(verts))  # the audio may end a frame after the last phone
-            disp = (verts[:n] - template[None]).reshape(n, -1)
+            disp = self.displacements(s["name"], folder)
+            n = min(len(f), len(disp))  # the audio may end a frame after the last phone
+            disp = disp[:n]
             # Subjects outside the training set are conditioned on training subject 0 (as VOCA evaluates).
             idx = self.train_subjects.index(s["name"]) if s["name"] in self.train_subjects else 0
             out.append(Sequence(idx, f[:n], disp.astype(np.float32)))
         return out
+
+    def region_vertices(self) -> np.ndarray | None:
+        """Vertex indices the displacements cover (None: all of them)."""
+        if (self.meta.get("rig_path") is None) or self.region is None:
+            return None
+        rig = self.rig()
+        if self.region == "mouth":
+            return rig.mouth_region
+        import json as _json
+
+        indices = _json.loads((Path(self.meta["rig_path"]) / "vertex_indices.json").read_text())
+        return np.array(indices["idx_to_fitting_verts"])
+
+    def rig(self):
+        if self._rig is None:
+            from .corpus.rig import load_ict
+
+            self._rig = load_ict(Path(self.meta["rig_path"]))
+        return self._rig
+
+    def displacements(self, subject: str, folder: Path) -> np.ndarray:
+        """[T, 3N] (or [T, 3R] on a region) displacements of one sequence, in mm."""
+        if (folder / "verts.npy").exists():
+            template = np.load(self.root / subject / "template.npy")
+            verts = np.load(folder / "verts.npy")
+            return (verts - template[None]).reshape(len(verts), -1)
+        weights = np.load(folder / "weights.npy")
+        deltas = self.rig().deltas
+        region = self.region_vertices()
+        if region is not None:
+            deltas = deltas[:, region]
+        return (weights @ deltas.reshape(len(deltas), -1)).astype(np.float32)
 
 
 def window_index(n: int, window: int) -> np.ndarray:

@@ -1,14 +1,22 @@
 """The articulation teacher's properties, checked on the mesh it drives."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 from gdp_train.corpus import teacher
-from gdp_train.corpus.rig import load_mediapipe
+from gdp_train.corpus.rig import load_ict, load_mediapipe
+
+ICT = Path(__file__).resolve().parents[3] / "shared/data/ict_facekit"
 
 
-@pytest.fixture(scope="module")
-def rig():
+@pytest.fixture(scope="module", params=["mediapipe", "ict"])
+def rig(request):
+    if request.param == "ict":
+        if not ICT.exists():
+            pytest.skip(f"{ICT} is absent (../shared is not beside the checkout)")
+        return load_ict(ICT)
     return load_mediapipe()
 
 
@@ -29,7 +37,7 @@ def test_lips_meet_at_every_bilabial_centre(rig, style):
     words = ["aa", "m", "aa", "p", "ae", "b", "iy", "m", "ow", "p", "aa", "b", "ay", "m", "ah"]
     phones = timeline(words)
     n = teacher.frame_count(phones[-1][2])
-    verts = rig.weights_to_vertices(teacher.weights(phones, n, rig.shape_names, style))
+    verts = rig.weights_to_vertices(teacher.weights(phones, n, rig.shape_names, style, rig.closure_coefficients()))
     gap = rig.lip_gap_mm(verts)
     for p, s, e in phones:
         if p in ("m", "b", "p"):

@@ -1,12 +1,16 @@
-"""Generates the VOCASET-shaped synthetic corpus on the MediaPipe rig, deterministically from a seed.
+"""Generates the VOCASET-shaped synthetic corpus, deterministically from a seed, on the MediaPipe
+rig (shipped) or on ICT-FaceKit (given by path; the corpus is then written outside the repository).
 
-    python -m gdp_train.corpus.generate --out corpus/mediapipe --seed 0          # 12 subjects x 40 sentences
-    python -m gdp_train.corpus.generate --out /tmp/smoke --smoke                 # 2 subjects x 2 sentences
+    python -m gdp_train.corpus.generate --out ../data/corpus-mediapipe --seed 0     # 12 subjects x 40 sentences
+    python -m gdp_train.corpus.generate --out /tmp/smoke --smoke                    # 2 subjects x 2 sentences
+    python -m gdp_train.corpus.generate --out ../data/corpus-ict --rig ict --ict ../../shared/data/ict_facekit
 
 Layout (DESIGN.md section 5): subjects.json; per subject template.npy [N, 3] (mm) and
 sequences/<id>/{audio.wav, verts.npy [T, N, 3] float32 @ 60 fps, weights.npy [T, K], phones.tsv}.
 Subjects are voice x speaking style x identity; the split is 8 train / 2 val / 2 test subjects, and
-the val and test subjects speak sentences no training subject speaks.
+the val and test subjects speak sentences no training subject speaks. On ICT-FaceKit (26,719
+vertices) verts.npy would take ~37 GB for the full corpus, so only weights.npy and the subject's
+template are stored: vertices are template + weights @ deltas, rebuilt by `data.py`.
 """
 
 from __future__ import annotations
@@ -19,13 +23,14 @@ from pathlib import Path
 import numpy as np
 
 from . import sentences, teacher, tts
-from .rig import Rig, load_mediapipe
+from .rig import Rig, ict_identity, load_ict, load_mediapipe
 
 SPLITS = ["train"] * 8 + ["val"] * 2 + ["test"] * 2
 
 
 def subject_specs(seed: int, count: int) -> list[dict]:
     rng = np.random.default_rng(seed)
+    ict_rng = np.random.default_rng([seed, 1])
     voices = [f"flite:{v}" for v in tts.FLITE_VOICES]
     specs = []
     for i in range(count):
@@ -42,14 +47,19 @@ def subject_specs(seed: int, count: int) -> list[dict]:
                 "anticipation_s": float(rng.uniform(0.02, 0.1)),
             },
             "identity": {"width": float(rng.uniform(0.93, 1.07)), "height": float(rng.uniform(0.94, 1.06)),
-                         "depth": float(rng.uniform(0.95, 1.05)), "jaw": float(rng.uniform(0.95, 1.06))},
+                         "depth": float(rng.uniform(0.95, 1.05)), "jaw": float(rng.uniform(0.95, 1.06)),
+                         # A stream of its own, so adding ICT identities left the MediaPipe corpus unchanged.
+                         "ict_coefficients": [float(c) for c in ict_rng.uniform(-1.0, 1.0, 10)]},
             "split": SPLITS[i] if count == 12 else ("train" if i < max(1, count - 1) else "val"),
         })
     return specs
 
 
-def identity_template(rig: Rig, identity: dict) -> np.ndarray:
-    """A distinct face: anisotropic scaling about the mouth, a longer or shorter lower face."""
+def identity_template(rig: Rig, identity: dict, ict: Path | None = None) -> np.ndarray:
+    """A distinct face: on ICT-FaceKit one of its identity-space faces; on the MediaPipe face an
+    anisotropic scaling about the mouth and a longer or shorter lower face."""
+    if ict is not None:
+        return ict_identity(ict, np.array(identity["ict_coefficients"]))
     v = rig.neutral.astype(np.float64).copy()
     centre = v[rig.lower_lip].mean(axis=0)
     v = centre + (v - centre) * np.array([identity["width"], identity["height"], identity["depth"]])
@@ -58,22 +68,22 @@ def identity_template(rig: Rig, identity: dict) -> np.ndarray:
     return v.astype(np.float32)
 
 
-def write_sequence(folder: Path, rig: Rig, template: np.ndarray, spec: dict, text: str) -> int:
+def write_sequence(folder: Path, rig: Rig, template: np.ndarray, spec: dict, text: str, store_verts: bool) -> int:
     folder.mkdir(parents=True, exist_ok=True)
     phones = tts.synthesize(spec["voice"], text, folder / "audio.wav", spec["stretch"])
     n = teacher.frame_count(phones[-1][2])
-    w = teacher.weights(phones, n, rig.shape_names, teacher.Style(**spec["style"]))
-    # Deltas are applied to the subject's own face, scaled like it.
-    verts = rig.weights_to_vertices(w, neutral=template)
-    np.save(folder / "verts.npy", verts)
+    w = teacher.weights(phones, n, rig.shape_names, teacher.Style(**spec["style"]), rig.closure_coefficients())
+    if store_verts:
+        # The rig's deltas on the subject's own face.
+        np.save(folder / "verts.npy", rig.weights_to_vertices(w, neutral=template))
     np.save(folder / "weights.npy", w)
     (folder / "phones.tsv").write_text("phone\tstart_s\tend_s\n" + "".join(f"{p}\t{s:.3f}\t{e:.3f}\n" for p, s, e in phones))
     (folder / "text.txt").write_text(text + "\n")
     return n
 
 
-def generate(out: Path, seed: int, subjects: int, per_subject: int) -> dict:
-    rig = load_mediapipe()
+def generate(out: Path, seed: int, subjects: int, per_subject: int, ict: Path | None = None) -> dict:
+    rig = load_ict(ict) if ict is not None else load_mediapipe()
     specs = subject_specs(seed, subjects)
     # Training subjects share one sentence pool; val and test subjects get disjoint ones.
     pool = sentences.make_sentences(per_subject * 3, seed)
@@ -83,16 +93,16 @@ def generate(out: Path, seed: int, subjects: int, per_subject: int) -> dict:
     done = 0
     for spec in specs:
         folder = out / spec["name"]
-        template = identity_template(rig, spec["identity"])
+        template = identity_template(rig, spec["identity"], ict)
         folder.mkdir(parents=True, exist_ok=True)
         np.save(folder / "template.npy", template)
         for j, text in enumerate(pools[spec["split"]]):
-            frames += write_sequence(folder / "sequences" / f"{j:03d}", rig, template, spec, text)
+            frames += write_sequence(folder / "sequences" / f"{j:03d}", rig, template, spec, text, store_verts=ict is None)
             done += 1
             elapsed = time.time() - started
             print(f"\r{done}/{total} sequences, {frames} frames, {elapsed:.0f} s, ~{elapsed / done * (total - done):.0f} s left", end="", flush=True)
     print()
-    meta = {"rig": rig.name, "fps": teacher.FPS, "seed": seed, "shape_names": rig.shape_names, "num_vertices": rig.num_vertices,
+    meta = {"rig": rig.name, "rig_path": str(ict.resolve()) if ict is not None else None, "fps": teacher.FPS, "seed": seed, "shape_names": rig.shape_names, "num_vertices": rig.num_vertices,
             "subjects": specs, "frames": frames, "seconds": round(time.time() - started, 1)}
     (out / "subjects.json").write_text(json.dumps(meta, indent=1))
     return meta
@@ -105,9 +115,13 @@ def main() -> None:
     ap.add_argument("--smoke", action="store_true", help="2 subjects x 2 sentences, for tests")
     ap.add_argument("--subjects", type=int, default=12)
     ap.add_argument("--sentences", type=int, default=40)
+    ap.add_argument("--rig", choices=["mediapipe", "ict"], default="mediapipe")
+    ap.add_argument("--ict", type=Path, help="folder of ICT-FaceKit's npz files (for --rig ict)")
     args = ap.parse_args()
+    if args.rig == "ict" and args.ict is None:
+        ap.error("--rig ict needs --ict FOLDER (ICT-FaceKit is not part of the repository)")
     subjects, per = (2, 2) if args.smoke else (args.subjects, args.sentences)
-    meta = generate(args.out, args.seed, subjects, per)
+    meta = generate(args.out, args.seed, subjects, per, args.ict if args.rig == "ict" else None)
     print(f"{args.out}: {len(meta['subjects'])} subjects, {meta['frames']} frames in {meta['seconds']} s")
 
 

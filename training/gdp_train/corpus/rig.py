@@ -17,6 +17,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[3]
 MEDIAPIPE_RIG = ROOT / "assets/face/mediapipe_rig.npz"
 CM_TO_MM = 10.0
+TOUCHING_MM = 0.5
 
 
 @dataclass
@@ -51,6 +52,20 @@ class Rig:
         gap = vertices[:, self.upper_lip, 1] - vertices[:, self.lower_lip, 1]
         return gap.min(axis=1)
 
+    def closure_coefficients(self) -> tuple[float, float]:
+        """(alpha, beta) with mouthClose = alpha * jawOpen + beta closing the lips at every lip pair.
+
+        ARKit rigs define mouthClose as a corrective on jawOpen, but how much of it cancels a unit of
+        jaw differs between rigs (exactly 1 for ours, ~0.86 for ICT-FaceKit) and the rest pose may
+        leave a small gap; both are read off the rig's lip pairs here. A rest gap up to
+        TOUCHING_MM counts as closed lips (ours rests at 0.15 mm)."""
+        jaw, close = self.deltas[self.index("jawOpen")], self.deltas[self.index("mouthClose")]
+        g0 = self.neutral[self.upper_lip, 1] - self.neutral[self.lower_lip, 1]
+        a = jaw[self.upper_lip, 1] - jaw[self.lower_lip, 1]
+        b = -(close[self.upper_lip, 1] - close[self.lower_lip, 1])
+        beta = float(np.max(g0 / b)) if np.max(g0) > TOUCHING_MM else 0.0
+        return float(np.max(a / b)), beta
+
     def weights(self, values: dict[str, float]) -> np.ndarray:
         w = np.zeros(len(self.shape_names), dtype=np.float32)
         for k, v in values.items():
@@ -73,29 +88,30 @@ def load_mediapipe(path: Path = MEDIAPIPE_RIG) -> Rig:
 
 
 def load_ict(folder: Path) -> Rig:
-    """ICT-FaceKit from `folder` (ict_facekit_neutral_53blendshapes.npz); cm -> mm."""
+    """ICT-FaceKit from `folder` (ict_facekit_neutral_53blendshapes.npz, vertex_indices.json); cm -> mm.
+
+    Lip pairs are the inner-lip points of the 68 iBUG landmarks ICT lists (61-67, 62-66, 63-65);
+    the mouth region is the face ("fitting") vertices within 40 mm of the mouth centre."""
+    import json
+
     path = folder / "ict_facekit_neutral_53blendshapes.npz"
     if not path.exists():
         raise FileNotFoundError(f"{path} not found: pass the folder that holds ICT-FaceKit's npz files")
     d = np.load(path)
+    indices = json.loads((folder / "vertex_indices.json").read_text())
+    landmarks = indices["idx_to_landmark_verts"]
     neutral = d["neutral"].astype(np.float32) * CM_TO_MM
-    deltas = d["deltas"].astype(np.float32) * CM_TO_MM
-    names = [str(n) for n in d["names"]]
-    # Inner-lip pairs: front-facing vertices near the mouth's mid-plane that jawOpen separates most.
-    jaw = deltas[names.index("jawOpen")]
-    close = deltas[names.index("mouthClose")]
-    centre_x = np.abs(neutral[:, 0] - np.median(neutral[:, 0]))
-    moving = np.linalg.norm(jaw, axis=1)
-    lower = np.where((centre_x < 0.4) & (moving > 0.5 * moving.max()) & (np.linalg.norm(close, axis=1) > 0.1))[0]
-    mouth_centre = neutral[lower].mean(axis=0) if len(lower) else neutral.mean(axis=0)
-    dist = np.linalg.norm(neutral - mouth_centre, axis=1)
-    mouth_region = np.where(dist < 35.0)[0]
-    upper_candidates = np.where((centre_x < 0.4) & (moving < 0.05 * moving.max()) & (dist < 15.0))[0]
-    pairs_u, pairs_l = [], []
-    for li in lower[:8]:
-        if len(upper_candidates) == 0:
-            break
-        ui = upper_candidates[np.argmin(np.linalg.norm(neutral[upper_candidates] - neutral[li], axis=1))]
-        pairs_u.append(ui)
-        pairs_l.append(li)
-    return Rig("ict", neutral, deltas, names, d["triangles"], np.array(pairs_u), np.array(pairs_l), mouth_region)
+    upper = np.array([landmarks[61], landmarks[62], landmarks[63]])
+    lower = np.array([landmarks[67], landmarks[66], landmarks[65]])
+    face = np.array(indices["idx_to_fitting_verts"])
+    centre = neutral[np.concatenate([upper, lower])].mean(axis=0)
+    mouth = face[np.linalg.norm(neutral[face] - centre, axis=1) < 40.0]
+    return Rig("ict", neutral, d["deltas"].astype(np.float32) * CM_TO_MM, [str(n) for n in d["names"]],
+               d["triangles"], upper, lower, mouth)
+
+
+def ict_identity(folder: Path, coefficients: np.ndarray) -> np.ndarray:
+    """An ICT-FaceKit identity: neutral + sum_k c_k * identity_delta_k (mm), [N, 3]."""
+    d = np.load(folder / "ict_facekit_identities100_f16.npz")
+    deltas = d["identity_deltas"][: len(coefficients)].astype(np.float32)
+    return ((d["neutral"] + np.tensordot(coefficients.astype(np.float32), deltas, axes=1)) * CM_TO_MM).astype(np.float32)

@@ -103,8 +103,10 @@ def articulation(phones: list[tuple[str, float, float]], n_frames: int, style: S
     return {p: np.clip(num[p] / den[p], 0.0, 1.0) for p in PARAMS}
 
 
-def weights(phones: list[tuple[str, float, float]], n_frames: int, shape_names: list[str], style: Style = Style()) -> np.ndarray:
-    """[T, K] ARKit weights for a rig whose shapes are `shape_names`."""
+def weights(phones: list[tuple[str, float, float]], n_frames: int, shape_names: list[str], style: Style = Style(),
+            closure: tuple[float, float] = (1.0, 0.0)) -> np.ndarray:
+    """[T, K] ARKit weights for a rig whose shapes are `shape_names`; `closure` = the rig's
+    (alpha, beta) with mouthClose = alpha * jawOpen + beta meeting the lips (Rig.closure_coefficients)."""
     a = articulation(phones, n_frames, style)
     lip = style.gain * (1.5 - style.jaw_vs_lip)
     jaw_gain = style.gain * (0.5 + style.jaw_vs_lip)
@@ -112,7 +114,7 @@ def weights(phones: list[tuple[str, float, float]], n_frames: int, shape_names: 
     jaw = np.clip(a["jaw"] * jaw_gain, 0.0, 1.0)
     out = {
         "jawOpen": jaw,
-        "mouthClose": a["closure"] * jaw,
+        "mouthClose": a["closure"] * (closure[0] * jaw + closure[1]),
         "mouthPucker": np.clip(a["round"] * lip, 0, 1),
         "mouthFunnel": np.clip(a["funnel"] * lip, 0, 1),
         "mouthRollLower": np.clip(a["tuck"] * lip * 0.9, 0, 1),

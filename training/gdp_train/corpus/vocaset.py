@@ -1,0 +1,85 @@
+"""Imports real VOCASET files into the corpus layout, for users who hold VOCASET's licence:
+data_verts.npy ([F, 5023, 3] float32 in metres, ~8 GB: memory-mapped, read one sequence at a time),
+raw_audio_fixed.pkl ({subject: {sequence: {"audio": samples, "sample_rate": hz}}}), templates.pkl
+({subject: [5023, 3]}) and subj_seq_to_idx.pkl ({subject: {sequence: {frame: row of data_verts}}}).
+
+    python -m gdp_train.corpus.vocaset --vocaset /path/to/vocaset --out ../data/corpus-vocaset
+
+Vertices are written in millimetres at VOCASET's 60 fps. Splits follow VOCA: 8 train, 2 val, 2 test.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import pickle
+import wave
+from pathlib import Path
+
+import numpy as np
+
+M_TO_MM = 1000.0
+VOCA_SPLITS = {
+    "train": ["FaceTalk_170728_03272_TA", "FaceTalk_170904_00128_TA", "FaceTalk_170725_00137_TA", "FaceTalk_170915_00223_TA",
+              "FaceTalk_170811_03274_TA", "FaceTalk_170913_03279_TA", "FaceTalk_170904_03276_TA", "FaceTalk_170912_03278_TA"],
+    "val": ["FaceTalk_170811_03275_TA", "FaceTalk_170908_03277_TA"],
+    "test": ["FaceTalk_170809_00138_TA", "FaceTalk_170731_00024_TA"],
+}
+
+
+def write_wav_16bit(path: Path, audio: np.ndarray, rate: int) -> None:
+    """Integer samples are taken as 16-bit PCM, floats as [-1, 1]."""
+    a = np.asarray(audio)
+    scaled = a.astype(np.float64) / 32768.0 if np.issubdtype(a.dtype, np.integer) else a.astype(np.float64)
+    with wave.open(str(path), "wb") as w:
+        w.setnchannels(1)
+        w.setsampwidth(2)
+        w.setframerate(int(rate))
+        w.writeframes((np.clip(scaled, -1, 1) * 32767).astype("<i2").tobytes())
+
+
+def split_of(subject: str) -> str:
+    return next((k for k, v in VOCA_SPLITS.items() if subject in v), "train")
+
+
+def import_vocaset(src: Path, out: Path) -> dict:
+    verts = np.load(src / "data_verts.npy", mmap_mode="r")
+    with open(src / "raw_audio_fixed.pkl", "rb") as f:
+        audio = pickle.load(f, encoding="latin1")
+    with open(src / "templates.pkl", "rb") as f:
+        templates = pickle.load(f, encoding="latin1")
+    with open(src / "subj_seq_to_idx.pkl", "rb") as f:
+        index = pickle.load(f, encoding="latin1")
+    subjects, frames = [], 0
+    for subject, seqs in sorted(index.items()):
+        if subject not in templates:
+            raise ValueError(f"{src}/templates.pkl has no template for {subject}")
+        folder = out / subject
+        (folder / "sequences").mkdir(parents=True, exist_ok=True)
+        np.save(folder / "template.npy", np.asarray(templates[subject], np.float32) * M_TO_MM)
+        for seq, frame_rows in sorted(seqs.items()):
+            if subject not in audio or seq not in audio[subject]:
+                raise ValueError(f"{src}/raw_audio_fixed.pkl has no audio for {subject}/{seq}")
+            rows = [frame_rows[k] for k in sorted(frame_rows)]
+            d = folder / "sequences" / seq
+            d.mkdir(parents=True, exist_ok=True)
+            np.save(d / "verts.npy", np.asarray(verts[rows], np.float32) * M_TO_MM)
+            write_wav_16bit(d / "audio.wav", audio[subject][seq]["audio"], audio[subject][seq]["sample_rate"])
+            frames += len(rows)
+        subjects.append({"name": subject, "split": split_of(subject)})
+    meta = {"rig": "flame", "rig_path": None, "fps": 60.0, "num_vertices": int(verts.shape[1]), "subjects": subjects, "frames": frames}
+    (out / "subjects.json").write_text(json.dumps(meta, indent=1))
+    return meta
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--vocaset", type=Path, required=True)
+    ap.add_argument("--out", type=Path, required=True)
+    args = ap.parse_args()
+    meta = import_vocaset(args.vocaset, args.out)
+    print(f"{args.out}: {len(meta['subjects'])} subjects, {meta['frames']} frames")
+
+
+if __name__ == "__main__":
+    main()

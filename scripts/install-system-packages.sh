@@ -6,7 +6,7 @@ packages=(
   mesa-vulkan-drivers libvulkan1 libgl1-mesa-dri libegl1 libegl-mesa0  # lavapipe software Vulkan
   xvfb xauth                                                  # windows without a display
   python3-venv                                                # the training venv
-  flite espeak-ng                                             # TTS voices for the corpus and the babble noise
+  flite espeak-ng festival festvox-us-slt-hts festvox-kallpc16k  # TTS voices: corpus, babble noise
   ffmpeg                                                      # --video (optional for the viewer, used by tests of it)
 )
 missing=()

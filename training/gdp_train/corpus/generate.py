@@ -28,10 +28,10 @@ from .rig import Rig, ict_identity, load_ict, load_mediapipe
 SPLITS = ["train"] * 8 + ["val"] * 2 + ["test"] * 2
 
 
-def subject_specs(seed: int, count: int) -> list[dict]:
+def subject_specs(seed: int, count: int, voice_sets: list[str] = ["flite"]) -> list[dict]:
     rng = np.random.default_rng(seed)
     ict_rng = np.random.default_rng([seed, 1])
-    voices = [f"flite:{v}" for v in tts.FLITE_VOICES]
+    voices = [v for name in voice_sets for v in tts.VOICE_SETS[name]]
     specs = []
     for i in range(count):
         specs.append({
@@ -82,9 +82,10 @@ def write_sequence(folder: Path, rig: Rig, template: np.ndarray, spec: dict, tex
     return n
 
 
-def generate(out: Path, seed: int, subjects: int, per_subject: int, ict: Path | None = None) -> dict:
+def generate(out: Path, seed: int, subjects: int, per_subject: int, ict: Path | None = None,
+             voice_sets: list[str] = ["flite"]) -> dict:
     rig = load_ict(ict) if ict is not None else load_mediapipe()
-    specs = subject_specs(seed, subjects)
+    specs = subject_specs(seed, subjects, voice_sets)
     # Training subjects share one sentence pool; val and test subjects get disjoint ones.
     pool = sentences.make_sentences(per_subject * 3, seed)
     pools = {"train": pool[:per_subject], "val": pool[per_subject : 2 * per_subject], "test": pool[2 * per_subject :]}
@@ -117,11 +118,15 @@ def main() -> None:
     ap.add_argument("--sentences", type=int, default=40)
     ap.add_argument("--rig", choices=["mediapipe", "ict"], default="mediapipe")
     ap.add_argument("--ict", type=Path, help="folder of ICT-FaceKit's npz files (for --rig ict)")
+    ap.add_argument("--voices", default="flite", help="voice sets, comma-separated: flite (4 voices; the shipped model's corpus), festival (2), espeak (2)")
     args = ap.parse_args()
     if args.rig == "ict" and args.ict is None:
         ap.error("--rig ict needs --ict FOLDER (ICT-FaceKit is not part of the repository)")
     subjects, per = (2, 2) if args.smoke else (args.subjects, args.sentences)
-    meta = generate(args.out, args.seed, subjects, per, args.ict if args.rig == "ict" else None)
+    voice_sets = args.voices.split(",")
+    if unknown := [v for v in voice_sets if v not in tts.VOICE_SETS]:
+        ap.error(f"unknown voice sets {unknown}; choose from {', '.join(tts.VOICE_SETS)}")
+    meta = generate(args.out, args.seed, subjects, per, args.ict if args.rig == "ict" else None, voice_sets)
     print(f"{args.out}: {len(meta['subjects'])} subjects, {meta['frames']} frames in {meta['seconds']} s")
 
 

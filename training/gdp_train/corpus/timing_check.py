@@ -56,19 +56,27 @@ def boundary_errors(tts: list, ref: list) -> list[float]:
     return out
 
 
-def check(corpus: Path, clips: int) -> dict:
-    seqs = sorted(corpus.glob("S*/sequences/*"))
+def check(corpus: Path, clips: int, engine: str | None = None) -> dict:
+    """Median boundary difference over `clips` clips (only voices of `engine` when given)."""
+    import json
+
+    voice = {s["name"]: s["voice"] for s in json.loads((corpus / "subjects.json").read_text())["subjects"]}
+    seqs = sorted(q for q in corpus.glob("S*/sequences/*") if engine is None or voice[q.parts[-3]].startswith(engine + ":"))
     step = max(1, len(seqs) // clips)
-    errors, matched, total = [], 0, 0
+    errors, matched, total, failed = [], 0, 0, 0
     for seq in seqs[::step][:clips]:
         tts = read_phones(seq / "phones.tsv")
-        ref = pocketsphinx_align(seq / "audio.wav", (seq / "text.txt").read_text())
+        try:
+            ref = pocketsphinx_align(seq / "audio.wav", (seq / "text.txt").read_text())
+        except RuntimeError:
+            failed += 1  # pocketsphinx found no alignment for the transcript; counted, not hidden
+            continue
         e = boundary_errors(tts, ref)
         errors += e
         matched += len(e)
         total += sum(1 for p, _, _ in tts if p != "pau")
     errors = np.array(errors)
-    return {"clips": min(clips, len(seqs[::step])), "matched_phones": matched, "tts_phones": total,
+    return {"clips": min(clips, len(seqs[::step])), "unaligned_clips": failed, "matched_phones": matched, "tts_phones": total,
             "median_ms": float(np.median(errors) * 1e3), "p90_ms": float(np.percentile(errors, 90) * 1e3)}
 
 
@@ -76,10 +84,15 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--corpus", type=Path, required=True)
     ap.add_argument("--clips", type=int, default=48)
+    ap.add_argument("--per-engine", action="store_true", help="report flite, festival and espeak separately")
     args = ap.parse_args()
-    r = check(args.corpus, args.clips)
-    print(f"{r['clips']} clips, {r['matched_phones']}/{r['tts_phones']} phones matched: median boundary difference "
-          f"{r['median_ms']:.1f} ms, 90th percentile {r['p90_ms']:.1f} ms")
+    for engine in (["flite", "festival", "espeak"] if args.per_engine else [None]):
+        try:
+            r = check(args.corpus, args.clips, engine)
+        except (IndexError, ValueError):
+            continue  # no clips of this engine
+        print(f"{engine or 'all voices'}: {r['clips']} clips ({r['unaligned_clips']} not alignable), {r['matched_phones']}/{r['tts_phones']} phones matched: "
+              f"median boundary difference {r['median_ms']:.1f} ms, 90th percentile {r['p90_ms']:.1f} ms")
 
 
 if __name__ == "__main__":

@@ -78,3 +78,12 @@ def test_labiodentals_tuck_the_lower_lip(rig):
 def test_unknown_phones_are_rejected():
     with pytest.raises(ValueError, match="unknown ARPAbet phone 'qq'"):
         teacher.normalise_phone("qq")
+
+
+def test_no_authored_shape_passes_the_lips_through_each_other():
+    # mouthClose alone is ARKit's corrective (meant with jawOpen), so it is checked with it.
+    mp = load_mediapipe()
+    for name in mp.shape_names:
+        pose = {name: 1.0} if name != "mouthClose" else {"jawOpen": 1.0, "mouthClose": 1.0}
+        gap = mp.lip_gap_mm(mp.weights_to_vertices(mp.weights(pose)[None]))[0]
+        assert gap > -0.05, f"{name} at full weight: lips cross by {-gap:.2f} mm"

@@ -116,6 +116,7 @@ class Author:
         above = (1.0 - below) * lip
         lower = below * lip
         c = self.mouth_centre
+        line_y = c[1]  # the lips' contact line at rest
         jaw = self.jaw_open()
         d: dict[str, np.ndarray] = {"jawOpen": jaw}
         # Lower lip (and what follows it) cancels the jaw's motion; the chin keeps most of it.
@@ -138,8 +139,10 @@ class Author:
             half = self.side(sign)
             corner = v[291] if sign > 0 else v[61]
             cz = falloff(v, corner, 1.0, (16.0, 12.0, 20.0)) * front(v)
+            # Pressing thins the lips toward their contact line; the contact itself stays put, so
+            # the lips compress without passing through each other.
             press = np.zeros_like(v)
-            press[:, 1] = (-0.9 * above + 0.9 * lower) * half
+            press[:, 1] = -0.35 * (v[:, 1] - line_y) * lip * half
             press[:, 2] = -1.2 * lip * half
             d[f"mouthPress_{side}"] = press
             d[f"mouthStretch_{side}"] = np.stack([sign * 6.0 * cz, -2.5 * cz, -1.5 * cz], axis=1)
@@ -160,13 +163,14 @@ class Author:
         brow_centre = np.array([0.0, 47.0, 52.0])
         brow[:, 1] = 5.0 * falloff(v, brow_centre, 1.0, (30.0, 16.0, 30.0))
         d["browInnerUp"] = brow
+        # Rolling turns a lip in over its contact edge: back, and its outer part toward the line.
         roll_l = np.zeros_like(v)
         roll_l[:, 2] = -4.0 * lower
-        roll_l[:, 1] = 1.5 * lower
+        roll_l[:, 1] = -0.4 * (v[:, 1] - line_y) * lower
         d["mouthRollLower"] = roll_l
         roll_u = np.zeros_like(v)
         roll_u[:, 2] = -4.0 * above
-        roll_u[:, 1] = -1.5 * above
+        roll_u[:, 1] = -0.4 * (v[:, 1] - line_y) * above
         d["mouthRollUpper"] = roll_u
         return d
 

@@ -4,7 +4,8 @@ phone it emits maps to ARPAbet (the teacher accepts it)."""
 import json
 
 from gdp_train.corpus import generate, teacher
-from gdp_train.corpus.timing_check import check, read_phones
+from gdp_train.corpus.alignments import read_phones_tsv
+from gdp_train.corpus.timing_check import check
 
 
 def test_phone_boundaries_match_forced_alignment_for_every_engine(tmp_path):
@@ -13,7 +14,7 @@ def test_phone_boundaries_match_forced_alignment_for_every_engine(tmp_path):
     voices = {s["voice"] for s in json.loads((tmp_path / "subjects.json").read_text())["subjects"]}
     assert len(voices) == 8
     for seq in tmp_path.glob("S*/sequences/*"):
-        assert all(teacher.normalise_phone(p) for p, _, _ in read_phones(seq / "phones.tsv"))
+        assert all(teacher.normalise_phone(p) for p, _, _ in read_phones_tsv(seq / "phones.tsv"))
     for engine in ("flite", "festival", "espeak"):
         r = check(tmp_path, clips=12, engine=engine)
         aligned = r["clips"] - r["unaligned_clips"]

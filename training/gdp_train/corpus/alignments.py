@@ -68,3 +68,13 @@ def read_pocketsphinx_tsv(path: Path) -> list[tuple[str, float, float]]:
         _, phone, start, end = line.split("\t")
         out.append(("pau" if phone.upper() in ("SIL", "+SPN+", "+NSN+") else phone.lower(), float(start), float(end)))
     return out
+
+
+def write_phones_tsv(path: Path, phones: list[tuple[str, float, float]]) -> None:
+    """The corpus's phones.tsv: a header, then phone, start_s, end_s per line."""
+    path.write_text("phone\tstart_s\tend_s\n" + "".join(f"{p}\t{s:.3f}\t{e:.3f}\n" for p, s, e in phones))
+
+
+def read_phones_tsv(path: Path) -> list[tuple[str, float, float]]:
+    rows = [line.split("\t") for line in path.read_text().splitlines()[1:] if line.strip()]
+    return [(p, float(s), float(e)) for p, s, e in rows]

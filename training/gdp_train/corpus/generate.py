@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from . import sentences, teacher, tts
+from .alignments import write_phones_tsv
 from .rig import Rig, ict_identity, load_ict, load_mediapipe
 
 SPLITS = ["train"] * 8 + ["val"] * 2 + ["test"] * 2
@@ -77,7 +78,7 @@ def write_sequence(folder: Path, rig: Rig, template: np.ndarray, spec: dict, tex
         # The rig's deltas on the subject's own face.
         np.save(folder / "verts.npy", rig.weights_to_vertices(w, neutral=template))
     np.save(folder / "weights.npy", w)
-    (folder / "phones.tsv").write_text("phone\tstart_s\tend_s\n" + "".join(f"{p}\t{s:.3f}\t{e:.3f}\n" for p, s, e in phones))
+    write_phones_tsv(folder / "phones.tsv", phones)
     (folder / "text.txt").write_text(text + "\n")
     return n
 

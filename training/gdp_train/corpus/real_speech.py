@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from . import teacher
-from .alignments import read_pocketsphinx_tsv, read_textgrid
+from .alignments import read_pocketsphinx_tsv, read_textgrid, write_phones_tsv
 from .rig import load_mediapipe
 
 
@@ -48,7 +48,7 @@ def build(data: Path, out: Path) -> dict:
         w = teacher.weights(phones, n, rig.shape_names)
         np.save(seq / "weights.npy", w)
         np.save(seq / "verts.npy", rig.weights_to_vertices(w))
-        (seq / "phones.tsv").write_text("phone\tstart_s\tend_s\n" + "".join(f"{p}\t{s:.3f}\t{e:.3f}\n" for p, s, e in phones))
+        write_phones_tsv(seq / "phones.tsv", phones)
         clips.append({"sequence": seq.name, "source": audio.name, "frames": n})
     meta = {"rig": rig.name, "fps": teacher.FPS, "shape_names": rig.shape_names, "num_vertices": rig.num_vertices,
             "subjects": [{"name": "real", "split": "real", "clips": clips}]}

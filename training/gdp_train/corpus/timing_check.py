@@ -14,6 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .alignments import read_phones_tsv
+
 # flite's ARPAbet variants -> cmudict's (pocketsphinx) symbols.
 TO_CMU = {"ax": "ah", "pau": "sil"}
 
@@ -38,11 +40,6 @@ def pocketsphinx_align(audio: Path, text: str) -> list[tuple[str, float, float]]
     return [(ph.name.lower(), ph.start / 100, (ph.start + ph.duration) / 100) for word in d.get_alignment() for ph in word]
 
 
-def read_phones(path: Path) -> list[tuple[str, float, float]]:
-    rows = [l.split("\t") for l in path.read_text().splitlines()[1:] if l.strip()]
-    return [(p, float(s), float(e)) for p, s, e in rows]
-
-
 def boundary_errors(tts: list, ref: list) -> list[float]:
     """|end time difference| of phones matched by label (silences excluded)."""
     a = [TO_CMU.get(p, p) for p, _, _ in tts]
@@ -65,7 +62,7 @@ def check(corpus: Path, clips: int, engine: str | None = None) -> dict:
     step = max(1, len(seqs) // clips)
     errors, matched, total, failed = [], 0, 0, 0
     for seq in seqs[::step][:clips]:
-        tts = read_phones(seq / "phones.tsv")
+        tts = read_phones_tsv(seq / "phones.tsv")
         try:
             ref = pocketsphinx_align(seq / "audio.wav", (seq / "text.txt").read_text())
         except RuntimeError:

@@ -25,9 +25,10 @@ def cache_path(audio: Path, front_end: str) -> Path:
 
 
 def ensure_features(audios: list[Path], front_end: str) -> list[Path]:
-    """Computes the missing caches in one `gdp features --list` call; returns every cache path."""
+    """Computes missing or stale caches in one `gdp features --list` call; returns every cache path."""
     outs = [cache_path(a, front_end) for a in audios]
-    todo = [(a, o) for a, o in zip(audios, outs) if not o.exists()]
+    # A cache older than its clip is stale (the clip was re-generated).
+    todo = [(a, o) for a, o in zip(audios, outs) if not o.exists() or o.stat().st_mtime < a.stat().st_mtime]
     if todo:
         with tempfile.NamedTemporaryFile("w", suffix=".tsv", delete=False) as f:
             f.writelines(f"{a}\t{o}\n" for a, o in todo)

@@ -27,6 +27,7 @@ from .alignments import write_phones_tsv
 from .rig import Rig, ict_identity, load_ict, load_mediapipe
 
 SPLITS = ["train"] * 8 + ["val"] * 2 + ["test"] * 2
+MIN_SECS, MAX_SECS = 3.0, 5.0
 
 
 def subject_specs(seed: int, count: int, voice_sets: list[str] = ["flite"]) -> list[dict]:
@@ -72,6 +73,11 @@ def identity_template(rig: Rig, identity: dict, ict: Path | None = None) -> np.n
 def write_sequence(folder: Path, rig: Rig, template: np.ndarray, spec: dict, text: str, store_verts: bool) -> int:
     folder.mkdir(parents=True, exist_ok=True)
     phones = tts.synthesize(spec["voice"], text, folder / "audio.wav", spec["stretch"])
+    duration = phones[-1][2]
+    if not MIN_SECS <= duration <= MAX_SECS:
+        # Keep every clip 3-5 s (VOCASET's range) by re-speaking outliers a little faster or slower.
+        target = min(max(duration, MIN_SECS + 0.2), MAX_SECS - 0.2)
+        phones = tts.synthesize(spec["voice"], text, folder / "audio.wav", spec["stretch"] * target / duration)
     n = teacher.frame_count(phones[-1][2])
     w = teacher.weights(phones, n, rig.shape_names, teacher.Style(**spec["style"]), rig.closure_coefficients())
     if store_verts:

@@ -1,5 +1,5 @@
 """Teacher targets for real recordings: every clip in ../shared/data/real_speech with an alignment
-(MFA TextGrid or pocketsphinx .tsv) is driven through the teacher with its real phone timings, in the
+(MFA TextGrid or pocketsphinx .tsv, else one we make with pocketsphinx from its .lab transcript) is driven through the teacher with its real phone timings, in the
 corpus layout (one subject "real", split "real"), so models trained on TTS can be scored on real voices.
 The output stays outside the repository (it derives from the shared recordings).
 
@@ -18,6 +18,7 @@ import numpy as np
 from . import teacher
 from .alignments import read_pocketsphinx_tsv, read_textgrid, write_phones_tsv
 from .rig import load_mediapipe
+from .timing_check import pocketsphinx_align
 
 
 def aligned_clips(folder: Path) -> list[tuple[Path, list[tuple[str, float, float]]]]:
@@ -25,12 +26,20 @@ def aligned_clips(folder: Path) -> list[tuple[Path, list[tuple[str, float, float
     out = []
     for audio in sorted(list(folder.glob("*.wav")) + list(folder.glob("*.flac"))):
         grid, tsv = audio.with_suffix(".TextGrid"), audio.parent / f"{audio.stem}.pocketsphinx_align.tsv"
+        lab = audio.with_suffix(".lab")
         if grid.exists():
             out.append((audio, read_textgrid(grid)))
         elif tsv.exists():
             out.append((audio, read_pocketsphinx_tsv(tsv)))
+        elif lab.exists():
+            # Align the transcript ourselves; pocketsphinx's English dictionary cannot spell every
+            # language (the Swedish clip), and such clips are skipped with the reason.
+            try:
+                out.append((audio, pocketsphinx_align(audio, lab.read_text())))
+            except (RuntimeError, ValueError) as e:
+                print(f"skipping {audio.name}: pocketsphinx could not align its transcript ({e})")
         else:
-            print(f"skipping {audio.name}: no alignment (only a transcript)")
+            print(f"skipping {audio.name}: no alignment and no transcript")
     return out
 
 

@@ -18,7 +18,8 @@ from .features import ensure_features, resample
 
 @dataclass
 class Sequence:
-    subject: int
+    name: str  # the corpus subject who speaks it
+    subject: int  # the training subject whose one-hot conditions it
     features: np.ndarray  # [T, D] at the animation fps
     displacements: np.ndarray  # [T, 3N]
 
@@ -50,7 +51,7 @@ class Corpus:
             disp = disp[:n]
             # Subjects outside the training set are conditioned on training subject 0 (as VOCA evaluates).
             idx = self.train_subjects.index(s["name"]) if s["name"] in self.train_subjects else 0
-            out.append(Sequence(idx, f[:n], disp.astype(np.float32)))
+            out.append(Sequence(s["name"], idx, f[:n], disp.astype(np.float32)))
         return out
 
     def region_vertices(self) -> np.ndarray | None:
@@ -96,7 +97,8 @@ class FrameData:
     """All frames of a split as tensors; batches are pairs of consecutive frames."""
 
     def __init__(self, seqs: list[Sequence], window: int, num_subjects: int):
-        feats, disps, subj, pair_ok = [], [], [], []
+        feats, disps, subj, pair_ok, groups = [], [], [], [], []
+        names = sorted({s.name for s in seqs})
         self.offsets = []
         base = 0
         for s in seqs:
@@ -104,6 +106,7 @@ class FrameData:
             feats.append(s.features[window_index(n, window)])
             disps.append(s.displacements)
             subj.append(np.full(n, s.subject))
+            groups.append(np.full(n, names.index(s.name)))
             ok = np.ones(n, bool)
             ok[-1] = False  # the last frame has no successor
             pair_ok.append(ok)
@@ -113,6 +116,8 @@ class FrameData:
         self.targets = torch.from_numpy(np.concatenate(disps))  # [F, 3N]
         self.subjects = torch.from_numpy(np.concatenate(subj))
         self.pair_starts = torch.from_numpy(np.where(np.concatenate(pair_ok))[0])
+        self.groups = torch.from_numpy(np.concatenate(groups))  # which corpus subject speaks each frame
+        self.group_names = names
         self.num_subjects = num_subjects
 
     def __len__(self) -> int:

@@ -21,35 +21,54 @@ from .model import load_gdpnet
 LIP_VERTICES = sorted(set(UPPER_INNER + LOWER_INNER + UPPER_OUTER + LOWER_OUTER))
 
 
+def errors(model, seqs, style: int, window: int) -> tuple[float, float, int]:
+    """(mean vertex error, lip vertex error, frames) of `seqs` conditioned on training subject `style`."""
+    mve = lve = 0.0
+    frames = 0
+    for s in seqs:
+        n = len(s.features)
+        windows = torch.from_numpy(s.features[window_index(n, window)])
+        one_hot = torch.nn.functional.one_hot(torch.full((n,), style), model.cfg.num_subjects).float()
+        with torch.inference_mode():
+            pred = model(windows, one_hot).numpy().reshape(n, -1, 3)
+        err = np.linalg.norm(pred - s.displacements.reshape(n, -1, 3), axis=2)
+        mve += float(err.mean()) * n
+        lve += float(err[:, LIP_VERTICES].max(axis=1).sum())
+        frames += n
+    return mve / frames, lve / frames, frames
+
+
+def still_errors(seqs) -> tuple[float, float]:
+    """The still face (zero displacement): a floor every model must beat."""
+    mve = lve = 0.0
+    frames = 0
+    for s in seqs:
+        d = np.linalg.norm(s.displacements.reshape(len(s.displacements), -1, 3), axis=2)
+        mve += float(d.mean()) * len(d)
+        lve += float(d[:, LIP_VERTICES].max(axis=1).sum())
+        frames += len(d)
+    return mve / frames, lve / frames
+
+
 def evaluate(model_path: Path, corpus_dir: Path, splits=("val", "test")) -> list[dict]:
+    """Per unseen subject: errors conditioned on training subject 0 (as VOCA evaluates) and under the
+    training style that fits the subject best."""
     model = load_gdpnet(str(model_path))
     cfg = model.cfg
     corpus = Corpus(corpus_dir, cfg.front_end, cfg.feature_fps)
     rows = []
     for split in splits:
-        subjects = [s["name"] for s in corpus.meta["subjects"] if s["split"] == split]
         seqs = corpus.sequences(split)
-        per_subject = len(seqs) // max(len(subjects), 1)
-        for k, name in enumerate(subjects):
-            mve, lve, still_mve, still_lve, frames = [], [], [], [], 0
-            for s in seqs[k * per_subject : (k + 1) * per_subject]:
-                n = len(s.features)
-                windows = torch.from_numpy(s.features[window_index(n, cfg.window_frames)])
-                style = torch.zeros(n, cfg.num_subjects)
-                style[:, 0] = 1.0  # unseen subjects are conditioned on training subject 0, as VOCA evaluates
-                with torch.inference_mode():
-                    pred = model(windows, style).numpy().reshape(n, -1, 3)
-                err = np.linalg.norm(pred - s.displacements.reshape(n, -1, 3), axis=2)
-                mve.append(err.mean() * n)
-                lve.append(err[:, LIP_VERTICES].max(axis=1).sum())
-                # The still face (zero displacement) as a floor every model must beat.
-                still = np.linalg.norm(s.displacements.reshape(n, -1, 3), axis=2)
-                still_mve.append(still.mean() * n)
-                still_lve.append(still[:, LIP_VERTICES].max(axis=1).sum())
-                frames += n
-            rows.append({"split": split, "subject": name, "frames": frames,
-                         "mean_vertex_mm": float(np.sum(mve) / frames), "lip_vertex_mm": float(np.sum(lve) / frames),
-                         "still_mean_vertex_mm": float(np.sum(still_mve) / frames), "still_lip_vertex_mm": float(np.sum(still_lve) / frames)})
+        for name in sorted({s.name for s in seqs}):
+            mine = [s for s in seqs if s.name == name]
+            per_style = [errors(model, mine, k, cfg.window_frames) for k in range(cfg.num_subjects)]
+            best = min(range(cfg.num_subjects), key=lambda k: per_style[k][0])
+            still = still_errors(mine)
+            rows.append({"split": split, "subject": name, "frames": per_style[0][2],
+                         "mean_vertex_mm": per_style[0][0], "lip_vertex_mm": per_style[0][1],
+                         "best_style": cfg.subject_names[best], "best_mean_vertex_mm": per_style[best][0],
+                         "best_lip_vertex_mm": per_style[best][1],
+                         "still_mean_vertex_mm": still[0], "still_lip_vertex_mm": still[1]})
     return rows
 
 
@@ -60,10 +79,11 @@ def main() -> None:
     ap.add_argument("--json", type=Path)
     args = ap.parse_args()
     rows = evaluate(args.model, args.corpus)
-    print("| split | subject | frames | mean vertex error (mm) | lip vertex error (mm) | still face: mean / lip (mm) |")
-    print("|---|---|---|---|---|---|")
+    print("| split | subject | frames | as S00: mean / lip (mm) | best style | best style: mean / lip (mm) | still face: mean / lip (mm) |")
+    print("|---|---|---|---|---|---|---|")
     for r in rows:
-        print(f"| {r['split']} | {r['subject']} | {r['frames']} | {r['mean_vertex_mm']:.3f} | {r['lip_vertex_mm']:.3f} | {r['still_mean_vertex_mm']:.3f} / {r['still_lip_vertex_mm']:.3f} |")
+        print(f"| {r['split']} | {r['subject']} | {r['frames']} | {r['mean_vertex_mm']:.3f} / {r['lip_vertex_mm']:.3f} | {r['best_style']} | "
+              f"{r['best_mean_vertex_mm']:.3f} / {r['best_lip_vertex_mm']:.3f} | {r['still_mean_vertex_mm']:.3f} / {r['still_lip_vertex_mm']:.3f} |")
     if args.json:
         args.json.write_text(json.dumps(rows, indent=1))
 

@@ -6,7 +6,9 @@ safetensors layout gdp-core loads.
 
 L = L_r + lambda_v * L_v (paper eq. 9-10) over pairs of consecutive frames; Adam. The output layer
 starts from the top PCA components of the training displacements scaled by their standard deviations
-(bias zero). The MGCN identity constraint (lambda_c * L_c) is not part of this trainer yet.
+(bias zero). The best checkpoint is chosen by validation vertex error with each validation subject
+under its best-fitting training style. The MGCN identity constraint (lambda_c * L_c) is not part of
+this trainer yet.
 """
 
 from __future__ import annotations
@@ -38,19 +40,36 @@ def pca_init(model: GdpNet, targets: torch.Tensor, k: int, max_frames: int = 200
         model.output.bias.zero_()
 
 
-def mean_vertex_error_mm(model: GdpNet, data: FrameData, batch: int = 1024) -> float:
-    """Eq. 11: mean over frames and vertices of the L2 distance, in mm."""
+def vertex_errors_mm(model: GdpNet, data: FrameData, style: int | None = None, batch: int = 1024) -> torch.Tensor:
+    """Per-frame mean vertex error (eq. 11) in mm, [F]; conditioned on each frame's own subject, or
+    on training subject `style` for every frame."""
     model.eval()
-    total, count = 0.0, 0
+    out = []
     with torch.inference_mode():
         for i in range(0, len(data), batch):
             idx = torch.arange(i, min(i + batch, len(data)))
-            pred = model(data.windows[idx], data.one_hot(idx))
-            err = (pred - data.targets[idx]).view(len(idx), -1, 3).norm(dim=2)
-            total += float(err.sum())
-            count += err.numel()
+            one_hot = data.one_hot(idx) if style is None else torch.nn.functional.one_hot(
+                torch.full((len(idx),), style), data.num_subjects).float()
+            pred = model(data.windows[idx], one_hot)
+            out.append((pred - data.targets[idx]).view(len(idx), -1, 3).norm(dim=2).mean(dim=1))
     model.train()
-    return total / max(count, 1)
+    return torch.cat(out)
+
+
+def mean_vertex_error_mm(model: GdpNet, data: FrameData) -> float:
+    return float(vertex_errors_mm(model, data).mean())
+
+
+def best_style_error_mm(model: GdpNet, data: FrameData) -> float:
+    """Validation error for model selection: each unseen subject under the training style that fits
+    it best (min over the S styles), averaged over frames. Conditioning every unseen subject on one
+    fixed training style would select for that style's match, not for lip sync."""
+    per_style = torch.stack([vertex_errors_mm(model, data, s) for s in range(data.num_subjects)])  # [S, F]
+    total = 0.0
+    for g in range(len(data.group_names)):
+        mask = data.groups == g
+        total += float(per_style[:, mask].mean(dim=1).min()) * int(mask.sum())
+    return total / len(data)
 
 
 def train(corpus_dir: Path, cfg: dict, out: Path, log: Path | None = None) -> dict:
@@ -89,12 +108,13 @@ def train(corpus_dir: Path, cfg: dict, out: Path, log: Path | None = None) -> di
             loss.backward()
             opt.step()
             losses_epoch.append(float(loss.detach()))
-        val = mean_vertex_error_mm(model, val_data)
+        val = best_style_error_mm(model, val_data)
         elapsed = time.time() - started
         if val < best:
             best, best_time = val, elapsed
             best_state = {k: v.clone() for k, v in model.state_dict().items()}
-        history.append({"epoch": epoch + 1, "loss": float(np.mean(losses_epoch)), "val_mm": val, "secs": round(elapsed, 1)})
+        history.append({"epoch": epoch + 1, "loss": float(np.mean(losses_epoch)), "val_mm": val,
+                        "val_mm_as_s00": mean_vertex_error_mm(model, val_data), "secs": round(elapsed, 1)})
         eta = elapsed / (epoch + 1) * (t["epochs"] - epoch - 1)
         print(f"epoch {epoch + 1}/{t['epochs']}: loss {np.mean(losses_epoch):.3f}, val {val:.4f} mm (best {best:.4f}), {elapsed:.0f} s, ~{eta:.0f} s left", flush=True)
     model.load_state_dict(best_state)

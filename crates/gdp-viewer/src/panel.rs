@@ -162,5 +162,5 @@ fn view_ui(app: &mut ViewerApp, ui: &mut egui::Ui) {
             app.camera.reset();
         }
     });
-    ui.label(egui::RichText::new("drag: orbit · scroll: zoom · double-click / R: reset\nspace: play · ←/→: seek 1 s · W wireframe · C compare · L loop").small());
+    ui.label(egui::RichText::new("drag: orbit · scroll: zoom · double-click / R: reset\nSpace: play · Left/Right: seek 1 s · W wireframe · C compare · L loop").small());
 }

@@ -29,8 +29,10 @@ class Corpus:
     rebuilt from the rig as weights @ deltas, restricted to `region` ("mouth" or "face", the
     vertex sets of vertex_indices.json), since all 26,719 vertices would not fit in memory."""
 
-    def __init__(self, root: Path, front_end: str = "whisper-tiny.en", feature_fps: float = 50.0, region: str = "face"):
+    def __init__(self, root: Path, front_end: str = "whisper-tiny.en", feature_fps: float = 50.0, region: str = "face",
+                 noise: str = "none"):
         self.root = root
+        self.noise = noise  # speech features of degraded audio (gdp --noise), for the robustness column
         self.meta = json.loads((root / "subjects.json").read_text())
         self.region = region
         self._rig = None
@@ -42,7 +44,7 @@ class Corpus:
     def sequences(self, split: str) -> list[Sequence]:
         subjects = [s for s in self.meta["subjects"] if s["split"] == split]
         folders = [(s, f) for s in subjects for f in sorted((self.root / s["name"] / "sequences").iterdir())]
-        feats = ensure_features([next(f.glob("audio.*")) for _, f in folders], self.front_end)
+        feats = ensure_features([next(f.glob("audio.*")) for _, f in folders], self.front_end, self.noise)
         out = []
         for (s, folder), fpath in zip(folders, feats):
             f = resample(np.load(fpath), self.feature_fps, self.fps)

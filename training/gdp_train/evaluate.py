@@ -50,12 +50,12 @@ def still_errors(seqs) -> tuple[float, float]:
     return mve / frames, lve / frames
 
 
-def evaluate(model_path: Path, corpus_dir: Path, splits=("val", "test")) -> list[dict]:
+def evaluate(model_path: Path, corpus_dir: Path, splits=("val", "test"), noise: str = "none") -> list[dict]:
     """Per unseen subject: errors conditioned on training subject 0 (as VOCA evaluates) and under the
-    training style that fits the subject best."""
+    training style that fits the subject best; `noise` degrades the audio first (gdp --noise)."""
     model = load_gdpnet(str(model_path))
     cfg = model.cfg
-    corpus = Corpus(corpus_dir, cfg.front_end, cfg.feature_fps)
+    corpus = Corpus(corpus_dir, cfg.front_end, cfg.feature_fps, noise=noise)
     rows = []
     for split in splits:
         seqs = corpus.sequences(split)
@@ -64,7 +64,7 @@ def evaluate(model_path: Path, corpus_dir: Path, splits=("val", "test")) -> list
             per_style = [errors(model, mine, k, cfg.window_frames) for k in range(cfg.num_subjects)]
             best = min(range(cfg.num_subjects), key=lambda k: per_style[k][0])
             still = still_errors(mine)
-            rows.append({"split": split, "subject": name, "frames": per_style[0][2],
+            rows.append({"split": split, "subject": name, "noise": noise, "frames": per_style[0][2],
                          "mean_vertex_mm": per_style[0][0], "lip_vertex_mm": per_style[0][1],
                          "best_style": cfg.subject_names[best], "best_mean_vertex_mm": per_style[best][0],
                          "best_lip_vertex_mm": per_style[best][1],
@@ -77,12 +77,13 @@ def main() -> None:
     ap.add_argument("--corpus", type=Path, required=True)
     ap.add_argument("--model", type=Path, required=True)
     ap.add_argument("--json", type=Path)
+    ap.add_argument("--noise", default="none", help="comma-separated gdp --noise specs, e.g. none,gaussian:20,babble:10")
     args = ap.parse_args()
-    rows = evaluate(args.model, args.corpus)
-    print("| split | subject | frames | as S00: mean / lip (mm) | best style | best style: mean / lip (mm) | still face: mean / lip (mm) |")
-    print("|---|---|---|---|---|---|---|")
+    rows = [r for noise in args.noise.split(",") for r in evaluate(args.model, args.corpus, noise=noise)]
+    print("| split | subject | noise | frames | as S00: mean / lip (mm) | best style | best style: mean / lip (mm) | still face: mean / lip (mm) |")
+    print("|---|---|---|---|---|---|---|---|")
     for r in rows:
-        print(f"| {r['split']} | {r['subject']} | {r['frames']} | {r['mean_vertex_mm']:.3f} / {r['lip_vertex_mm']:.3f} | {r['best_style']} | "
+        print(f"| {r['split']} | {r['subject']} | {r['noise']} | {r['frames']} | {r['mean_vertex_mm']:.3f} / {r['lip_vertex_mm']:.3f} | {r['best_style']} | "
               f"{r['best_mean_vertex_mm']:.3f} / {r['best_lip_vertex_mm']:.3f} | {r['still_mean_vertex_mm']:.3f} / {r['still_lip_vertex_mm']:.3f} |")
     if args.json:
         args.json.write_text(json.dumps(rows, indent=1))

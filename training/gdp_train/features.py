@@ -20,19 +20,21 @@ def gdp_binary() -> Path:
     return GDP
 
 
-def cache_path(audio: Path, front_end: str) -> Path:
-    return audio.with_name(f"features_{front_end}.npy")
+def cache_path(audio: Path, front_end: str, noise: str = "none") -> Path:
+    suffix = "" if noise == "none" else "_" + noise.replace(":", "")
+    return audio.with_name(f"features_{front_end}{suffix}.npy")
 
 
-def ensure_features(audios: list[Path], front_end: str) -> list[Path]:
-    """Computes missing or stale caches in one `gdp features --list` call; returns every cache path."""
-    outs = [cache_path(a, front_end) for a in audios]
+def ensure_features(audios: list[Path], front_end: str, noise: str = "none") -> list[Path]:
+    """Computes missing or stale caches in one `gdp features --list` call; returns every cache path.
+    `noise` (gdp's --noise: none, gaussian:SNR, babble:SNR, outliers:RATE) degrades the audio first."""
+    outs = [cache_path(a, front_end, noise) for a in audios]
     # A cache older than its clip is stale (the clip was re-generated).
     todo = [(a, o) for a, o in zip(audios, outs) if not o.exists() or o.stat().st_mtime < a.stat().st_mtime]
     if todo:
         with tempfile.NamedTemporaryFile("w", suffix=".tsv", delete=False) as f:
             f.writelines(f"{a}\t{o}\n" for a, o in todo)
-        subprocess.run([str(gdp_binary()), "features", "--front-end", front_end, "--list", f.name], check=True)
+        subprocess.run([str(gdp_binary()), "features", "--front-end", front_end, "--noise", noise, "--list", f.name], check=True)
     return outs
 
 

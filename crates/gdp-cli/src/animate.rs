@@ -4,6 +4,7 @@ use std::path::PathBuf;
 
 use anyhow::{bail, Context, Result};
 use gdp_core::features::{front_end_by_name, FrontEnd, Precomputed};
+use gdp_core::audio::{Noise, NoiseInjector};
 use gdp_core::{AudioClip, GdpNet, SpeechFeatures, Template};
 
 use crate::defaults;
@@ -102,6 +103,12 @@ pub struct FeaturesArgs {
     /// A text file of `INPUT.wav<TAB>OUTPUT.npy` lines, all computed with one loaded model.
     #[arg(long, conflicts_with_all = ["audio", "out"])]
     pub list: Option<PathBuf>,
+    /// Degrade the audio first: none, gaussian:SNR_DB, babble:SNR_DB (the shipped babble clip) or outliers:PER_SEC.
+    #[arg(long, default_value = "none")]
+    pub noise: String,
+    /// Seed of the noise.
+    #[arg(long, default_value_t = 7)]
+    pub noise_seed: u64,
 }
 
 /// `gdp features`: the speech features of clips, as the trainer caches them.
@@ -121,8 +128,12 @@ pub fn features(args: FeaturesArgs) -> Result<()> {
         (None, Some(a), Some(o)) => vec![(a, o)],
         _ => bail!("give a clip and --out, or --list"),
     };
+    let mut injector = NoiseInjector::new(Noise::parse(&args.noise)?, args.noise_seed);
+    if matches!(injector.noise, Noise::Babble { .. }) {
+        injector = injector.with_babble(&AudioClip::load(defaults::assets_dir().join("noise/babble.wav"))?);
+    }
     for (i, (audio, out)) in jobs.iter().enumerate() {
-        let feats = front_end.features(&AudioClip::load(audio)?)?;
+        let feats = front_end.features(&injector.apply(&AudioClip::load(audio)?)?)?;
         gdp_core::features::npy::write_matrix_npy(out, &feats.frames)?;
         eprintln!("[{}/{}] {} frames × {} at {} fps -> {}", i + 1, jobs.len(), feats.num_frames(), feats.dim(), feats.fps, out.display());
     }

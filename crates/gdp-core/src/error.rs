@@ -26,6 +26,9 @@ pub enum GdpError {
     #[error("bad style: {0}")]
     Style(String),
 
+    #[error("bad noise: {0}")]
+    Noise(String),
+
     #[error("{source_name}: bad speech features: {msg}")]
     Features { source_name: String, msg: String },
 

@@ -17,6 +17,24 @@ pub enum Noise {
     Outliers { per_sec: f32 },
 }
 
+impl Noise {
+    /// Parses `none`, `gaussian:SNR_DB`, `babble:SNR_DB` or `outliers:EVENTS_PER_SEC`.
+    pub fn parse(spec: &str) -> Result<Self> {
+        let bad = GdpError::Noise;
+        let (kind, value) = spec.split_once(':').unwrap_or((spec, ""));
+        let number = || -> Result<f32> {
+            value.trim().parse::<f32>().ok().filter(|v| v.is_finite()).ok_or_else(|| bad(format!("`{spec}`: `{value}` is not a number")))
+        };
+        match kind.trim() {
+            "none" => Ok(Noise::None),
+            "gaussian" => Ok(Noise::Gaussian { snr_db: number()? }),
+            "babble" => Ok(Noise::Babble { snr_db: number()? }),
+            "outliers" => Ok(Noise::Outliers { per_sec: number()?.max(0.0) }),
+            other => Err(bad(format!("unknown noise `{other}`; use none, gaussian:SNR_DB, babble:SNR_DB or outliers:PER_SEC"))),
+        }
+    }
+}
+
 /// A small deterministic generator (SplitMix64), enough for noise and event times.
 struct Rng(u64);
 
@@ -136,6 +154,16 @@ mod tests {
             NoiseInjector::new(Noise::Gaussian { snr_db: 5.0 }, 9).apply(&clean).unwrap(),
             "deterministic for a seed"
         );
+    }
+
+    #[test]
+    fn noise_specs_parse_and_bad_ones_are_errors() {
+        assert_eq!(Noise::parse("gaussian:10").unwrap(), Noise::Gaussian { snr_db: 10.0 });
+        assert_eq!(Noise::parse("babble:0").unwrap(), Noise::Babble { snr_db: 0.0 });
+        assert_eq!(Noise::parse("outliers:8").unwrap(), Noise::Outliers { per_sec: 8.0 });
+        assert_eq!(Noise::parse("none").unwrap(), Noise::None);
+        assert!(Noise::parse("pink:3").unwrap_err().to_string().contains("unknown noise `pink`"));
+        assert!(Noise::parse("gaussian:loud").unwrap_err().to_string().contains("`loud` is not a number"));
     }
 
     #[test]

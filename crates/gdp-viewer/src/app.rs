@@ -15,16 +15,21 @@ use crate::pipeline::{Animated, Pipeline};
 use crate::playback::{AudioOut, Playback};
 use crate::render::{FaceGeometry, MeshRenderer, OrbitCamera, Uniforms};
 
-/// Result of a background run: the animation for the chosen noise, and the clean one to compare with.
+/// A background run: the animation for the chosen noise, and the clean one to compare with when the
+/// style changed (a noise change alone keeps the clean animation already held).
 struct Job {
     result: Receiver<anyhow::Result<(Animated, Option<Animation>)>>,
     started: Instant,
+    style: Vec<f32>,
+    noise: Noise,
 }
 
 pub struct ViewerApp {
     pub pipeline: Arc<Pipeline>,
     pub animation: Arc<Animation>,
     pub clean: Arc<Animation>,
+    /// The style weights `clean` was computed with.
+    clean_style: Vec<f32>,
     geometry: FaceGeometry,
     pub camera: OrbitCamera,
     pub playback: Playback,
@@ -67,6 +72,7 @@ impl ViewerApp {
         Ok(Self {
             pipeline: Arc::new(pipeline),
             clean: Arc::clone(&animation),
+            clean_style: style.weights().to_vec(),
             animation,
             geometry,
             camera: OrbitCamera::framing(lo, hi),
@@ -101,16 +107,18 @@ impl ViewerApp {
             }
         };
         let noise = self.noise.to_noise();
+        let need_clean = noise != Noise::None && self.style_weights != self.clean_style;
         let pipeline = Arc::clone(&self.pipeline);
         let (tx, rx) = channel();
+        let job_style = self.style_weights.clone();
         std::thread::spawn(move || {
             let result = pipeline.animate(&style, noise).and_then(|noisy| {
-                let clean = if noise == Noise::None { None } else { Some(pipeline.animate(&style, Noise::None)?.animation) };
+                let clean = if need_clean { Some(pipeline.animate(&style, Noise::None)?.animation) } else { None };
                 Ok((noisy, clean))
             });
             let _ = tx.send(result);
         });
-        self.job = Some(Job { result: rx, started: Instant::now() });
+        self.job = Some(Job { result: rx, started: Instant::now(), style: job_style, noise });
         self.dirty = false;
         self.status = "computing…".into();
     }
@@ -119,6 +127,7 @@ impl ViewerApp {
         let Some(job) = &self.job else { return };
         let Ok(result) = job.result.try_recv() else { return };
         let wall = job.started.elapsed().as_secs_f64();
+        let (style, noise) = (job.style.clone(), job.noise);
         self.job = None;
         match result {
             Ok((animated, clean)) => {
@@ -129,10 +138,16 @@ impl ViewerApp {
                     wall * 1e3
                 );
                 self.animation = Arc::new(animated.animation);
-                self.clean = clean.map(Arc::new).unwrap_or_else(|| Arc::clone(&self.animation));
+                if noise == Noise::None {
+                    self.clean = Arc::clone(&self.animation);
+                    self.clean_style = style;
+                } else if let Some(clean) = clean {
+                    self.clean = Arc::new(clean);
+                    self.clean_style = style;
+                }
                 let position = self.playback.position_secs();
-                if let (Some(audio), Ok(Some(clip))) = (&mut self.playback.audio, self.pipeline.noisy_clip(self.noise.to_noise(), 7)) {
-                    audio.replace(&clip, position);
+                if let (Some(audio), Some(clip)) = (&mut self.playback.audio, &animated.clip) {
+                    audio.replace(clip, position);
                 }
                 self.status.clear();
             }

@@ -79,15 +79,11 @@ pub fn render_video(animation: &Animation, clip: Option<&AudioClip>, out: &Path,
 }
 
 fn write_wav(path: &Path, clip: &AudioClip) -> Result<()> {
-    let spec = hound_spec();
+    let spec = hound::WavSpec { channels: 1, sample_rate: AudioClip::SAMPLE_RATE_HZ, bits_per_sample: 16, sample_format: hound::SampleFormat::Int };
     let mut w = hound::WavWriter::create(path, spec)?;
     for &s in clip.samples() {
         w.write_sample((s.clamp(-1.0, 1.0) * 32767.0) as i16)?;
     }
     w.finalize()?;
     Ok(())
-}
-
-fn hound_spec() -> hound::WavSpec {
-    hound::WavSpec { channels: 1, sample_rate: AudioClip::SAMPLE_RATE_HZ, bits_per_sample: 16, sample_format: hound::SampleFormat::Int }
 }

@@ -25,9 +25,14 @@ pub fn default_or(given: Option<PathBuf>, relative: &str, flag: &str) -> Result<
     Ok(p)
 }
 
+/// Seed of the injected noise: the same noise every run, so changes on screen come from the settings.
+const NOISE_SEED: u64 = 7;
+
 /// A finished animation and what it cost.
 pub struct Animated {
     pub animation: Animation,
+    /// The (possibly degraded) clip the features came from, for playback; none for precomputed features.
+    pub clip: Option<AudioClip>,
     pub front_end_secs: f64,
     pub network_secs: f64,
 }
@@ -74,7 +79,7 @@ impl Pipeline {
     }
 
     /// The clip after `noise` (the clean clip for `Noise::None`).
-    pub fn noisy_clip(&self, noise: Noise, seed: u64) -> Result<Option<AudioClip>> {
+    fn noisy_clip(&self, noise: Noise, seed: u64) -> Result<Option<AudioClip>> {
         let Some(clip) = &self.clip else { return Ok(None) };
         let mut injector = NoiseInjector::new(noise, seed);
         if let Some(b) = &self.babble {
@@ -86,17 +91,17 @@ impl Pipeline {
     /// Runs the front-end on the (noisy) clip and the network in `style`.
     pub fn animate(&self, style: &Style, noise: Noise) -> Result<Animated> {
         let t0 = Instant::now();
-        let features = match (&self.precomputed, &self.front_end) {
-            (Some(f), _) => f.clone(),
+        let (features, clip) = match (&self.precomputed, &self.front_end) {
+            (Some(f), _) => (f.clone(), None),
             (None, Some(fe)) => {
-                let clip = self.noisy_clip(noise, 7)?.context("no clip")?;
-                fe.features(&clip)?
+                let clip = self.noisy_clip(noise, NOISE_SEED)?.context("no clip")?;
+                (fe.features(&clip)?, Some(clip))
             }
             (None, None) => bail!("no speech input"),
         };
         let front_end_secs = t0.elapsed().as_secs_f64();
         let t1 = Instant::now();
         let animation = self.net.animate_template(&features, style, &self.template)?;
-        Ok(Animated { animation, front_end_secs, network_secs: t1.elapsed().as_secs_f64() })
+        Ok(Animated { animation, clip, front_end_secs, network_secs: t1.elapsed().as_secs_f64() })
     }
 }

@@ -63,10 +63,38 @@ class Corpus:
         rig = self.rig()
         if self.region == "mouth":
             return rig.mouth_region
-        import json as _json
-
-        indices = _json.loads((Path(self.meta["rig_path"]) / "vertex_indices.json").read_text())
+        indices = json.loads((Path(self.meta["rig_path"]) / "vertex_indices.json").read_text())
         return np.array(indices["idx_to_fitting_verts"])
+
+    def lip_vertices(self) -> np.ndarray:
+        """Positions, within the displacement vectors' vertices, of the lip vertices the lip error
+        is measured on: the 44 MediaPipe lip-contour vertices, or ICT's 20 iBUG lip landmarks (48-67)."""
+        region = self.region_vertices()
+        if region is None:
+            from .corpus.mediapipe_shapes import LOWER_INNER, LOWER_OUTER, UPPER_INNER, UPPER_OUTER
+
+            return np.array(sorted(set(UPPER_INNER + LOWER_INNER + UPPER_OUTER + LOWER_OUTER)))
+        indices = json.loads((Path(self.meta["rig_path"]) / "vertex_indices.json").read_text())
+        lips = np.array(indices["idx_to_landmark_verts"][48:68])
+        position = {v: i for i, v in enumerate(region)}
+        return np.array([position[v] for v in lips if v in position])
+
+    def triangles(self) -> np.ndarray:
+        """[F, 3] triangles over the displacement vectors' vertices (those wholly inside the region)."""
+        if self.meta.get("rig_path") is None:
+            from .corpus.rig import load_mediapipe
+
+            return load_mediapipe().triangles
+        tris = self.rig().triangles
+        region = self.region_vertices()
+        if tris.shape[1] == 4:  # ICT-FaceKit stores quads: split each into two triangles
+            tris = np.concatenate([tris[:, [0, 1, 2]], tris[:, [0, 2, 3]]])
+        if region is None:
+            return tris
+        position = np.full(self.rig().num_vertices, -1)
+        position[region] = np.arange(len(region))
+        local = position[tris]
+        return local[(local >= 0).all(axis=1)]
 
     def rig(self):
         if self._rig is None:

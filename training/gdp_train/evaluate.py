@@ -14,14 +14,11 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from .corpus.mediapipe_shapes import LOWER_INNER, LOWER_OUTER, UPPER_INNER, UPPER_OUTER
 from .data import Corpus, window_index
 from .model import load_gdpnet
 
-LIP_VERTICES = sorted(set(UPPER_INNER + LOWER_INNER + UPPER_OUTER + LOWER_OUTER))
 
-
-def errors(model, seqs, style: int, window: int) -> tuple[float, float, int]:
+def errors(model, seqs, style: int, window: int, lips: np.ndarray) -> tuple[float, float, int]:
     """(mean vertex error, lip vertex error, frames) of `seqs` conditioned on training subject `style`."""
     mve = lve = 0.0
     frames = 0
@@ -33,37 +30,40 @@ def errors(model, seqs, style: int, window: int) -> tuple[float, float, int]:
             pred = model(windows, one_hot).numpy().reshape(n, -1, 3)
         err = np.linalg.norm(pred - s.displacements.reshape(n, -1, 3), axis=2)
         mve += float(err.mean()) * n
-        lve += float(err[:, LIP_VERTICES].max(axis=1).sum())
+        lve += float(err[:, lips].max(axis=1).sum())
         frames += n
     return mve / frames, lve / frames, frames
 
 
-def still_errors(seqs) -> tuple[float, float]:
+def still_errors(seqs, lips: np.ndarray) -> tuple[float, float]:
     """The still face (zero displacement): a floor every model must beat."""
     mve = lve = 0.0
     frames = 0
     for s in seqs:
         d = np.linalg.norm(s.displacements.reshape(len(s.displacements), -1, 3), axis=2)
         mve += float(d.mean()) * len(d)
-        lve += float(d[:, LIP_VERTICES].max(axis=1).sum())
+        lve += float(d[:, lips].max(axis=1).sum())
         frames += len(d)
     return mve / frames, lve / frames
 
 
-def evaluate(model_path: Path, corpus_dir: Path, splits=("val", "test"), noise: str = "none") -> list[dict]:
+def evaluate(model_path: Path, corpus_dir: Path, splits=("val", "test"), noise: str = "none",
+             region: str = "mouth") -> list[dict]:
     """Per unseen subject: errors conditioned on training subject 0 (as VOCA evaluates) and under the
-    training style that fits the subject best; `noise` degrades the audio first (gdp --noise)."""
+    training style that fits the subject best; `noise` degrades the audio first (gdp --noise);
+    `region` picks the vertices of a weights-only (ICT) corpus and must match the model's."""
     model = load_gdpnet(str(model_path))
     cfg = model.cfg
-    corpus = Corpus(corpus_dir, cfg.front_end, cfg.feature_fps, noise=noise)
+    corpus = Corpus(corpus_dir, cfg.front_end, cfg.feature_fps, region=region, noise=noise)
+    lips = corpus.lip_vertices()
     rows = []
     for split in splits:
         seqs = corpus.sequences(split)
         for name in sorted({s.name for s in seqs}):
             mine = [s for s in seqs if s.name == name]
-            per_style = [errors(model, mine, k, cfg.window_frames) for k in range(cfg.num_subjects)]
+            per_style = [errors(model, mine, k, cfg.window_frames, lips) for k in range(cfg.num_subjects)]
             best = min(range(cfg.num_subjects), key=lambda k: per_style[k][0])
-            still = still_errors(mine)
+            still = still_errors(mine, lips)
             rows.append({"split": split, "subject": name, "noise": noise, "frames": per_style[0][2],
                          "mean_vertex_mm": per_style[0][0], "lip_vertex_mm": per_style[0][1],
                          "best_style": cfg.subject_names[best], "best_mean_vertex_mm": per_style[best][0],
@@ -76,10 +76,11 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--corpus", type=Path, required=True)
     ap.add_argument("--model", type=Path, required=True)
+    ap.add_argument("--region", default="mouth", choices=["mouth", "face"], help="vertices of an ICT corpus")
     ap.add_argument("--json", type=Path)
     ap.add_argument("--noise", default="none", help="comma-separated gdp --noise specs, e.g. none,gaussian:20,babble:10")
     args = ap.parse_args()
-    rows = [r for noise in args.noise.split(",") for r in evaluate(args.model, args.corpus, noise=noise)]
+    rows = [r for noise in args.noise.split(",") for r in evaluate(args.model, args.corpus, noise=noise, region=args.region)]
     print("| split | subject | noise | frames | as S00: mean / lip (mm) | best style | best style: mean / lip (mm) | still face: mean / lip (mm) |")
     print("|---|---|---|---|---|---|---|---|")
     for r in rows:

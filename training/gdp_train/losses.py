@@ -1,9 +1,11 @@
-"""Losses of GDPnet (paper eq. 8-10). Shapes: predictions and targets [2B, 3N] with the B frames t
-first and their successors t+1 after."""
+"""Losses of GDPnet (paper eq. 4-10). Shapes: predictions and targets [2B, 3N] with the B frames t
+first and their successors t+1 after; latents r (GDPnet's encoder) and r_hat (the MGCN encoder's code
+of the ground-truth mesh) [B, 64]."""
 
 from __future__ import annotations
 
 import torch
+from torch.nn import functional as F
 
 
 def reconstruction(pred: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
@@ -17,3 +19,36 @@ def velocity(pred: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
     dp = pred[b:] - pred[:b]
     dt = target[b:] - target[:b]
     return ((dp - dt) ** 2).sum(dim=1).mean()
+
+
+def huber(r: torch.Tensor, r_hat: torch.Tensor, xi: float = 1.0) -> torch.Tensor:
+    """L_c, Huber variant (eq. 4): element-wise Huber loss with threshold xi between r and r_hat,
+    summed over the 64 dimensions and averaged over the batch."""
+    return F.huber_loss(r, r_hat, delta=xi, reduction="none").sum(dim=1).mean()
+
+
+def _centred_gaussian_gram(x: torch.Tensor) -> torch.Tensor:
+    """H K H for K_ij = exp(-|x_i - x_j|^2 / (2 sigma^2)), sigma = median pairwise distance
+    (eq. 6; the bandwidth is held fixed within a step, no gradient flows through it)."""
+    d2 = torch.cdist(x, x).pow(2)
+    off_diagonal = d2[~torch.eye(len(x), dtype=torch.bool, device=x.device)]
+    sigma2 = off_diagonal.detach().median().clamp_min(1e-12)  # median of d^2 = (median d)^2
+    k = torch.exp(-d2 / (2.0 * sigma2))
+    return k - k.mean(dim=0, keepdim=True) - k.mean(dim=1, keepdim=True) + k.mean()
+
+
+def normalised_hsic(x: torch.Tensor, y: torch.Tensor) -> torch.Tensor:
+    """nHSIC(X, Y) = HSIC(X, Y) / sqrt(HSIC(X, X) HSIC(Y, Y)) in [0, 1] (eq. 5-7), with the biased
+    empirical HSIC tr(K H L H) / (n-1)^2; the (n-1)^2 cancels in the ratio."""
+    kx, ky = _centred_gaussian_gram(x), _centred_gaussian_gram(y)
+    xy = (kx * ky).sum()
+    return xy / torch.sqrt((kx * kx).sum() * (ky * ky).sum()).clamp_min(1e-12)
+
+
+def hsic(r: torch.Tensor, r_hat: torch.Tensor) -> torch.Tensor:
+    """L_c, HSIC variant: -nHSIC(r, r_hat), so minimising the loss maximises the dependence between
+    the speech latent and the mesh code (the paper maximises HSIC; we read L_c as its negative)."""
+    return -normalised_hsic(r, r_hat)
+
+
+CONSTRAINTS = {"huber": huber, "hsic": hsic}

@@ -4,11 +4,12 @@ safetensors layout gdp-core loads.
     python -m gdp_train.train --corpus ../data/corpus-mediapipe --config configs/default.toml \
         --out ../assets/models/gdpnet-default.safetensors
 
-L = L_r + lambda_v * L_v (paper eq. 9-10) over pairs of consecutive frames; Adam. The output layer
-starts from the top PCA components of the training displacements scaled by their standard deviations
-(bias zero). The best checkpoint is chosen by validation vertex error with each validation subject
-under its best-fitting training style. The MGCN identity constraint (lambda_c * L_c) is not part of
-this trainer yet.
+L = L_r + lambda_c * L_c + lambda_v * L_v (paper eq. 9) over pairs of consecutive frames; Adam. L_c
+(config [model] constraint = "huber" or "hsic") ties GDPnet's latent r to the code r_hat that a
+trained MGCN mesh autoencoder ([model] mgcn = path, see gdp_train.mgcn) gives each ground-truth frame.
+The output layer starts from the top PCA components of the training displacements scaled by their
+standard deviations (bias zero). The best checkpoint is chosen by validation vertex error with each
+validation subject under its best-fitting training style.
 """
 
 from __future__ import annotations
@@ -72,11 +73,22 @@ def best_style_error_mm(model: GdpNet, data: FrameData) -> float:
     return total / len(data)
 
 
+def mesh_codes(mgcn_path: Path, targets: torch.Tensor, batch: int = 512) -> torch.Tensor:
+    """r_hat [F, 64]: the frozen MGCN encoder's code of every ground-truth frame [F, 3N]."""
+    from .mgcn import load_mgcn
+
+    mgcn = load_mgcn(mgcn_path)
+    if mgcn.num_vertices * 3 != targets.shape[1]:
+        raise ValueError(f"{mgcn_path} encodes {mgcn.num_vertices} vertices but the corpus frames have {targets.shape[1] // 3}")
+    with torch.inference_mode():
+        return torch.cat([mgcn.encode(targets[i : i + batch]) for i in range(0, len(targets), batch)])
+
+
 def train(corpus_dir: Path, cfg: dict, out: Path, log: Path | None = None) -> dict:
-    t = cfg["train"]
+    t, m = cfg["train"], cfg["model"]
     torch.manual_seed(t["seed"])
     torch.set_num_threads(t.get("threads", 2))
-    corpus = Corpus(corpus_dir, cfg["data"]["front_end"], cfg["data"]["feature_fps"])
+    corpus = Corpus(corpus_dir, cfg["data"]["front_end"], cfg["data"]["feature_fps"], region=cfg["data"].get("region", "mouth"))
     window = cfg["model"]["window_frames"]
     train_seqs, val_seqs = corpus.sequences("train"), corpus.sequences("val")
     subjects = corpus.train_subjects
@@ -90,9 +102,14 @@ def train(corpus_dir: Path, cfg: dict, out: Path, log: Path | None = None) -> di
         fps=corpus.fps,
         feature_fps=cfg["data"]["feature_fps"],
         front_end=cfg["data"]["front_end"],
-        dense=cfg["model"]["dense"],
-        attention=cfg["model"]["attention"],
+        dense=m["dense"],
+        attention=m["attention"],
+        constraint=m.get("constraint", "none"),
     )
+    constraint = losses.CONSTRAINTS.get(gcfg.constraint)
+    if gcfg.constraint != "none" and constraint is None:
+        raise ValueError(f"[model] constraint = {gcfg.constraint!r}: use none, huber or hsic")
+    codes = mesh_codes(Path(m["mgcn"]), train_data.targets) if constraint else None
     model = GdpNet(gcfg)
     pca_init(model, train_data.targets, t["pca_components"], seed=t["seed"])
     opt = torch.optim.Adam(model.parameters(), lr=t["lr"])
@@ -101,9 +118,11 @@ def train(corpus_dir: Path, cfg: dict, out: Path, log: Path | None = None) -> di
     for epoch in range(t["epochs"]):
         losses_epoch = []
         for idx in train_data.pair_batches(t["batch_pairs"], g):
-            pred = model(train_data.windows[idx], train_data.one_hot(idx))
+            pred, r = model.forward_with_latent(train_data.windows[idx], train_data.one_hot(idx))
             target = train_data.targets[idx]
             loss = losses.reconstruction(pred, target) + t["lambda_v"] * losses.velocity(pred, target)
+            if constraint:
+                loss = loss + t["lambda_c"] * constraint(r, codes[idx])
             opt.zero_grad()
             loss.backward()
             opt.step()

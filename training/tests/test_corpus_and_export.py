@@ -7,7 +7,6 @@ import tomllib
 from pathlib import Path
 
 import numpy as np
-import pytest
 import torch
 
 from gdp_train.corpus import generate
@@ -15,13 +14,6 @@ from gdp_train.data import window_index
 from gdp_train.features import ROOT, gdp_binary, resample
 from gdp_train.model import load_gdpnet
 from gdp_train.train import train
-
-
-@pytest.fixture(scope="module")
-def smoke(tmp_path_factory):
-    out = tmp_path_factory.mktemp("smoke")
-    generate.generate(out, seed=0, subjects=2, per_subject=2)
-    return out
 
 
 def test_smoke_corpus_has_the_vocaset_layout(smoke):

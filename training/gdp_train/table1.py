@@ -1,0 +1,149 @@
+"""The paper's ablation (Table 1) and VOCA-vs-GDPnet comparison (Table 2) on one corpus.
+
+    python -m gdp_train.table1 --corpus ../data/corpus-mediapipe --out ../data/tables-mediapipe \
+        --mgcn ../data/mgcn-mediapipe.pt --noise gaussian:20,gaussian:10,gaussian:0,babble:10,outliers:8
+
+Trains every variant that has no model in --out yet (same config, data and seed; only the switches
+differ), evaluates each on the val and test subjects and prints both tables as Markdown. Variants, as we
+read the paper's Table 1 (each adds one thing):
+
+    (a) VOCA's architecture: no dense connections, no attention, no constraint (our VOCA baseline)
+    (b) + dense connections (eq. 1)
+    (c) + squeeze-excitation attention in the decoder (eq. 2-3), without dense connections
+    (d) dense + attention
+    (e) dense + attention + Huber constraint to the MGCN code
+    (f) dense + attention + HSIC constraint to the MGCN code = GDPnet
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import json
+import tomllib
+from pathlib import Path
+
+from .evaluate import evaluate
+from .train import train
+
+VARIANTS = {
+    "a": {"dense": False, "attention": False, "constraint": "none"},
+    "b": {"dense": True, "attention": False, "constraint": "none"},
+    "c": {"dense": False, "attention": True, "constraint": "none"},
+    "d": {"dense": True, "attention": True, "constraint": "none"},
+    "e": {"dense": True, "attention": True, "constraint": "huber"},
+    "f": {"dense": True, "attention": True, "constraint": "hsic"},
+}
+BASELINE, GDPNET = "a", "f"
+
+
+def variant_config(base: dict, variant: str, mgcn: Path | None) -> dict:
+    cfg = copy.deepcopy(base)
+    cfg["model"].update(VARIANTS[variant])
+    if cfg["model"]["constraint"] != "none":
+        if mgcn is None:
+            raise SystemExit(f"variant ({variant}) needs a trained MGCN: pass --mgcn (python -m gdp_train.mgcn ...)")
+        cfg["model"]["mgcn"] = str(mgcn.resolve())
+    return cfg
+
+
+def run_variant(corpus: Path, base: dict, variant: str, out: Path, mgcn: Path | None, region: str) -> dict:
+    """Trains (unless already done) and evaluates one variant; returns its training report + rows."""
+    model, report_path = out / f"{variant}.safetensors", out / f"{variant}.json"
+    if not (model.exists() and report_path.exists()):
+        print(f"== variant ({variant}): {VARIANTS[variant]}", flush=True)
+        cfg = variant_config(base, variant, mgcn)
+        cfg["data"]["region"] = region
+        train(corpus, cfg, model, report_path)
+    report = json.loads(report_path.read_text())
+    if "rows" not in report:
+        report["rows"] = evaluate(model, corpus, region=region)
+        report_path.write_text(json.dumps(report, indent=1))
+    return report
+
+
+def noise_rows(corpus: Path, out: Path, variant: str, noises: list[str], region: str) -> list[dict]:
+    """Test-subject rows of one variant under each noise, cached in --out."""
+    path = out / f"{variant}-noise.json"
+    cached = json.loads(path.read_text()) if path.exists() else []
+    done = {r["noise"] for r in cached}
+    for noise in noises:
+        if noise not in done:
+            cached += evaluate(out / f"{variant}.safetensors", corpus, ("test",), noise, region)
+            path.write_text(json.dumps(cached, indent=1))
+    return [r for r in cached if r["noise"] in noises]
+
+
+def split_mean(rows: list[dict], split: str, key: str) -> float:
+    """Frame-weighted mean of `key` over the split's subjects (NaN for a split without subjects)."""
+    mine = [r for r in rows if r["split"] == split]
+    frames = sum(r["frames"] for r in mine)
+    return sum(r[key] * r["frames"] for r in mine) / frames if frames else float("nan")
+
+
+def table1_markdown(reports: dict[str, dict]) -> str:
+    lines = [
+        "| variant | dense | attention | constraint | val: best style / as S00 (mm) | test: best style / as S00 (mm) | test lip, best style (mm) | best epoch | time to best val (s) |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for v, rep in reports.items():
+        sw, rows = VARIANTS[v], rep["rows"]
+        best_epoch = min(rep["history"], key=lambda h: h["val_mm"])["epoch"]
+        cells = [f"({v})", "yes" if sw["dense"] else "no", "yes" if sw["attention"] else "no", sw["constraint"]]
+        for split in ("val", "test"):
+            cells.append(f"{split_mean(rows, split, 'best_mean_vertex_mm'):.3f} / {split_mean(rows, split, 'mean_vertex_mm'):.3f}")
+        cells += [f"{split_mean(rows, 'test', 'best_lip_vertex_mm'):.3f}", f"{best_epoch}/{len(rep['history'])}", f"{rep['secs_to_best']:.0f}"]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def table2_markdown(baseline: list[dict], gdpnet: list[dict]) -> str:
+    """Per subject (and per noise): mean / lip vertex error of VOCA (a) and GDPnet (f), as S00 and
+    under the best style."""
+    lines = [
+        "| split | subject | noise | VOCA (a) as S00: mean / lip | GDPnet (f) as S00: mean / lip | VOCA (a) best style: mean / lip | GDPnet (f) best style: mean / lip |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for a, f in zip(baseline, gdpnet):
+        assert (a["split"], a["subject"], a["noise"]) == (f["split"], f["subject"], f["noise"])
+        cells = [a["split"], a["subject"], a["noise"]]
+        for key in ("", "best_"):
+            for r in (a, f):
+                cells.append(f"{r[key + 'mean_vertex_mm']:.3f} / {r[key + 'lip_vertex_mm']:.3f}")
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--corpus", type=Path, required=True)
+    ap.add_argument("--out", type=Path, required=True, help="folder for the variants' models and reports")
+    ap.add_argument("--config", type=Path, default=Path(__file__).resolve().parents[1] / "configs/default.toml")
+    ap.add_argument("--variants", default="a,b,c,d,e,f")
+    ap.add_argument("--mgcn", type=Path, help="trained MGCN (gdp_train.mgcn) for the constrained variants e, f")
+    ap.add_argument("--region", default="mouth", choices=["mouth", "face"], help="vertices of an ICT corpus")
+    ap.add_argument("--epochs", type=int, help="override [train] epochs")
+    ap.add_argument("--threads", type=int, help="override [train] threads (1 per job when two jobs share 2 cores)")
+    ap.add_argument("--noise", default="", help="comma-separated gdp --noise specs for Table 2's noise rows")
+    args = ap.parse_args()
+    base = tomllib.loads(args.config.read_text())
+    if args.epochs is not None:
+        base["train"]["epochs"] = args.epochs
+    if args.threads is not None:
+        base["train"]["threads"] = args.threads
+    args.out.mkdir(parents=True, exist_ok=True)
+    variants = [v.strip() for v in args.variants.split(",") if v.strip()]
+    unknown = [v for v in variants if v not in VARIANTS]
+    if unknown:
+        raise SystemExit(f"unknown variant(s) {unknown}: choose from {', '.join(VARIANTS)}")
+    reports = {v: run_variant(args.corpus, base, v, args.out, args.mgcn, args.region) for v in variants}
+    print("\nTable 1\n\n" + table1_markdown(reports))
+    if BASELINE in reports and GDPNET in reports:
+        noises = [n for n in args.noise.split(",") if n]
+        a = reports[BASELINE]["rows"] + (noise_rows(args.corpus, args.out, BASELINE, noises, args.region) if noises else [])
+        f = reports[GDPNET]["rows"] + (noise_rows(args.corpus, args.out, GDPNET, noises, args.region) if noises else [])
+        print("\nTable 2\n\n" + table2_markdown(a, f))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,56 @@
+"""The ablation runner: VOCA baseline (a) and GDPnet with the HSIC constraint (f) on the smoke corpus,
+the exported constrained model in the Rust CLI, and both tables rendered."""
+
+import subprocess
+import tomllib
+
+import numpy as np
+import pytest
+from safetensors import safe_open
+
+from gdp_train import table1
+from gdp_train.features import ROOT, gdp_binary
+from gdp_train.mgcn import train_mgcn
+
+
+@pytest.fixture(scope="module")
+def reports(smoke, tmp_path_factory):
+    out = tmp_path_factory.mktemp("tables")
+    mgcn = out / "mgcn.pt"
+    train_mgcn(smoke, mgcn, epochs=1, frame_stride=4, batch=32)
+    base = tomllib.loads((ROOT / "training/configs/default.toml").read_text())
+    base["train"]["epochs"] = 2
+    return out, {v: table1.run_variant(smoke, base, v, out, mgcn, "mouth") for v in ("a", "f")}
+
+
+def test_variants_record_their_switches_and_train(reports):
+    out, reps = reports
+    for v, want in (("a", '"dense": false, "attention": false, "constraint": "none"'),
+                    ("f", '"dense": true, "attention": true, "constraint": "hsic"')):
+        with safe_open(str(out / f"{v}.safetensors"), "pt") as f:
+            assert want in f.metadata()["gdpnet_config"]
+        assert np.isfinite(reps[v]["best_val_mm"]) and len(reps[v]["history"]) == 2
+        assert {r["split"] for r in reps[v]["rows"]} == {"val"}  # the smoke corpus has no test subject
+
+
+def test_constrained_export_runs_in_the_rust_cli(reports, tmp_path):
+    out, _ = reports
+    clip = ROOT / "tests/data/speech/espeak_fox_16k.wav"
+    anim = tmp_path / "f.npy"
+    subprocess.run([str(gdp_binary()), "animate", str(clip), "--model", str(out / "f.safetensors"),
+                    "--template", str(ROOT / "assets/face/mediapipe_face.obj"), "--out", str(anim)], check=True)
+    assert np.isfinite(np.load(anim)).all()
+
+
+def test_constrained_variant_without_mgcn_is_refused(smoke):
+    base = tomllib.loads((ROOT / "training/configs/default.toml").read_text())
+    with pytest.raises(SystemExit, match="needs a trained MGCN"):
+        table1.variant_config(base, "e", None)
+
+
+def test_tables_render(reports):
+    _, reps = reports
+    t1 = table1.table1_markdown(reps)
+    assert "| (a) | no | no | none |" in t1 and "| (f) | yes | yes | hsic |" in t1
+    t2 = table1.table2_markdown(reps["a"]["rows"], reps["f"]["rows"])
+    assert t2.count("\n| val | S01 | none |") == 1

@@ -97,6 +97,31 @@ def table1_markdown(reports: dict[str, dict]) -> str:
     return "\n".join(lines)
 
 
+def real_speech_rows(reports: dict[str, dict], out: Path, real_speech: Path) -> dict[str, dict]:
+    """Each variant's error on the real recordings (gdp_train.corpus.real_speech), cached in its report."""
+    rows = {}
+    for v, rep in reports.items():
+        if "real_rows" not in rep:
+            rep["real_rows"] = evaluate(out / f"{v}.safetensors", real_speech, ("real",))
+            (out / f"{v}.json").write_text(json.dumps(rep, indent=1))
+        rows[v] = rep["real_rows"]
+    return rows
+
+
+def real_speech_markdown(rows: dict[str, list[dict]], front_end: str) -> str:
+    lines = [
+        "| variant | front-end | frames | as S00: mean / lip (mm) | best style: mean / lip (mm) | still face: mean / lip (mm) |",
+        "|---|---|---|---|---|---|",
+    ]
+    for v, rs in rows.items():
+        frames = sum(r["frames"] for r in rs)
+        cells = [f"({v})", front_end, str(frames)]
+        for key in ("", "best_", "still_"):
+            cells.append(f"{split_mean(rs, 'real', key + 'mean_vertex_mm'):.3f} / {split_mean(rs, 'real', key + 'lip_vertex_mm'):.3f}")
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
 def table2_markdown(baseline: list[dict], gdpnet: list[dict]) -> str:
     """Per subject (and per noise): mean / lip vertex error of VOCA (a) and GDPnet (f), as S00 and
     under the best style."""
@@ -124,6 +149,8 @@ def main() -> None:
     ap.add_argument("--region", default="mouth", choices=["mouth", "face"], help="vertices of an ICT corpus")
     ap.add_argument("--epochs", type=int, help="override [train] epochs")
     ap.add_argument("--threads", type=int, help="override [train] threads (1 per job when two jobs share 2 cores)")
+    ap.add_argument("--front-end", choices=["whisper-tiny.en", "mfcc"], help="override [data] front_end")
+    ap.add_argument("--real-speech", type=Path, help="real-speech corpus (gdp_train.corpus.real_speech) to score the variants on")
     ap.add_argument("--noise", default="", help="comma-separated gdp --noise specs for Table 2's noise rows")
     args = ap.parse_args()
     base = tomllib.loads(args.config.read_text())
@@ -131,6 +158,8 @@ def main() -> None:
         base["train"]["epochs"] = args.epochs
     if args.threads is not None:
         base["train"]["threads"] = args.threads
+    if args.front_end is not None:
+        base["data"]["front_end"] = args.front_end
     args.out.mkdir(parents=True, exist_ok=True)
     variants = [v.strip() for v in args.variants.split(",") if v.strip()]
     unknown = [v for v in variants if v not in VARIANTS]
@@ -143,6 +172,9 @@ def main() -> None:
         a = reports[BASELINE]["rows"] + (noise_rows(args.corpus, args.out, BASELINE, noises, args.region) if noises else [])
         f = reports[GDPNET]["rows"] + (noise_rows(args.corpus, args.out, GDPNET, noises, args.region) if noises else [])
         print("\nTable 2\n\n" + table2_markdown(a, f))
+    if args.real_speech:
+        rows = real_speech_rows(reports, args.out, args.real_speech)
+        print("\nReal speech\n\n" + real_speech_markdown(rows, base["data"]["front_end"]))
 
 
 if __name__ == "__main__":

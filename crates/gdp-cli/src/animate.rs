@@ -5,51 +5,26 @@ use std::path::PathBuf;
 use anyhow::{bail, Context, Result};
 use gdp_core::features::{front_end_by_name, FrontEnd, Precomputed};
 use gdp_core::audio::{Noise, NoiseInjector};
+use gdp_core::cli::InputArgs;
+use gdp_core::shipped::Shipped;
 use gdp_core::{AudioClip, GdpNet, SpeechFeatures, Template};
 
-use crate::defaults;
 
-#[derive(clap::Args)]
-pub struct SpeechArgs {
-    /// Speech clip: WAV (8/16/24/32-bit PCM or 32-bit float, any rate 8–192 kHz, any channels) or FLAC.
-    pub audio: Option<PathBuf>,
-    /// Precomputed speech features, a [T, D] float .npy (e.g. DeepSpeech), instead of (or checked against) the audio.
-    #[arg(long)]
-    pub features: Option<PathBuf>,
-    /// Frame rate of --features.
-    #[arg(long, default_value_t = 50.0)]
-    pub features_fps: f32,
-    /// Whisper tiny.en encoder weights. Default: assets/models/whisper-tiny.en-encoder.safetensors.
-    #[arg(long)]
-    pub whisper: Option<PathBuf>,
-}
-
-impl SpeechArgs {
-    /// The speech features for a model trained with the `front_end` front-end.
-    pub fn features(&self, front_end: &str) -> Result<SpeechFeatures> {
-        let clip = self.audio.as_ref().map(AudioClip::load).transpose()?;
-        match (&self.features, clip) {
-            (Some(f), Some(clip)) => Ok(Precomputed::load(f, self.features_fps)?.features(&clip)?),
-            (Some(f), None) => Ok(Precomputed::load(f, self.features_fps)?.features_without_audio().clone()),
-            (None, Some(clip)) => {
-                let fe = front_end_by_name(front_end, &defaults::whisper_path(self.whisper.clone())?)?;
-                Ok(fe.features(&clip)?)
-            }
-            (None, None) => bail!("give a speech clip (WAV or FLAC) or --features F.npy"),
-        }
+/// The speech features for a model trained with the `front_end` front-end.
+fn speech_features(input: &InputArgs, front_end: &str) -> Result<SpeechFeatures> {
+    let clip = input.clip.as_ref().map(AudioClip::load).transpose()?;
+    match (&input.features, clip) {
+        (Some(f), Some(clip)) => Ok(Precomputed::load(f, input.features_fps)?.features(&clip)?),
+        (Some(f), None) => Ok(Precomputed::load(f, input.features_fps)?.features_without_audio().clone()),
+        (None, Some(clip)) => Ok(front_end_by_name(front_end, &input.whisper_path()?)?.features(&clip)?),
+        (None, None) => bail!("give a speech clip (WAV or FLAC) or --features F.npy"),
     }
 }
 
 #[derive(clap::Args)]
 pub struct AnimateArgs {
     #[command(flatten)]
-    pub speech: SpeechArgs,
-    /// Model weights (.safetensors). Default: assets/models/gdpnet-default.safetensors.
-    #[arg(long)]
-    pub model: Option<PathBuf>,
-    /// Neutral face mesh (.obj or .ply) with the model's vertex count. Default: the shipped face.
-    #[arg(long)]
-    pub template: Option<PathBuf>,
+    pub input: InputArgs,
     /// Speaking style: a subject name, its index, or a blend `F1=0.5,M2=0.5`. Default: subject 0.
     #[arg(long, default_value = "0")]
     pub style: String,
@@ -59,11 +34,11 @@ pub struct AnimateArgs {
 }
 
 pub fn run(args: AnimateArgs) -> Result<()> {
-    let net = GdpNet::load(defaults::model_path(args.model)?)?;
-    let template = Template::load(defaults::template_path(args.template)?)?;
+    let net = GdpNet::load(args.input.model_path()?)?;
+    let template = Template::load(args.input.template_path()?)?;
     let style = net.style(&args.style)?;
     let started = std::time::Instant::now();
-    let features = args.speech.features(&net.config().front_end)?;
+    let features = speech_features(&args.input, &net.config().front_end)?;
     let front_end_secs = started.elapsed().as_secs_f64();
     let animation = net.animate_template(&features, &style, &template)?;
     let total_secs = started.elapsed().as_secs_f64();
@@ -113,7 +88,7 @@ pub struct FeaturesArgs {
 
 /// `gdp features`: the speech features of clips, as the trainer caches them.
 pub fn features(args: FeaturesArgs) -> Result<()> {
-    let whisper = if args.front_end == "mfcc" { PathBuf::new() } else { defaults::whisper_path(args.whisper)? };
+    let whisper = if args.front_end == "mfcc" { PathBuf::new() } else { Shipped::Whisper.or_default(args.whisper)? };
     let front_end = front_end_by_name(&args.front_end, &whisper)?;
     let jobs: Vec<(PathBuf, PathBuf)> = match (&args.list, args.audio, args.out) {
         (Some(list), _, _) => std::fs::read_to_string(list)
@@ -130,7 +105,7 @@ pub fn features(args: FeaturesArgs) -> Result<()> {
     };
     let mut injector = NoiseInjector::new(Noise::parse(&args.noise)?, args.noise_seed);
     if matches!(injector.noise, Noise::Babble { .. }) {
-        injector = injector.with_babble(&AudioClip::load(defaults::assets_dir().join("noise/babble.wav"))?);
+        injector = injector.with_babble(&AudioClip::load(Shipped::Babble.or_default(None)?)?);
     }
     for (i, (audio, out)) in jobs.iter().enumerate() {
         let feats = front_end.features(&injector.apply(&AudioClip::load(audio)?)?)?;

@@ -53,7 +53,7 @@ pub fn run(args: BenchArgs) -> Result<()> {
     if let Some(frames) = args.memory_probe {
         return memory_probe(&args, frames);
     }
-    let training = crate::defaults::workspace_dir().join("training");
+    let training = gdp_core::shipped::workspace_dir().join("training");
     let list = |v: &[usize]| v.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(",");
     eprintln!("running the PyTorch peer with {} ...", args.python.display());
     let out = Command::new(&args.python)

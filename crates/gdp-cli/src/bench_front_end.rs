@@ -10,7 +10,6 @@ use gdp_core::features::WhisperEncoder;
 use gdp_core::AudioClip;
 use serde::Deserialize;
 
-use crate::defaults;
 
 #[derive(clap::Args)]
 pub struct BenchFrontEndArgs {
@@ -42,7 +41,7 @@ struct PeerTiming {
 pub fn run(args: BenchFrontEndArgs) -> Result<()> {
     let list = |v: &[String]| v.join(",");
     let out = Command::new(&args.python)
-        .current_dir(defaults::workspace_dir().join("training"))
+        .current_dir(gdp_core::shipped::workspace_dir().join("training"))
         .args(["-m", "gdp_train.bench_ct2", "--dir"])
         .arg(std::path::absolute(&args.dir)?)
         .args(["--secs", &list(&args.secs.iter().map(|s| s.to_string()).collect::<Vec<_>>())])
@@ -54,7 +53,7 @@ pub fn run(args: BenchFrontEndArgs) -> Result<()> {
     }
     let peers: Vec<PeerTiming> =
         String::from_utf8_lossy(&out.stdout).lines().map(serde_json::from_str).collect::<Result<_, _>>().context("parsing the peer's output")?;
-    let encoder = WhisperEncoder::load(defaults::whisper_path(args.whisper)?)?;
+    let encoder = WhisperEncoder::load(gdp_core::shipped::Shipped::Whisper.or_default(args.whisper)?)?;
     println!("Whisper tiny.en front-end, best of 3; real-time factor = audio seconds / compute seconds");
     println!("{:>6} {:>7} {:>10} {:>10} {:>10} {:>12} {:>10} {:>9}", "clip", "threads", "rust mel", "rust enc", "rust RTF", "ct2 encode", "ct2 RTF", "ratio");
     for p in &peers {

@@ -3,7 +3,6 @@
 mod animate;
 mod bench;
 mod bench_front_end;
-mod defaults;
 
 use clap::{Parser, Subcommand};
 
@@ -39,7 +38,7 @@ fn main() -> anyhow::Result<()> {
         Command::Bench(args) => bench::run(args),
         Command::BenchFrontEnd(args) => bench_front_end::run(args),
         Command::Info { model } => {
-            let path = defaults::model_path(model)?;
+            let path = gdp_core::shipped::Shipped::Model.or_default(model)?;
             let net = gdp_core::GdpNet::load(&path)?;
             println!("{}", serde_json::to_string_pretty(net.config())?);
             Ok(())

@@ -35,6 +35,9 @@ pub enum GdpError {
     #[error("bad model config: {0}")]
     Config(String),
 
+    #[error("no {what} given and the default {path} is not in this checkout; pass {flag} PATH")]
+    MissingDefault { path: PathBuf, what: &'static str, flag: &'static str },
+
     #[error("{path}: bad .npy file: {msg}")]
     Npy { path: PathBuf, msg: String },
 }

@@ -24,11 +24,14 @@
 pub mod animation;
 pub mod atomic;
 pub mod audio;
+#[cfg(feature = "cli")]
+pub mod cli;
 pub mod error;
 pub mod features;
 pub mod mesh;
 pub mod model;
 pub mod nn;
+pub mod shipped;
 pub mod style;
 pub mod weights;
 

@@ -8,27 +8,13 @@ use std::path::PathBuf;
 use anyhow::{bail, Context, Result};
 use clap::Parser;
 use gdp_core::audio::Noise;
+use gdp_core::cli::InputArgs;
 
 #[derive(Parser)]
 #[command(name = "gdp-viewer", version, about = "Speech-driven 3D facial animation (GDPnet): a window with the talking face, or headless rendering")]
 pub struct Args {
-    /// Speech clip: WAV (any PCM, 8–192 kHz, any channels) or FLAC.
-    pub clip: Option<PathBuf>,
-    /// Model weights. Default: assets/models/gdpnet-default.safetensors.
-    #[arg(long)]
-    pub model: Option<PathBuf>,
-    /// Neutral face (.obj/.ply) with the model's vertex count. Default: assets/face/mediapipe_face.obj.
-    #[arg(long)]
-    pub template: Option<PathBuf>,
-    /// Precomputed [T, D] speech features (.npy) instead of running the front-end on the clip.
-    #[arg(long)]
-    pub features: Option<PathBuf>,
-    /// Frame rate of --features.
-    #[arg(long, default_value_t = 50.0)]
-    pub features_fps: f32,
-    /// Whisper encoder weights. Default: assets/models/whisper-tiny.en-encoder.safetensors.
-    #[arg(long)]
-    pub whisper: Option<PathBuf>,
+    #[command(flatten)]
+    pub input: InputArgs,
     /// Render a ready animation ([T, N, 3] .npy at --animation-fps, on --template) instead of running a
     /// model; with --render-frames or --video (style and noise need the model, so no window).
     #[arg(long, conflicts_with_all = ["model", "features"])]
@@ -62,7 +48,7 @@ fn parse_size(s: &str) -> Result<(u32, u32), String> {
 /// The animation to show when it does not come from a model (`--animation`).
 fn precomputed_animation(args: &Args) -> Result<Option<gdp_core::Animation>> {
     let Some(path) = &args.animation else { return Ok(None) };
-    let template = gdp_core::Template::load(pipeline::default_or(args.template.clone(), "face/mediapipe_face.obj", "--template")?)?;
+    let template = gdp_core::Template::load(args.input.template_path()?)?;
     let frames: ndarray::Array3<f32> = ndarray_npy_read(path)?;
     if frames.dim().1 != template.num_vertices() || frames.dim().2 != 3 {
         bail!("{}: animation is {:?} but the template has {} vertices", path.display(), frames.dim(), template.num_vertices());
@@ -84,7 +70,7 @@ fn main() -> Result<()> {
             eprintln!("wrote {n} frames to {}", dir.display());
         }
         if let Some(out) = &args.video {
-            let clip = args.clip.as_ref().map(gdp_core::AudioClip::load).transpose()?;
+            let clip = args.input.clip.as_ref().map(gdp_core::AudioClip::load).transpose()?;
             headless::render_video(&animation, clip.as_ref(), out, args.size, args.wireframe)?;
             eprintln!("wrote {}", out.display());
         }
@@ -94,11 +80,11 @@ fn main() -> Result<()> {
         return Ok(());
     }
     let pipeline = pipeline::Pipeline::load(
-        &pipeline::default_or(args.model.clone(), "models/gdpnet-default.safetensors", "--model")?,
-        &pipeline::default_or(args.template.clone(), "face/mediapipe_face.obj", "--template")?,
-        args.clip.as_deref(),
-        args.features.as_deref().map(|f| (f, args.features_fps)),
-        &pipeline::default_or(args.whisper.clone(), "models/whisper-tiny.en-encoder.safetensors", "--whisper")?,
+        &args.input.model_path()?,
+        &args.input.template_path()?,
+        args.input.clip.as_deref(),
+        args.input.features.as_deref().map(|f| (f, args.input.features_fps)),
+        &args.input.whisper_path()?,
     )?;
     let style = pipeline.net.style(&args.style)?;
     if headless {

@@ -1,29 +1,14 @@
 //! `Pipeline`: everything between the clip and the animation the viewer shows — the model, its
 //! front-end, the template, and the noise injector — so the window and the headless paths share it.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
 use gdp_core::audio::{Noise, NoiseInjector};
 use gdp_core::features::{front_end_by_name, FrontEnd, Precomputed};
+use gdp_core::shipped::Shipped;
 use gdp_core::{Animation, AudioClip, GdpNet, SpeechFeatures, Style, Template};
-
-/// The shipped files, relative to the workspace.
-pub fn asset(relative: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets").join(relative)
-}
-
-pub fn default_or(given: Option<PathBuf>, relative: &str, flag: &str) -> Result<PathBuf> {
-    if let Some(p) = given {
-        return Ok(p);
-    }
-    let p = asset(relative);
-    if !p.exists() {
-        bail!("the default {} is missing from this checkout; pass {flag} PATH", p.display());
-    }
-    Ok(p)
-}
 
 /// Seed of the injected noise: the same noise every run, so changes on screen come from the settings.
 const NOISE_SEED: u64 = 7;
@@ -64,7 +49,7 @@ impl Pipeline {
             Some(_) => None,
             None => Some(front_end_by_name(&net.config().front_end, whisper)?),
         };
-        let babble_path = asset("noise/babble.wav");
+        let babble_path = Shipped::Babble.path();
         let babble = babble_path.exists().then(|| AudioClip::load(&babble_path)).transpose()?;
         Ok(Self { net, template, clip, front_end, precomputed, babble })
     }

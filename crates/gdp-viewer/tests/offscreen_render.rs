@@ -8,7 +8,8 @@ use gdp_core::audio::Noise;
 use gdp_core::Animation;
 use gdp_viewer::headless::{bounds, frame_points};
 use gdp_viewer::offscreen::Offscreen;
-use gdp_viewer::pipeline::{asset, Pipeline};
+use gdp_core::shipped::Shipped;
+use gdp_viewer::pipeline::Pipeline;
 use gdp_viewer::render::{FaceGeometry, OrbitCamera};
 
 const SIZE: u32 = 256;
@@ -19,11 +20,11 @@ const LOWER_LIP: usize = 14;
 fn pipeline() -> Pipeline {
     let clip = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/data/speech/espeak_fox_16k.wav");
     Pipeline::load(
-        &asset("models/gdpnet-default.safetensors"),
-        &asset("face/mediapipe_face.obj"),
+        &Shipped::Model.path(),
+        &Shipped::Template.path(),
         Some(&clip),
         None,
-        &asset("models/whisper-tiny.en-encoder.safetensors"),
+        &Shipped::Whisper.path(),
     )
     .unwrap()
 }

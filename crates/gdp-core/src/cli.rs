@@ -1,0 +1,43 @@
+//! Command-line options shared by the `gdp` CLI and `gdp-viewer` (feature `cli`, which pulls in clap;
+//! library users without it get no clap dependency).
+
+use std::path::PathBuf;
+
+use crate::error::Result;
+use crate::shipped::Shipped;
+
+/// Where the speech and the model come from.
+#[derive(Debug, Clone, clap::Args)]
+pub struct InputArgs {
+    /// Speech clip: WAV (8/16/24/32-bit PCM or 32-bit float, any rate 8–192 kHz, any channels) or FLAC.
+    pub clip: Option<PathBuf>,
+    /// Precomputed speech features, a [T, D] float .npy (e.g. DeepSpeech), instead of (or checked against) the clip.
+    #[arg(long)]
+    pub features: Option<PathBuf>,
+    /// Frame rate of --features.
+    #[arg(long, default_value_t = 50.0)]
+    pub features_fps: f32,
+    /// Whisper tiny.en encoder weights. Default: assets/models/whisper-tiny.en-encoder.safetensors.
+    #[arg(long)]
+    pub whisper: Option<PathBuf>,
+    /// Model weights (.safetensors). Default: assets/models/gdpnet-default.safetensors.
+    #[arg(long)]
+    pub model: Option<PathBuf>,
+    /// Neutral face mesh (.obj or .ply) with the model's vertex count. Default: assets/face/mediapipe_face.obj.
+    #[arg(long)]
+    pub template: Option<PathBuf>,
+}
+
+impl InputArgs {
+    pub fn model_path(&self) -> Result<PathBuf> {
+        Shipped::Model.or_default(self.model.clone())
+    }
+
+    pub fn template_path(&self) -> Result<PathBuf> {
+        Shipped::Template.or_default(self.template.clone())
+    }
+
+    pub fn whisper_path(&self) -> Result<PathBuf> {
+        Shipped::Whisper.or_default(self.whisper.clone())
+    }
+}

@@ -41,9 +41,18 @@ class Corpus:
         self.feature_fps = feature_fps
         self.train_subjects = [s["name"] for s in self.meta["subjects"] if s["split"] == "train"]
 
-    def sequences(self, split: str) -> list[Sequence]:
+    def folders(self, split: str) -> list[tuple[dict, Path]]:
+        """(subject entry, sequence folder) of every clip in a split."""
         subjects = [s for s in self.meta["subjects"] if s["split"] == split]
-        folders = [(s, f) for s in subjects for f in sorted((self.root / s["name"] / "sequences").iterdir())]
+        return [(s, f) for s in subjects for f in sorted((self.root / s["name"] / "sequences").iterdir())]
+
+    def displacement_frames(self, split: str, stride: int = 1) -> np.ndarray:
+        """Every `stride`-th displacement frame of a split, [F, 3N] float32, without speech features
+        (one sequence in memory at a time: the ICT face region of a whole split is ~7 GB)."""
+        return np.concatenate([self.displacements(s["name"], f)[::stride] for s, f in self.folders(split)]).astype(np.float32)
+
+    def sequences(self, split: str) -> list[Sequence]:
+        folders = self.folders(split)
         feats = ensure_features([next(f.glob("audio.*")) for _, f in folders], self.front_end, self.noise)
         out = []
         for (s, folder), fpath in zip(folders, feats):

@@ -157,12 +157,6 @@ def pca_error_mm(train: torch.Tensor, val: torch.Tensor, k: int) -> float:
     return vertex_error_mm(((val - mean) @ basis.T) @ basis + mean, val)
 
 
-def split_frames(corpus: Corpus, split: str, stride: int) -> torch.Tensor:
-    """Every `stride`-th displacement frame of a split, [F, 3N]."""
-    seqs = corpus.sequences(split)
-    return torch.from_numpy(np.concatenate([s.displacements[::stride] for s in seqs]))
-
-
 def rest_vertices(corpus: Corpus) -> np.ndarray:
     """[N, 3] rest mesh the pyramid is built on (the rig's neutral, on the corpus region)."""
     if corpus.meta.get("rig_path") is None:
@@ -179,7 +173,8 @@ def train_mgcn(corpus_dir: Path, out: Path, region: str = "mouth", epochs: int =
     torch.manual_seed(seed)
     torch.set_num_threads(threads)
     corpus = Corpus(corpus_dir, region=region)
-    train, val = split_frames(corpus, "train", frame_stride), split_frames(corpus, "val", frame_stride)
+    train = torch.from_numpy(corpus.displacement_frames("train", frame_stride))
+    val = torch.from_numpy(corpus.displacement_frames("val", frame_stride))
     mean = train.mean(dim=0)
     scale = float((train - mean).std())
     cfg = MgcnConfig(num_vertices=train.shape[1] // 3)

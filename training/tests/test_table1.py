@@ -54,3 +54,10 @@ def test_tables_render(reports):
     assert "| (a) | no | no | none |" in t1 and "| (f) | yes | yes | hsic |" in t1
     t2 = table1.table2_markdown(reps["a"]["rows"], reps["f"]["rows"])
     assert t2.count("\n| val | S01 | none |") == 1
+
+
+def test_real_speech_table_has_a_row_per_variant(reports):
+    _, reps = reports
+    rows = {v: [dict(r, split="real") for r in rep["rows"]] for v, rep in reps.items()}
+    md = table1.real_speech_markdown(rows, "whisper-tiny.en")
+    assert md.count("| whisper-tiny.en |") == 2 and "nan" not in md

@@ -103,6 +103,12 @@ class Mgcn(nn.Module):
     def num_vertices(self) -> int:
         return self.cfg.num_vertices
 
+    def _apply(self, fn, recurse=True):
+        """.to(device) / .cpu() also move the pyramid's sparse operators (plain lists, not buffers)."""
+        super()._apply(fn, recurse)
+        self.laplacians, self.downs, self.ups = ([fn(t) for t in ops] for ops in (self.laplacians, self.downs, self.ups))
+        return self
+
     def encode(self, displacements: torch.Tensor) -> torch.Tensor:
         """[B, 3N] mm -> r_hat [B, 64]."""
         x = ((displacements - self.mean) / self.scale).view(len(displacements), -1, 3).permute(1, 0, 2)
@@ -138,7 +144,7 @@ def save_mgcn(model: Mgcn, path: Path) -> None:
 def load_mgcn(path: Path) -> Mgcn:
     if not Path(path).exists():
         raise FileNotFoundError(f"{path}: no MGCN model there (train one with python -m gdp_train.mgcn)")
-    d = torch.load(path, weights_only=False)  # our own file: skips the slow sparse-invariant scan
+    d = torch.load(path, weights_only=False, map_location="cpu")  # our own file: skips the slow sparse-invariant scan
     model = Mgcn(MgcnConfig(**d["config"]), d["laplacians"], d["downs"], d["ups"], d["state"]["mean"], 1.0)
     model.load_state_dict(d["state"])
     return model.eval()
@@ -169,7 +175,10 @@ def rest_vertices(corpus: Corpus) -> np.ndarray:
 
 
 def train_mgcn(corpus_dir: Path, out: Path, region: str = "mouth", epochs: int = 30, frame_stride: int = 4,
-               batch: int = 64, lr: float = 1e-3, seed: int = 0, threads: int = 1) -> dict:
+               batch: int = 64, lr: float = 1e-3, seed: int = 0, threads: int = 1, device: str = "auto") -> dict:
+    from .train import pick_device
+
+    dev = pick_device(device)
     torch.manual_seed(seed)
     torch.set_num_threads(threads)
     corpus = Corpus(corpus_dir, region=region)
@@ -178,7 +187,7 @@ def train_mgcn(corpus_dir: Path, out: Path, region: str = "mouth", epochs: int =
     mean = train.mean(dim=0)
     scale = float((train - mean).std())
     cfg = MgcnConfig(num_vertices=train.shape[1] // 3)
-    model = build_mgcn(cfg, rest_vertices(corpus), corpus.triangles(), mean, scale)
+    model = build_mgcn(cfg, rest_vertices(corpus), corpus.triangles(), mean, scale).to(dev)
     levels = [cfg.num_vertices] + [d.shape[0] for d in model.downs]
     print(f"MGCN on {cfg.num_vertices} vertices, pyramid {levels}, {len(train)} training / {len(val)} validation frames", flush=True)
     opt = torch.optim.Adam(model.parameters(), lr=lr)
@@ -188,7 +197,7 @@ def train_mgcn(corpus_dir: Path, out: Path, region: str = "mouth", epochs: int =
     for epoch in range(epochs):
         model.train()
         for idx in torch.randperm(len(train), generator=g).split(batch):
-            x = train[idx]
+            x = train[idx].to(dev)
             loss = (model(x) - x).abs().mean()
             opt.zero_grad()
             loss.backward()
@@ -196,12 +205,12 @@ def train_mgcn(corpus_dir: Path, out: Path, region: str = "mouth", epochs: int =
         sched.step()
         model.eval()
         with torch.inference_mode():
-            val_mm = vertex_error_mm(torch.cat([model(v) for v in val.split(512)]), val)
+            val_mm = vertex_error_mm(torch.cat([model(v.to(dev)).cpu() for v in val.split(512)]), val)
         if val_mm < best:
-            best, best_state = val_mm, {k: v.clone() for k, v in model.state_dict().items()}
+            best, best_state = val_mm, {k: v.detach().cpu().clone() for k, v in model.state_dict().items()}
         history.append({"epoch": epoch + 1, "val_mm": val_mm, "secs": round(time.time() - started, 1)})
         print(f"epoch {epoch + 1}/{epochs}: val reconstruction {val_mm:.4f} mm (best {best:.4f}), {time.time() - started:.0f} s", flush=True)
-    model.load_state_dict(best_state)
+    model.cpu().load_state_dict(best_state)
     out.parent.mkdir(parents=True, exist_ok=True)
     save_mgcn(model, out)
     report = {"vertices": cfg.num_vertices, "pyramid": levels, "train_frames": len(train), "val_frames": len(val),

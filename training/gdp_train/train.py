@@ -45,16 +45,26 @@ def vertex_errors_mm(model: GdpNet, data: FrameData, style: int | None = None, b
     """Per-frame mean vertex error (eq. 11) in mm, [F]; conditioned on each frame's own subject, or
     on training subject `style` for every frame."""
     model.eval()
+    device = model.output.weight.device
     out = []
     with torch.inference_mode():
         for i in range(0, len(data), batch):
             idx = torch.arange(i, min(i + batch, len(data)))
             one_hot = data.one_hot(idx) if style is None else torch.nn.functional.one_hot(
                 torch.full((len(idx),), style), data.num_subjects).float()
-            pred = model(data.windows[idx], one_hot)
-            out.append((pred - data.targets[idx]).view(len(idx), -1, 3).norm(dim=2).mean(dim=1))
+            pred = model(data.windows[idx].to(device), one_hot.to(device))
+            out.append((pred - data.targets[idx].to(device)).view(len(idx), -1, 3).norm(dim=2).mean(dim=1).cpu())
     model.train()
     return torch.cat(out)
+
+
+def pick_device(name: str) -> torch.device:
+    """[train] device: "auto" (CUDA when present, else CPU), "cpu" or "cuda"."""
+    if name == "auto":
+        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    if name == "cuda" and not torch.cuda.is_available():
+        raise ValueError("[train] device = \"cuda\" but PyTorch sees no CUDA device")
+    return torch.device(name)
 
 
 def mean_vertex_error_mm(model: GdpNet, data: FrameData) -> float:
@@ -110,19 +120,22 @@ def train(corpus_dir: Path, cfg: dict, out: Path, log: Path | None = None) -> di
     if gcfg.constraint != "none" and constraint is None:
         raise ValueError(f"[model] constraint = {gcfg.constraint!r}: use none, huber or hsic")
     codes = mesh_codes(Path(m["mgcn"]), train_data.targets) if constraint else None
+    device = pick_device(t.get("device", "auto"))
     model = GdpNet(gcfg)
     pca_init(model, train_data.targets, t["pca_components"], seed=t["seed"])
+    model.to(device)
+    codes = codes.to(device) if codes is not None else None
     opt = torch.optim.Adam(model.parameters(), lr=t["lr"])
     g = torch.Generator().manual_seed(t["seed"])
     history, best, best_state, started = [], float("inf"), None, time.time()
     for epoch in range(t["epochs"]):
         losses_epoch = []
         for idx in train_data.pair_batches(t["batch_pairs"], g):
-            pred, r = model.forward_with_latent(train_data.windows[idx], train_data.one_hot(idx))
-            target = train_data.targets[idx]
+            pred, r = model.forward_with_latent(train_data.windows[idx].to(device), train_data.one_hot(idx).to(device))
+            target = train_data.targets[idx].to(device)
             loss = losses.reconstruction(pred, target) + t["lambda_v"] * losses.velocity(pred, target)
             if constraint:
-                loss = loss + t["lambda_c"] * constraint(r, codes[idx])
+                loss = loss + t["lambda_c"] * constraint(r, codes[idx.to(device)])
             opt.zero_grad()
             loss.backward()
             opt.step()
@@ -131,12 +144,12 @@ def train(corpus_dir: Path, cfg: dict, out: Path, log: Path | None = None) -> di
         elapsed = time.time() - started
         if val < best:
             best, best_time = val, elapsed
-            best_state = {k: v.clone() for k, v in model.state_dict().items()}
+            best_state = {k: v.detach().cpu().clone() for k, v in model.state_dict().items()}
         history.append({"epoch": epoch + 1, "loss": float(np.mean(losses_epoch)), "val_mm": val,
                         "val_mm_as_s00": mean_vertex_error_mm(model, val_data), "secs": round(elapsed, 1)})
         eta = elapsed / (epoch + 1) * (t["epochs"] - epoch - 1)
         print(f"epoch {epoch + 1}/{t['epochs']}: loss {np.mean(losses_epoch):.3f}, val {val:.4f} mm (best {best:.4f}), {elapsed:.0f} s, ~{eta:.0f} s left", flush=True)
-    model.load_state_dict(best_state)
+    model.cpu().load_state_dict(best_state)
     model.eval()
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = out.with_suffix(".tmp")

@@ -103,3 +103,15 @@ def test_huber_is_quadratic_then_linear():
     zero = torch.zeros(1, 1)
     assert float(losses.huber(torch.full((1, 1), 0.5), zero)) == 0.125  # 0.5 * 0.5^2
     assert float(losses.huber(torch.full((1, 1), 3.0), zero)) == 2.5  # xi * (3 - xi / 2)
+
+
+def test_device_choice():
+    from gdp_train.train import pick_device
+
+    assert pick_device("cpu").type == "cpu"
+    assert pick_device("auto").type == ("cuda" if torch.cuda.is_available() else "cpu")
+    if not torch.cuda.is_available():
+        import pytest
+
+        with pytest.raises(ValueError, match="no CUDA device"):
+            pick_device("cuda")

@@ -61,3 +61,13 @@ def test_real_speech_table_has_a_row_per_variant(reports):
     rows = {v: [dict(r, split="real") for r in rep["rows"]] for v, rep in reps.items()}
     md = table1.real_speech_markdown(rows, "whisper-tiny.en")
     assert md.count("| whisper-tiny.en |") == 2 and "nan" not in md
+
+
+@pytest.mark.parametrize("name", ["default.toml", "paper.toml"])
+def test_configs_hold_every_setting_the_trainer_reads(name):
+    cfg = tomllib.loads((ROOT / "training/configs" / name).read_text())
+    assert {"dense", "attention", "window_frames", "constraint"} <= cfg["model"].keys()
+    assert {"front_end", "feature_fps", "region"} <= cfg["data"].keys()
+    assert {"epochs", "lr", "batch_pairs", "lambda_v", "lambda_c", "pca_components", "seed", "threads", "device"} <= cfg["train"].keys()
+    for v in table1.VARIANTS:
+        assert table1.variant_config(cfg, v, ROOT / "mgcn.pt")["model"]["constraint"] == table1.VARIANTS[v]["constraint"]

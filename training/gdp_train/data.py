@@ -65,52 +65,52 @@ class Corpus:
             out.append(Sequence(s["name"], idx, f[:n], disp.astype(np.float32)))
         return out
 
+    def rig(self):
+        """The rig the corpus was made with: the MediaPipe rig, or ICT-FaceKit from `rig_path`."""
+        if self._rig is None:
+            from .corpus.rig import load_ict, load_mediapipe
+
+            name = self.meta.get("rig")
+            if name == "ict":
+                self._rig = load_ict(Path(self.meta["rig_path"]))
+            elif name == "mediapipe":
+                self._rig = load_mediapipe()
+            else:
+                raise ValueError(f"{self.root / 'subjects.json'}: rig {name!r} has no rig description here "
+                                 "(lip vertices and the mesh are known for the mediapipe and ict rigs)")
+        return self._rig
+
     def region_vertices(self) -> np.ndarray | None:
-        """Vertex indices the displacements cover (None: all of them)."""
-        if (self.meta.get("rig_path") is None) or self.region is None:
+        """Rig vertices the displacements cover (None: all of them; only weights-only corpora such as
+        ICT-FaceKit's are cut to a region)."""
+        if self.meta.get("rig_path") is None or self.region is None:
             return None
-        rig = self.rig()
-        if self.region == "mouth":
-            return rig.mouth_region
-        indices = json.loads((Path(self.meta["rig_path"]) / "vertex_indices.json").read_text())
-        return np.array(indices["idx_to_fitting_verts"])
+        return self.rig().mouth_region if self.region == "mouth" else self.rig().face_region
+
+    def rest_vertices(self) -> np.ndarray:
+        """[N, 3] the rig's neutral over the displacements' vertices."""
+        region = self.region_vertices()
+        neutral = self.rig().neutral
+        return neutral if region is None else neutral[region]
 
     def lip_vertices(self) -> np.ndarray:
-        """Positions, within the displacement vectors' vertices, of the lip vertices the lip error
-        is measured on: the 44 MediaPipe lip-contour vertices, or ICT's 20 iBUG lip landmarks (48-67)."""
-        region = self.region_vertices()
+        """Positions, within the displacement vectors' vertices, of the rig's lip contour (the vertices
+        the lip error is measured on)."""
+        lips, region = self.rig().lip_contour, self.region_vertices()
         if region is None:
-            from .corpus.mediapipe_shapes import LOWER_INNER, LOWER_OUTER, UPPER_INNER, UPPER_OUTER
-
-            return np.array(sorted(set(UPPER_INNER + LOWER_INNER + UPPER_OUTER + LOWER_OUTER)))
-        indices = json.loads((Path(self.meta["rig_path"]) / "vertex_indices.json").read_text())
-        lips = np.array(indices["idx_to_landmark_verts"][48:68])
+            return lips
         position = {v: i for i, v in enumerate(region)}
         return np.array([position[v] for v in lips if v in position])
 
     def triangles(self) -> np.ndarray:
         """[F, 3] triangles over the displacement vectors' vertices (those wholly inside the region)."""
-        if self.meta.get("rig_path") is None:
-            from .corpus.rig import load_mediapipe
-
-            return load_mediapipe().triangles
-        tris = self.rig().triangles
-        region = self.region_vertices()
-        if tris.shape[1] == 4:  # ICT-FaceKit stores quads: split each into two triangles
-            tris = np.concatenate([tris[:, [0, 1, 2]], tris[:, [0, 2, 3]]])
+        tris, region = self.rig().triangles, self.region_vertices()
         if region is None:
             return tris
         position = np.full(self.rig().num_vertices, -1)
         position[region] = np.arange(len(region))
         local = position[tris]
         return local[(local >= 0).all(axis=1)]
-
-    def rig(self):
-        if self._rig is None:
-            from .corpus.rig import load_ict
-
-            self._rig = load_ict(Path(self.meta["rig_path"]))
-        return self._rig
 
     def displacements(self, subject: str, folder: Path) -> np.ndarray:
         """[T, 3N] (or [T, 3R] on a region) displacements of one sequence, in mm."""

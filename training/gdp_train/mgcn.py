@@ -163,17 +163,6 @@ def pca_error_mm(train: torch.Tensor, val: torch.Tensor, k: int) -> float:
     return vertex_error_mm(((val - mean) @ basis.T) @ basis + mean, val)
 
 
-def rest_vertices(corpus: Corpus) -> np.ndarray:
-    """[N, 3] rest mesh the pyramid is built on (the rig's neutral, on the corpus region)."""
-    if corpus.meta.get("rig_path") is None:
-        from .corpus.rig import load_mediapipe
-
-        return load_mediapipe().neutral
-    region = corpus.region_vertices()
-    neutral = corpus.rig().neutral
-    return neutral if region is None else neutral[region]
-
-
 def train_mgcn(corpus_dir: Path, out: Path, region: str = "mouth", epochs: int = 30, frame_stride: int = 4,
                batch: int = 64, lr: float = 1e-3, seed: int = 0, threads: int = 1, device: str = "auto") -> dict:
     from .train import pick_device
@@ -187,7 +176,7 @@ def train_mgcn(corpus_dir: Path, out: Path, region: str = "mouth", epochs: int =
     mean = train.mean(dim=0)
     scale = float((train - mean).std())
     cfg = MgcnConfig(num_vertices=train.shape[1] // 3)
-    model = build_mgcn(cfg, rest_vertices(corpus), corpus.triangles(), mean, scale).to(dev)
+    model = build_mgcn(cfg, corpus.rest_vertices(), corpus.triangles(), mean, scale).to(dev)
     levels = [cfg.num_vertices] + [d.shape[0] for d in model.downs]
     print(f"MGCN on {cfg.num_vertices} vertices, pyramid {levels}, {len(train)} training / {len(val)} validation frames", flush=True)
     opt = torch.optim.Adam(model.parameters(), lr=lr)

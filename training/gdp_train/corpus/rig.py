@@ -30,6 +30,8 @@ class Rig:
     upper_lip: np.ndarray  # vertex indices on the inner upper lip line
     lower_lip: np.ndarray  # vertex indices on the inner lower lip line (paired with upper_lip)
     mouth_region: np.ndarray  # vertex indices for mouth-region metrics and losses
+    face_region: np.ndarray  # vertex indices of the face proper (ICT: its "fitting" vertices; MediaPipe: all)
+    lip_contour: np.ndarray  # vertex indices the lip vertex error is measured on
 
     @property
     def num_vertices(self) -> int:
@@ -74,6 +76,9 @@ class Rig:
 
 
 def load_mediapipe(path: Path = MEDIAPIPE_RIG) -> Rig:
+    """The authored MediaPipe rig; the lip contour is its 40 inner and outer lip-line vertices."""
+    from .mediapipe_shapes import LOWER_INNER, LOWER_OUTER, UPPER_INNER, UPPER_OUTER
+
     d = np.load(path)
     return Rig(
         "mediapipe",
@@ -84,14 +89,17 @@ def load_mediapipe(path: Path = MEDIAPIPE_RIG) -> Rig:
         d["upper_lip"],
         d["lower_lip"],
         d["mouth_region"],
+        np.arange(len(d["neutral"])),
+        np.array(sorted(set(UPPER_INNER + LOWER_INNER + UPPER_OUTER + LOWER_OUTER))),
     )
 
 
 def load_ict(folder: Path) -> Rig:
     """ICT-FaceKit from `folder` (ict_facekit_neutral_53blendshapes.npz, vertex_indices.json); cm -> mm.
 
-    Lip pairs are the inner-lip points of the 68 iBUG landmarks ICT lists (61-67, 62-66, 63-65);
-    the mouth region is the face ("fitting") vertices within 40 mm of the mouth centre."""
+    Lip pairs are the inner-lip points of the 68 iBUG landmarks ICT lists (61-67, 62-66, 63-65), the
+    lip contour is landmarks 48-67; the face region is ICT's "fitting" vertices and the mouth region
+    those within 40 mm of the mouth centre. Quads are split into triangles."""
     import json
 
     path = folder / "ict_facekit_neutral_53blendshapes.npz"
@@ -106,8 +114,11 @@ def load_ict(folder: Path) -> Rig:
     face = np.array(indices["idx_to_fitting_verts"])
     centre = neutral[np.concatenate([upper, lower])].mean(axis=0)
     mouth = face[np.linalg.norm(neutral[face] - centre, axis=1) < 40.0]
+    tris = d["triangles"]
+    if tris.shape[1] == 4:
+        tris = np.concatenate([tris[:, [0, 1, 2]], tris[:, [0, 2, 3]]])
     return Rig("ict", neutral, d["deltas"].astype(np.float32) * CM_TO_MM, [str(n) for n in d["names"]],
-               d["triangles"], upper, lower, mouth)
+               tris, upper, lower, mouth, face, np.array(landmarks[48:68]))
 
 
 def ict_identity(folder: Path, coefficients: np.ndarray) -> np.ndarray:

@@ -169,8 +169,7 @@ def main() -> None:
     print("\nTable 1\n\n" + table1_markdown(reports))
     if BASELINE in reports and GDPNET in reports:
         noises = [n for n in args.noise.split(",") if n]
-        a = reports[BASELINE]["rows"] + (noise_rows(args.corpus, args.out, BASELINE, noises, args.region) if noises else [])
-        f = reports[GDPNET]["rows"] + (noise_rows(args.corpus, args.out, GDPNET, noises, args.region) if noises else [])
+        a, f = (reports[v]["rows"] + noise_rows(args.corpus, args.out, v, noises, args.region) for v in (BASELINE, GDPNET))
         print("\nTable 2\n\n" + table2_markdown(a, f))
     if args.real_speech:
         rows = real_speech_rows(reports, args.out, args.real_speech)

@@ -5,6 +5,7 @@
 
 use std::path::PathBuf;
 
+use gdp_core::features::whisper::EncoderWindow;
 use gdp_core::features::{FrontEnd, WhisperEncoder};
 use gdp_core::{AudioClip, Weights};
 use ndarray::{s, Array2, ArrayView2};
@@ -15,6 +16,11 @@ fn root() -> PathBuf {
 
 fn encoder() -> WhisperEncoder {
     WhisperEncoder::load(root().join("assets/models/whisper-tiny.en-encoder.safetensors")).unwrap()
+}
+
+/// Whisper's own 30 s context, in chunks overlapping by 5 s: the reference encodes the 5.1 s clip whole.
+fn encoder_30s() -> WhisperEncoder {
+    encoder().with_window(EncoderWindow::from_secs(30.0, 5.0).unwrap())
 }
 
 fn golden() -> (Array2<f32>, Array2<f32>) {
@@ -54,13 +60,15 @@ fn encoder_matches_ctranslate2() {
     let err = (&feats - &feats_ref).mapv(f32::abs).fold(0.0f32, |a, &v| a.max(v));
     eprintln!("encoder vs ctranslate2 on the same mel: min per-frame cosine {cos:.6}, max abs error {err:.2e}");
     assert!(cos >= 0.9999, "min per-frame cosine {cos}");
+    // Features reach ±11; the two sum in different orders (1.3e-4 measured on an AVX2 and an AVX-512 CPU).
+    assert!(err < 1e-3, "encoder max abs error {err} against ctranslate2");
 }
 
 #[test]
 fn whole_front_end_from_the_wav_matches_the_reference() {
     let clip = AudioClip::load(root().join("tests/data/speech/espeak_fox_16k.wav")).unwrap();
     let (_, feats_ref) = golden();
-    let feats = encoder().features(&clip).unwrap();
+    let feats = encoder_30s().features(&clip).unwrap();
     assert_eq!(feats.fps, 50.0);
     let cos = min_cosine(feats.frames.view(), feats_ref.view());
     eprintln!("WAV → features vs reference: min per-frame cosine {cos:.6}");
@@ -74,7 +82,7 @@ fn long_clips_are_chunked_and_match_per_chunk_features_away_from_the_seams() {
     // clip-wide "max − 8" floor is the same for the whole clip and for one chunk cut from it.)
     let samples: Vec<f32> = (0..13).flat_map(|_| clip.samples().iter().copied()).collect();
     let long = AudioClip::from_samples(samples, 16_000, "long").unwrap();
-    let enc = encoder();
+    let enc = encoder_30s();
     let feats = enc.features(&long).unwrap();
     assert_eq!(feats.num_frames(), enc.log_mel(&long).nrows().div_ceil(2));
     // The second chunk starts at mel frame 2500 (25 s) and covers 30 s; its cross-fades span 25–30 s
@@ -93,6 +101,33 @@ fn long_clips_are_chunked_and_match_per_chunk_features_away_from_the_seams() {
         let w = (j - 1250) as f32 / 250.0 + 0.5 / 250.0;
         let want = &first.row(j) * (1.0 - w) + &second.row(j - 1250) * w;
         let err = (&feats.frames.row(j) - &want).mapv(f32::abs).fold(0.0f32, |a, &v| a.max(v));
+        assert!(err < 1e-4, "frame {j}: cross-fade off by {err}");
+    }
+}
+
+#[test]
+fn default_window_cuts_clips_into_5s_windows_cross_faded() {
+    let clip = AudioClip::load(root().join("tests/data/speech/espeak_fox_16k.wav")).unwrap();
+    // 12.0 s: windows at 0, 4 and 7 s (the last moved back to end at the clip's end).
+    let samples: Vec<f32> = (0..3).flat_map(|_| clip.samples().iter().copied()).take(12 * 16_000).collect();
+    let long = AudioClip::from_samples(samples, 16_000, "long").unwrap();
+    let enc = encoder();
+    assert_eq!(enc.window(), EncoderWindow::DEFAULT);
+    let mel = enc.log_mel(&long);
+    assert_eq!(EncoderWindow::DEFAULT.starts(mel.nrows()), vec![0, 400, 700]);
+    let feats = enc.features(&long).unwrap();
+    let windows: Vec<_> = [0usize, 400, 700].iter().map(|&s| enc.encode_mel(mel.slice(s![s..s + 500, ..])).unwrap()).collect();
+    let max_err = |a: ndarray::ArrayView1<f32>, b: &ndarray::Array1<f32>| (&a - b).mapv(f32::abs).fold(0.0f32, |m, &v| m.max(v));
+    // Inside a window's own span (no overlap) the features are that window's.
+    for (j, w, first) in [(100usize, 0usize, 0usize), (300, 1, 200), (560, 2, 350)] {
+        let err = max_err(feats.frames.row(j), &windows[w].row(j - first).to_owned());
+        assert!(err < 1e-5, "frame {j}: {err} from window {w}'s own encoding");
+    }
+    // In an overlap, the linear cross-fade of the two.
+    for j in [200usize, 225, 249] {
+        let wt = (j - 200) as f32 / 50.0 + 0.5 / 50.0;
+        let want = &windows[0].row(j) * (1.0 - wt) + &windows[1].row(j - 200) * wt;
+        let err = max_err(feats.frames.row(j), &want);
         assert!(err < 1e-4, "frame {j}: cross-fade off by {err}");
     }
 }

@@ -1,8 +1,9 @@
 """ctranslate2 peer for `gdp bench-front-end`: times Whisper tiny.en's encoder in ctranslate2 on
-4 s and 60 s clips (mel from whisper_golden's reference code, timed separately), with the same
-30 s chunks every 25 s that gdp-core uses, and prints one JSON line per configuration.
+4 s and 60 s clips (mel from whisper_golden's reference code, timed separately), cut into the same
+encoder windows as gdp-core (`EncoderWindow::starts`; `gdp bench-front-end` passes its window), and
+prints one JSON line per configuration.
 
-    python -m gdp_train.bench_ct2 --dir /tmp/b --secs 4,60 --threads 1,2
+    python -m gdp_train.bench_ct2 --dir /tmp/b --secs 4,60 --threads 1,2 --window-mel 500 --overlap-mel 100
 """
 
 from __future__ import annotations
@@ -10,11 +11,11 @@ from __future__ import annotations
 import argparse
 import json
 import time
-import wave
 from pathlib import Path
 
 import numpy as np
 
+from .audio_io import write_wav
 from .whisper_golden import CLIP, read_wav_16k, whisper_log_mel
 
 
@@ -22,12 +23,14 @@ def numbers(text: str) -> list[float]:
     return [float(x) for x in text.split(",") if x]
 
 
-def write_wav(path: Path, audio: np.ndarray) -> None:
-    with wave.open(str(path), "wb") as w:
-        w.setnchannels(1)
-        w.setsampwidth(2)
-        w.setframerate(16000)
-        w.writeframes((np.clip(audio, -1, 1) * 32767).astype("<i2").tobytes())
+def window_starts(t_mel: int, window: int, overlap: int) -> list[int]:
+    """First mel frame of each encoder window, as gdp_core's EncoderWindow::starts."""
+    starts = [0]
+    while starts[-1] + window < t_mel:
+        starts.append(starts[-1] + window - overlap)
+    if starts[-1] > 0:
+        starts[-1] = min(starts[-1], (t_mel - window + 1) & ~1)
+    return starts
 
 
 def main() -> None:
@@ -39,6 +42,8 @@ def main() -> None:
     ap.add_argument("--secs", type=numbers, default=[4.0, 60.0])
     ap.add_argument("--threads", type=lambda t: [int(x) for x in t.split(",")], default=[1, 2])
     ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--window-mel", type=int, default=500, help="encoder window in mel frames (gdp-core's)")
+    ap.add_argument("--overlap-mel", type=int, default=100)
     args = ap.parse_args()
     args.dir.mkdir(parents=True, exist_ok=True)
     speech = read_wav_16k(CLIP)
@@ -56,11 +61,8 @@ def main() -> None:
                 t0 = time.perf_counter()
                 mel = whisper_log_mel(audio)
                 t1 = time.perf_counter()
-                starts = [0]
-                while starts[-1] + 3000 < mel.shape[1]:
-                    starts.append(starts[-1] + 2500)
-                for s in starts:
-                    chunk = np.ascontiguousarray(mel[None, :, s : s + 3000])
+                for s in window_starts(mel.shape[1], args.window_mel, args.overlap_mel):
+                    chunk = np.ascontiguousarray(mel[None, :, s : s + args.window_mel])
                     model.encode(ctranslate2.StorageView.from_array(chunk), to_cpu=True)
                 t2 = time.perf_counter()
                 best_mel, best_enc = min(best_mel, t1 - t0), min(best_enc, t2 - t1)

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use anyhow::{bail, Context, Result};
 use gdp_core::features::{front_end_by_name, FrontEnd, Precomputed};
 use gdp_core::audio::{Noise, NoiseInjector};
-use gdp_core::cli::InputArgs;
+use gdp_core::cli::{EncoderWindowArgs, InputArgs};
 use gdp_core::shipped::Shipped;
 use gdp_core::{AudioClip, GdpNet, SpeechFeatures, Template};
 
@@ -16,7 +16,7 @@ fn speech_features(input: &InputArgs, front_end: &str) -> Result<SpeechFeatures>
     match (&input.features, clip) {
         (Some(f), Some(clip)) => Ok(Precomputed::load(f, input.features_fps)?.features(&clip)?),
         (Some(f), None) => Ok(Precomputed::load(f, input.features_fps)?.features_without_audio().clone()),
-        (None, Some(clip)) => Ok(front_end_by_name(front_end, &input.whisper_path()?)?.features(&clip)?),
+        (None, Some(clip)) => Ok(front_end_by_name(front_end, &input.whisper_path()?, input.encoder_window.window()?)?.features(&clip)?),
         (None, None) => bail!("give a speech clip (WAV or FLAC) or --features F.npy"),
     }
 }
@@ -84,12 +84,14 @@ pub struct FeaturesArgs {
     /// Seed of the noise.
     #[arg(long, default_value_t = 7)]
     pub noise_seed: u64,
+    #[command(flatten)]
+    pub encoder_window: EncoderWindowArgs,
 }
 
 /// `gdp features`: the speech features of clips, as the trainer caches them.
 pub fn features(args: FeaturesArgs) -> Result<()> {
     let whisper = if args.front_end == "mfcc" { PathBuf::new() } else { Shipped::Whisper.or_default(args.whisper)? };
-    let front_end = front_end_by_name(&args.front_end, &whisper)?;
+    let front_end = front_end_by_name(&args.front_end, &whisper, args.encoder_window.window()?)?;
     let jobs: Vec<(PathBuf, PathBuf)> = match (&args.list, args.audio, args.out) {
         (Some(list), _, _) => std::fs::read_to_string(list)
             .with_context(|| format!("reading {}", list.display()))?

@@ -40,12 +40,15 @@ struct PeerTiming {
 
 pub fn run(args: BenchFrontEndArgs) -> Result<()> {
     let list = |v: &[String]| v.join(",");
+    let encoder = WhisperEncoder::load(gdp_core::shipped::Shipped::Whisper.or_default(args.whisper)?)?;
+    let window = encoder.window();
     let out = Command::new(&args.python)
         .current_dir(gdp_core::shipped::workspace_dir().join("training"))
         .args(["-m", "gdp_train.bench_ct2", "--dir"])
         .arg(std::path::absolute(&args.dir)?)
         .args(["--secs", &list(&args.secs.iter().map(|s| s.to_string()).collect::<Vec<_>>())])
         .args(["--threads", &list(&args.threads.iter().map(|t| t.to_string()).collect::<Vec<_>>())])
+        .args(["--window-mel", &window.window_mel.to_string(), "--overlap-mel", &window.overlap_mel.to_string()])
         .output()
         .with_context(|| format!("starting {}", args.python.display()))?;
     if !out.status.success() {
@@ -53,8 +56,10 @@ pub fn run(args: BenchFrontEndArgs) -> Result<()> {
     }
     let peers: Vec<PeerTiming> =
         String::from_utf8_lossy(&out.stdout).lines().map(serde_json::from_str).collect::<Result<_, _>>().context("parsing the peer's output")?;
-    let encoder = WhisperEncoder::load(gdp_core::shipped::Shipped::Whisper.or_default(args.whisper)?)?;
-    println!("Whisper tiny.en front-end, best of 3; real-time factor = audio seconds / compute seconds");
+    println!(
+        "Whisper tiny.en front-end, best of 3, both in {:.0} s encoder windows; real-time factor = audio seconds / compute seconds",
+        window.window_secs()
+    );
     println!("{:>6} {:>7} {:>10} {:>10} {:>10} {:>12} {:>10} {:>9}", "clip", "threads", "rust mel", "rust enc", "rust RTF", "ct2 encode", "ct2 RTF", "ratio");
     for p in &peers {
         let clip = AudioClip::load(args.dir.join(format!("clip_{}s.wav", p.secs)))?;

@@ -4,7 +4,26 @@
 use std::path::PathBuf;
 
 use crate::error::Result;
+use crate::features::whisper::EncoderWindow;
 use crate::shipped::Shipped;
+
+/// How the Whisper encoder cuts long clips (see `EncoderWindow`): training features and inference
+/// must use the same window, so change it only to measure.
+#[derive(Debug, Clone, clap::Args)]
+pub struct EncoderWindowArgs {
+    /// Whisper encoder window in seconds (the training clips' context).
+    #[arg(long, default_value_t = EncoderWindow::DEFAULT.window_secs())]
+    pub whisper_window_s: f32,
+    /// Overlap of consecutive encoder windows in seconds (cross-faded).
+    #[arg(long, default_value_t = EncoderWindow::DEFAULT.overlap_mel as f32 / 100.0)]
+    pub whisper_overlap_s: f32,
+}
+
+impl EncoderWindowArgs {
+    pub fn window(&self) -> Result<EncoderWindow> {
+        EncoderWindow::from_secs(self.whisper_window_s, self.whisper_overlap_s)
+    }
+}
 
 /// Where the speech and the model come from.
 #[derive(Debug, Clone, clap::Args)]
@@ -26,6 +45,8 @@ pub struct InputArgs {
     /// Neutral face mesh (.obj or .ply) with the model's vertex count. Default: assets/face/mediapipe_face.obj.
     #[arg(long)]
     pub template: Option<PathBuf>,
+    #[command(flatten)]
+    pub encoder_window: EncoderWindowArgs,
 }
 
 impl InputArgs {

@@ -85,11 +85,13 @@ fn long_clips_are_chunked_and_match_per_chunk_features_away_from_the_seams() {
     let enc = encoder_30s();
     let feats = enc.features(&long).unwrap();
     assert_eq!(feats.num_frames(), enc.log_mel(&long).nrows().div_ceil(2));
-    // The second chunk starts at mel frame 2500 (25 s) and covers 30 s; its cross-fades span 25–30 s
-    // and 50–55 s. Between them (32–48 s, inside the chunk's own context) the features are the chunk's.
+    // Chunks start at 0, 25 s and (the last one moved back to end at the clip's end) 36.34 s. The second
+    // one's cross-fades span 25–30 s and 36.34–55 s; between them (30.5–36 s, inside the chunk's own
+    // context) the features are the chunk's own.
     let chunk = long.slice_secs(25.0, 55.0).unwrap();
     let own = enc.features(&chunk).unwrap();
-    let (a, b) = (32 * 50, 48 * 50);
+    assert_eq!(EncoderWindow::from_secs(30.0, 5.0).unwrap().starts(enc.log_mel(&long).nrows()), vec![0, 2500, 3634]);
+    let (a, b) = (1525, 36 * 50);
     let cos = min_cosine(feats.frames.slice(s![a..b, ..]), own.frames.slice(s![a - 1250..b - 1250, ..]));
     eprintln!("long clip vs its own chunk away from the seams: min cosine {cos:.6}");
     assert!(cos >= 0.999, "{cos}");

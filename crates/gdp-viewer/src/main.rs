@@ -79,13 +79,7 @@ fn main() -> Result<()> {
         }
         return Ok(());
     }
-    let pipeline = pipeline::Pipeline::load(
-        &args.input.model_path()?,
-        &args.input.template_path()?,
-        args.input.clip.as_deref(),
-        args.input.features.as_deref().map(|f| (f, args.input.features_fps)),
-        &args.input.whisper_path()?,
-    )?;
+    let pipeline = pipeline::Pipeline::load(&args.input)?;
     let style = pipeline.net.style(&args.style)?;
     if headless {
         let animated = pipeline.animate(&style, Noise::None)?;

@@ -1,11 +1,11 @@
 //! `Pipeline`: everything between the clip and the animation the viewer shows — the model, its
 //! front-end, the template, and the noise injector — so the window and the headless paths share it.
 
-use std::path::Path;
 use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
 use gdp_core::audio::{Noise, NoiseInjector};
+use gdp_core::cli::InputArgs;
 use gdp_core::features::{front_end_by_name, FrontEnd, Precomputed};
 use gdp_core::shipped::Shipped;
 use gdp_core::{Animation, AudioClip, GdpNet, SpeechFeatures, Style, Template};
@@ -32,14 +32,15 @@ pub struct Pipeline {
 }
 
 impl Pipeline {
-    pub fn load(model: &Path, template: &Path, clip: Option<&Path>, features: Option<(&Path, f32)>, whisper: &Path) -> Result<Self> {
-        let net = GdpNet::load(model)?;
-        let template = Template::load(template)?;
+    pub fn load(input: &InputArgs) -> Result<Self> {
+        let net = GdpNet::load(input.model_path()?)?;
+        let template = Template::load(input.template_path()?)?;
         template.check_vertex_count(net.config().num_vertices)?;
-        let clip = clip.map(AudioClip::load).transpose()?;
-        let precomputed = match (features, &clip) {
-            (Some((f, fps)), Some(c)) => Some(Precomputed::load(f, fps)?.features(c)?),
-            (Some((f, fps)), None) => Some(Precomputed::load(f, fps)?.features_without_audio().clone()),
+        let clip = input.clip.as_ref().map(AudioClip::load).transpose()?;
+        let fps = input.features_fps;
+        let precomputed = match (&input.features, &clip) {
+            (Some(f), Some(c)) => Some(Precomputed::load(f, fps)?.features(c)?),
+            (Some(f), None) => Some(Precomputed::load(f, fps)?.features_without_audio().clone()),
             (None, _) => None,
         };
         if clip.is_none() && precomputed.is_none() {
@@ -47,7 +48,7 @@ impl Pipeline {
         }
         let front_end = match precomputed {
             Some(_) => None,
-            None => Some(front_end_by_name(&net.config().front_end, whisper)?),
+            None => Some(front_end_by_name(&net.config().front_end, &input.whisper_path()?, input.encoder_window.window()?)?),
         };
         let babble_path = Shipped::Babble.path();
         let babble = babble_path.exists().then(|| AudioClip::load(&babble_path)).transpose()?;

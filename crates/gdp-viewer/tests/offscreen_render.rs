@@ -8,7 +8,7 @@ use gdp_core::audio::Noise;
 use gdp_core::Animation;
 use gdp_viewer::headless::{bounds, frame_points};
 use gdp_viewer::offscreen::Offscreen;
-use gdp_core::shipped::Shipped;
+use gdp_core::cli::InputArgs;
 use gdp_viewer::pipeline::Pipeline;
 use gdp_viewer::render::{FaceGeometry, OrbitCamera};
 
@@ -17,16 +17,17 @@ const SIZE: u32 = 256;
 const UPPER_LIP: usize = 13;
 const LOWER_LIP: usize = 14;
 
+/// The viewer's inputs as its command line gives them: the clip, and the shipped defaults.
+#[derive(clap::Parser)]
+struct Args {
+    #[command(flatten)]
+    input: InputArgs,
+}
+
 fn pipeline() -> Pipeline {
     let clip = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/data/speech/espeak_fox_16k.wav");
-    Pipeline::load(
-        &Shipped::Model.path(),
-        &Shipped::Template.path(),
-        Some(&clip),
-        None,
-        &Shipped::Whisper.path(),
-    )
-    .unwrap()
+    let args = <Args as clap::Parser>::parse_from([std::ffi::OsStr::new("gdp-viewer"), clip.as_os_str()]);
+    Pipeline::load(&args.input).unwrap()
 }
 
 fn lip_gap(a: &Animation, t: usize) -> f32 {

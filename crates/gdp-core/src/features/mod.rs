@@ -28,10 +28,10 @@ pub trait FrontEnd: Send + Sync {
 }
 
 /// The audio front-end a model's config names (`whisper-tiny.en` or `mfcc`); Whisper's weights are
-/// read from `whisper_weights`.
-pub fn front_end_by_name(name: &str, whisper_weights: &std::path::Path) -> Result<Box<dyn FrontEnd>> {
+/// read from `whisper_weights` and it cuts long clips into `window`s.
+pub fn front_end_by_name(name: &str, whisper_weights: &std::path::Path, window: whisper::EncoderWindow) -> Result<Box<dyn FrontEnd>> {
     match name {
-        "whisper-tiny.en" => Ok(Box::new(WhisperEncoder::load(whisper_weights)?)),
+        "whisper-tiny.en" => Ok(Box::new(WhisperEncoder::load(whisper_weights)?.with_window(window))),
         "mfcc" => Ok(Box::new(Mfcc::default())),
         other => Err(GdpError::Features {
             source_name: other.into(),

@@ -3,7 +3,14 @@
 //!
 //! Clips are encoded at their own length (the position table is sliced, as whisper.cpp's
 //! `audio_ctx`), so a 3 s clip costs 3 s of compute, not Whisper's padded 30 s. Clips longer than
-//! the 30 s context are encoded in overlapping chunks that are cross-faded linearly.
+//! the encoder window ([`EncoderWindow`], 5 s by default) are encoded in overlapping windows that are
+//! cross-faded linearly.
+//!
+//! Why a window far shorter than Whisper's 30 s: the encoder's output at a frame depends on how much
+//! audio it attends to, and the network was trained on 3–5 s clips, each encoded whole. A 25 s clip
+//! encoded whole gives features the network never saw (its openness correlation on real speech fell
+//! from 0.55 to 0.34). Training features (`gdp features`) and inference use the same window, so the
+//! network sees the same context in both; docs/results.md has the measurements behind the default.
 
 use std::path::Path;
 
@@ -17,9 +24,62 @@ use crate::weights::Weights;
 
 use super::{mel::MelSpectrogram, FrontEnd, SpeechFeatures};
 
-/// Mel frames of one chunk's overlap with the next (5 s) for clips beyond the 30 s context.
-const CHUNK_OVERLAP_MEL: usize = 500;
 const LAYER_NORM_EPS: f32 = 1e-5;
+/// Mel frames per second (hop 160 at 16 kHz).
+const MEL_FPS: f32 = 100.0;
+
+/// How long clips are cut for the encoder: windows of `window_mel` mel frames (100 a second), each
+/// overlapping the next by `overlap_mel`, the overlaps cross-faded linearly; the last window ends
+/// at the clip's end, so no window is shorter than `window_mel` unless the clip is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct EncoderWindow {
+    pub window_mel: usize,
+    pub overlap_mel: usize,
+}
+
+impl EncoderWindow {
+    /// The default: 5 s windows overlapping by 1 s (the training clips' length; docs/results.md).
+    pub const DEFAULT: Self = Self { window_mel: 500, overlap_mel: 100 };
+
+    /// A window of `window_s` seconds overlapping the next by `overlap_s` (rounded to even mel frames,
+    /// so encoder frames align); errors unless 0 < overlap < window ≤ 30 s.
+    pub fn from_secs(window_s: f32, overlap_s: f32) -> Result<Self> {
+        let even = |s: f32| 2 * ((s * MEL_FPS / 2.0).round().max(0.0) as usize);
+        let w = Self { window_mel: even(window_s), overlap_mel: even(overlap_s) };
+        if !(window_s.is_finite() && overlap_s.is_finite()) || w.overlap_mel == 0 || w.overlap_mel >= w.window_mel || w.window_mel > 3000 {
+            return Err(GdpError::Features {
+                source_name: "whisper encoder window".into(),
+                msg: format!("window {window_s} s with overlap {overlap_s} s: need 0 < overlap < window <= 30 s"),
+            });
+        }
+        Ok(w)
+    }
+
+    pub fn window_secs(&self) -> f32 {
+        self.window_mel as f32 / MEL_FPS
+    }
+
+    /// First mel frame of each window over `t_mel` frames: every `window - overlap`, the last one
+    /// moved back to end at the clip's end.
+    pub fn starts(&self, t_mel: usize) -> Vec<usize> {
+        let mut starts = vec![0usize];
+        while starts[starts.len() - 1] + self.window_mel < t_mel {
+            starts.push(starts[starts.len() - 1] + self.window_mel - self.overlap_mel);
+        }
+        if let Some(last) = starts.last_mut() {
+            if *last > 0 {
+                *last = (*last).min((t_mel - self.window_mel + 1) & !1);
+            }
+        }
+        starts
+    }
+}
+
+impl Default for EncoderWindow {
+    fn default() -> Self {
+        Self::DEFAULT
+    }
+}
 
 #[derive(Debug, Clone, Deserialize)]
 struct WhisperConfig {
@@ -51,6 +111,7 @@ pub struct WhisperEncoder {
     positions: Array2<f32>,
     blocks: Vec<Block>,
     final_norm: LayerNorm,
+    window: EncoderWindow,
 }
 
 fn layer_norm(w: &Weights, prefix: &str, d: usize) -> Result<LayerNorm> {
@@ -97,7 +158,18 @@ impl WhisperEncoder {
             blocks,
             final_norm: layer_norm(&w, "encoder.layer_norm", d)?,
             config,
+            window: EncoderWindow::DEFAULT,
         })
+    }
+
+    /// The same encoder cutting clips into `window` (see [`EncoderWindow`]).
+    pub fn with_window(mut self, window: EncoderWindow) -> Self {
+        self.window = window;
+        self
+    }
+
+    pub fn window(&self) -> EncoderWindow {
+        self.window
     }
 
     /// Longest mel input of one encoder pass (3000 frames = 30 s).
@@ -139,18 +211,15 @@ impl WhisperEncoder {
         Ok(x)
     }
 
-    /// Any length of mel: one pass up to 30 s, beyond that 30 s chunks every 25 s (the last one
-    /// shorter), each overlap of 5 s cross-faded linearly. Chunk starts are even mel frames, so
-    /// encoder frames align.
+    /// Any length of mel: one pass up to the window, beyond it overlapping windows (see
+    /// [`EncoderWindow::starts`]) whose overlaps are cross-faded linearly. Window starts are even mel
+    /// frames, so encoder frames align.
     pub fn encode_long_mel(&self, mel: ArrayView2<f32>) -> Result<Array2<f32>> {
-        let (t_mel, max) = (mel.nrows(), self.max_mel_frames());
+        let (t_mel, max) = (mel.nrows(), self.window.window_mel);
         if t_mel <= max {
             return self.encode_mel(mel);
         }
-        let mut starts = vec![0usize];
-        while starts[starts.len() - 1] + max < t_mel {
-            starts.push(starts[starts.len() - 1] + max - CHUNK_OVERLAP_MEL);
-        }
+        let starts = self.window.starts(t_mel);
         let total = t_mel.div_ceil(2);
         let mut sum = Array2::<f32>::zeros((total, self.config.d_model));
         let mut weight = Array1::<f32>::zeros(total);
@@ -193,5 +262,36 @@ impl FrontEnd for WhisperEncoder {
         let mel = self.log_mel(clip);
         let feats = self.encode_long_mel(mel.view())?;
         SpeechFeatures::new(feats, self.mel.fps() / 2.0, clip.source.display().to_string())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::EncoderWindow;
+
+    #[test]
+    fn windows_cover_the_clip_start_on_even_frames_and_none_is_short() {
+        for (window_s, overlap_s) in [(5.0, 1.0), (4.0, 0.5), (30.0, 5.0), (2.0, 1.9)] {
+            let w = EncoderWindow::from_secs(window_s, overlap_s).unwrap();
+            for t_mel in [1usize, 2, 399, 500, 501, 999, 1000, 1001, 4321, 60_000] {
+                let starts = w.starts(t_mel);
+                assert_eq!(starts[0], 0);
+                assert!(starts.iter().all(|s| s % 2 == 0), "{starts:?}");
+                assert!(starts.windows(2).all(|p| p[0] < p[1] && p[1] < p[0] + w.window_mel), "gaps or repeats: {starts:?}");
+                let last = *starts.last().unwrap();
+                assert!(last + w.window_mel >= t_mel, "{t_mel} frames not covered by {starts:?}");
+                if t_mel >= w.window_mel {
+                    assert!(last + w.window_mel <= t_mel + 1, "last window runs past the clip: {starts:?} of {t_mel}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn bad_windows_are_errors() {
+        for (w, o) in [(5.0, 0.0), (5.0, 5.0), (31.0, 1.0), (f32::NAN, 1.0), (5.0, -1.0)] {
+            assert!(EncoderWindow::from_secs(w, o).is_err(), "window {w} s, overlap {o} s");
+        }
+        assert_eq!(EncoderWindow::from_secs(5.0, 1.0).unwrap(), EncoderWindow::DEFAULT);
     }
 }

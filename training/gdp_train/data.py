@@ -22,6 +22,8 @@ class Sequence:
     subject: int  # the training subject whose one-hot conditions it
     features: np.ndarray  # [T, D] at the animation fps
     displacements: np.ndarray  # [T, 3N]
+    folder: Path | None = None  # the sequence folder (phones.tsv, source.txt)
+    source: str = ""  # who speaks it: a TTS voice ("flite:kal"), "real", or "neural:<voice>"
 
 
 class Corpus:
@@ -30,9 +32,10 @@ class Corpus:
     vertex sets of vertex_indices.json), since all 26,719 vertices would not fit in memory."""
 
     def __init__(self, root: Path, front_end: str = "whisper-tiny.en", feature_fps: float = 50.0, region: str = "face",
-                 noise: str = "none"):
+                 noise: str = "none", encoder_window: tuple[float, float] | None = None):
         self.root = root
         self.noise = noise  # speech features of degraded audio (gdp --noise), for the robustness column
+        self.encoder_window = encoder_window  # (window, overlap) s of the Whisper encoder; None: its default
         self.meta = json.loads((root / "subjects.json").read_text())
         self.region = region
         self._rig = None
@@ -53,7 +56,7 @@ class Corpus:
 
     def sequences(self, split: str) -> list[Sequence]:
         folders = self.folders(split)
-        feats = ensure_features([next(f.glob("audio.*")) for _, f in folders], self.front_end, self.noise)
+        feats = ensure_features([next(f.glob("audio.*")) for _, f in folders], self.front_end, self.noise, self.encoder_window)
         out = []
         for (s, folder), fpath in zip(folders, feats):
             f = resample(np.load(fpath), self.feature_fps, self.fps)
@@ -62,7 +65,7 @@ class Corpus:
             disp = disp[:n]
             # Subjects outside the training set are conditioned on training subject 0 (as VOCA evaluates).
             idx = self.train_subjects.index(s["name"]) if s["name"] in self.train_subjects else 0
-            out.append(Sequence(s["name"], idx, f[:n], disp.astype(np.float32)))
+            out.append(Sequence(s["name"], idx, f[:n], disp.astype(np.float32), folder, sequence_source(s, folder)))
         return out
 
     def rig(self):
@@ -92,6 +95,26 @@ class Corpus:
         region = self.region_vertices()
         neutral = self.rig().neutral
         return neutral if region is None else neutral[region]
+
+    def subject_rest(self, subject: str) -> np.ndarray:
+        """[N, 3] a subject's face at rest over the displacements' vertices (its template, mm)."""
+        template = np.load(self.root / subject / "template.npy")
+        region = self.region_vertices()
+        return template if region is None else template[region]
+
+    def centre_pair(self) -> tuple[int, int]:
+        """Positions, within the displacement vectors' vertices, of the rig's inner-lip centre pair
+        (the middle of its lip pairs, as Rig.centre_pair)."""
+        upper, lower = self.lip_pairs()
+        return int(upper[len(upper) // 2]), int(lower[len(lower) // 2])
+
+    def lip_pairs(self) -> tuple[np.ndarray, np.ndarray]:
+        """Positions, within the displacement vectors' vertices, of the rig's inner-lip pairs (upper, lower)."""
+        rig, region = self.rig(), self.region_vertices()
+        if region is None:
+            return rig.upper_lip, rig.lower_lip
+        position = {v: i for i, v in enumerate(region)}
+        return np.array([position[v] for v in rig.upper_lip]), np.array([position[v] for v in rig.lower_lip])
 
     def lip_vertices(self) -> np.ndarray:
         """Positions, within the displacement vectors' vertices, of the rig's lip contour (the vertices
@@ -124,6 +147,15 @@ class Corpus:
         if region is not None:
             deltas = deltas[:, region]
         return (weights @ deltas.reshape(len(deltas), -1)).astype(np.float32)
+
+
+def sequence_source(subject: dict, folder: Path) -> str:
+    """Who speaks a sequence: its own source.txt (real or neural voices added to a TTS subject),
+    else the subject's TTS voice, else "real" (the real-speech corpus)."""
+    own = folder / "source.txt"
+    if own.exists():
+        return own.read_text().strip()
+    return subject.get("voice", "real")
 
 
 def window_index(n: int, window: int) -> np.ndarray:

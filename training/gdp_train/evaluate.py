@@ -14,8 +14,18 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from . import lipsync
 from .data import Corpus, window_index
 from .model import load_gdpnet
+
+
+def predict(model, seq, style: int) -> np.ndarray:
+    """[T, N, 3] displacements the model makes for one sequence conditioned on training subject `style`."""
+    n = len(seq.features)
+    windows = torch.from_numpy(seq.features[window_index(n, model.cfg.window_frames)])
+    one_hot = torch.nn.functional.one_hot(torch.full((n,), style), model.cfg.num_subjects).float()
+    with torch.inference_mode():
+        return model(windows, one_hot).numpy().reshape(n, -1, 3)
 
 
 def errors(model, seqs, style: int, window: int, lips: np.ndarray) -> tuple[float, float, int]:
@@ -24,10 +34,7 @@ def errors(model, seqs, style: int, window: int, lips: np.ndarray) -> tuple[floa
     frames = 0
     for s in seqs:
         n = len(s.features)
-        windows = torch.from_numpy(s.features[window_index(n, window)])
-        one_hot = torch.nn.functional.one_hot(torch.full((n,), style), model.cfg.num_subjects).float()
-        with torch.inference_mode():
-            pred = model(windows, one_hot).numpy().reshape(n, -1, 3)
+        pred = predict(model, s, style)
         err = np.linalg.norm(pred - s.displacements.reshape(n, -1, 3), axis=2)
         mve += float(err.mean()) * n
         lve += float(err[:, lips].max(axis=1).sum())
@@ -72,6 +79,55 @@ def evaluate(model_path: Path, corpus_dir: Path, splits=("val", "test"), noise: 
     return rows
 
 
+def voice_source(source: str) -> str:
+    """The kind of voice: the TTS engine ("flite", "festival", "espeak"), "neural" or "real"."""
+    return source.split(":")[0]
+
+
+def lipsync_scores(model_path: Path, corpus_dir: Path, splits=("val", "test"), style: int = 0,
+                   region: str = "mouth", encoder_window: tuple[float, float] | None = None) -> list[dict]:
+    """Lip sync (gdp_train.lipsync) of a model conditioned on training subject `style` (0: what `gdp
+    animate` shows by default), and of the teacher's own targets (the ceiling), per split and voice
+    source, and per clip of a "real" split. Sequences need a phones.tsv."""
+    from .corpus.alignments import read_phones_tsv
+
+    model = load_gdpnet(str(model_path))
+    cfg = model.cfg
+    corpus = Corpus(corpus_dir, cfg.front_end, cfg.feature_fps, region=region, encoder_window=encoder_window)
+    upper, lower = corpus.centre_pair()
+    pools: dict[tuple, dict[str, lipsync.LipSync]] = {}
+    for split in splits:
+        for seq in corpus.sequences(split):
+            phones = read_phones_tsv(seq.folder / "phones.tsv")
+            rest = corpus.subject_rest(seq.name)
+            scores = {
+                "model": lipsync.score(lipsync.centre_gap_mm(rest + predict(model, seq, style), upper, lower), phones, corpus.fps),
+                "teacher": lipsync.score(lipsync.centre_gap_mm(rest + seq.displacements.reshape(len(seq.displacements), -1, 3), upper, lower), phones, corpus.fps),
+            }
+            keys = [(split, voice_source(seq.source), "all")]
+            if split == "real":
+                keys.append((split, "real", seq.folder.name))
+            for key in keys:
+                pool = pools.setdefault(key, {"model": lipsync.EMPTY, "teacher": lipsync.EMPTY})
+                for who, sc in scores.items():
+                    pool[who] = pool[who] + sc
+    return [{"split": sp, "source": src, "clip": clip, "who": who, **sc.row()}
+            for (sp, src, clip), pool in pools.items() for who, sc in pool.items()]
+
+
+def lipsync_markdown(rows: list[dict]) -> str:
+    head = "| split | voices | clip | closure on p/b/m: model / teacher | median gap at p/b/m (mm): model / teacher | openness correlation: model / teacher |\n|---|---|---|---|---|---|"
+    lines = [head]
+    by_key: dict[tuple, dict] = {}
+    for r in rows:
+        by_key.setdefault((r["split"], r["source"], r["clip"]), {})[r["who"]] = r
+    for (sp, src, clip), pair in by_key.items():
+        m, t = pair["model"], pair["teacher"]
+        lines.append(f"| {sp} | {src} | {clip} | {m['closure_rate']:.0%} / {t['closure_rate']:.0%} of {m['bilabials']} | "
+                     f"{m['median_gap_mm']:.2f} / {t['median_gap_mm']:.2f} | {m['openness_correlation']:.2f} / {t['openness_correlation']:.2f} |")
+    return "\n".join(lines)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--corpus", type=Path, required=True)
@@ -79,8 +135,19 @@ def main() -> None:
     ap.add_argument("--region", default="mouth", choices=["mouth", "face"], help="vertices of an ICT corpus")
     ap.add_argument("--json", type=Path)
     ap.add_argument("--noise", default="none", help="comma-separated gdp --noise specs, e.g. none,gaussian:20,babble:10")
+    ap.add_argument("--splits", default="val,test", help="comma-separated splits (a real-speech corpus has 'real')")
+    ap.add_argument("--lipsync", action="store_true", help="score lip sync (closure on p/b/m, openness correlation) as S00 instead")
+    ap.add_argument("--encoder-window", type=lambda t: tuple(float(x) for x in t.split(",")),
+                    help="WINDOW,OVERLAP seconds of the Whisper encoder (default: gdp's), to measure it")
     args = ap.parse_args()
-    rows = [r for noise in args.noise.split(",") for r in evaluate(args.model, args.corpus, noise=noise, region=args.region)]
+    splits = tuple(args.splits.split(","))
+    if args.lipsync:
+        rows = lipsync_scores(args.model, args.corpus, splits, region=args.region, encoder_window=args.encoder_window)
+        print(lipsync_markdown(rows))
+        if args.json:
+            args.json.write_text(json.dumps(rows, indent=1))
+        return
+    rows = [r for noise in args.noise.split(",") for r in evaluate(args.model, args.corpus, splits, noise=noise, region=args.region)]
     print("| split | subject | noise | frames | as S00: mean / lip (mm) | best style | best style: mean / lip (mm) | still face: mean / lip (mm) |")
     print("|---|---|---|---|---|---|---|---|")
     for r in rows:

@@ -21,6 +21,16 @@ def velocity(pred: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
     return ((dp - dt) ** 2).sum(dim=1).mean()
 
 
+def lip_gap(pred: torch.Tensor, target: torch.Tensor, upper: torch.Tensor, lower: torch.Tensor) -> torch.Tensor:
+    """Our lip term (not the paper's): squared error of the vertical gap of each inner-lip pair
+    (upper[k], lower[k] vertex positions in the displacement vector), summed over pairs and averaged
+    over frames. The rest face cancels out of gap differences, so displacements suffice. The L2 over
+    all vertices weighs a 1 mm miss at the lips like one on the cheek; a viewer does not."""
+    y = pred.view(pred.shape[0], -1, 3)[..., 1], target.view(target.shape[0], -1, 3)[..., 1]
+    gap_pred, gap_true = y[0][:, upper] - y[0][:, lower], y[1][:, upper] - y[1][:, lower]
+    return ((gap_pred - gap_true) ** 2).sum(dim=1).mean()
+
+
 def huber(r: torch.Tensor, r_hat: torch.Tensor, xi: float = 1.0) -> torch.Tensor:
     """L_c, Huber variant (eq. 4): element-wise Huber loss with threshold xi between r and r_hat,
     summed over the 64 dimensions and averaged over the batch."""

@@ -125,6 +125,8 @@ def train(corpus_dir: Path, cfg: dict, out: Path, log: Path | None = None) -> di
     pca_init(model, train_data.targets, t["pca_components"], seed=t["seed"])
     model.to(device)
     codes = codes.to(device) if codes is not None else None
+    lambda_lip = t.get("lambda_lip", 0.0)
+    lip_upper, lip_lower = (torch.from_numpy(np.asarray(a)).to(device) for a in corpus.lip_pairs())
     opt = torch.optim.Adam(model.parameters(), lr=t["lr"])
     g = torch.Generator().manual_seed(t["seed"])
     history, best, best_state, started = [], float("inf"), None, time.time()
@@ -134,6 +136,8 @@ def train(corpus_dir: Path, cfg: dict, out: Path, log: Path | None = None) -> di
             pred, r = model.forward_with_latent(train_data.windows[idx].to(device), train_data.one_hot(idx).to(device))
             target = train_data.targets[idx].to(device)
             loss = losses.reconstruction(pred, target) + t["lambda_v"] * losses.velocity(pred, target)
+            if lambda_lip:
+                loss = loss + lambda_lip * losses.lip_gap(pred, target, lip_upper, lip_lower)
             if constraint:
                 loss = loss + t["lambda_c"] * constraint(r, codes[idx.to(device)])
             opt.zero_grad()

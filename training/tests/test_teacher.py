@@ -60,12 +60,51 @@ def test_open_vowels_open_the_jaw_more_than_close_ones(rig):
 def test_rounding_is_anticipated_and_silence_relaxes(rig):
     phones = timeline(["s", "t", "r", "uw"], dur=0.1, lead=0.6)
     n = teacher.frame_count(phones[-1][2])
-    w = teacher.weights(phones, n, rig.shape_names)
+    w = teacher.weights(phones, n, rig.shape_names, closure=rig.closure_coefficients())
     pucker = w[:, rig.index("mouthPucker")]
     s_centre = int(0.65 * teacher.FPS)  # "s", two phones before "uw"
     assert pucker[s_centre] > 0.15, "lips already round during the s of 'strew'"
-    assert np.abs(w[-3:]).max() < 0.05, "back at rest after the final pause"
-    assert np.abs(w[:3]).max() < 0.05, "at rest before speech"
+    # At rest every shape is off except the closure corrective that seals a rig's rest gap.
+    moving = [k for k, name in enumerate(rig.shape_names) if name != "mouthClose"]
+    assert np.abs(w[-3:, moving]).max() < 0.05, "back at rest after the final pause"
+    assert np.abs(w[:3, moving]).max() < 0.05, "at rest before speech"
+    gap = centre_gap(rig, rig.weights_to_vertices(w))
+    assert gap[:3].max() < 0.3 and gap[-3:].max() < 0.3, "the lips relax to closed at rest"
+
+
+def centre_gap(rig, verts):
+    upper, lower = rig.centre_pair
+    return verts[:, upper, 1] - verts[:, lower, 1]
+
+
+PHONES = [p for p in teacher.TARGETS if p not in teacher.SILENCE]
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_every_bilabial_seals_the_lips(rig, seed):
+    """Property: in random speech (any phone next to any other, 50-180 ms each, pauses between
+    phrases, any style), every p/b/m of at least 50 ms keeps the inner-lip centre gap below
+    0.3 mm for at least 3 frames, however open its neighbours are."""
+    rng = np.random.default_rng(seed)
+    phones, t = [("pau", 0.0, 0.3)], 0.3
+    for _ in range(60):
+        ph = "pau" if rng.random() < 0.06 else str(rng.choice(PHONES + ["p", "b", "m"] * 6))
+        dur = float(rng.uniform(0.15, 0.4) if ph == "pau" else rng.uniform(0.05, 0.18))
+        phones.append((ph, t, t + dur))
+        t += dur
+    phones.append(("pau", t, t + 0.4))
+    style = teacher.Style(gain=float(rng.uniform(0.75, 1.25)), jaw_vs_lip=float(rng.uniform(0.2, 0.8)),
+                          asymmetry=float(rng.uniform(-0.2, 0.2)), smile_bias=float(rng.uniform(0, 0.25)),
+                          offset_s=float(rng.uniform(-0.02, 0.02)), anticipation_s=float(rng.uniform(0.02, 0.1)))
+    n = teacher.frame_count(phones[-1][2])
+    w = teacher.weights(phones, n, rig.shape_names, style, rig.closure_coefficients())
+    gap = centre_gap(rig, rig.weights_to_vertices(w))
+    bilabials = [(p, s, e) for p, s, e in phones if p in teacher.BILABIALS]
+    assert len(bilabials) > 10
+    for p, s, e in bilabials:
+        span = gap[int(np.floor((s + style.offset_s) * teacher.FPS)) : int(np.ceil((e + style.offset_s) * teacher.FPS)) + 1]
+        assert (span < 0.3).sum() >= 3, f"{p} at {s:.2f}-{e:.2f} s: gaps {np.round(span, 2)} mm"
+    assert gap.max() > 3.0, "and the vowels still open the mouth"
 
 
 def test_labiodentals_tuck_the_lower_lip(rig):

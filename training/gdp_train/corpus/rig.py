@@ -37,6 +37,12 @@ class Rig:
     def num_vertices(self) -> int:
         return self.neutral.shape[0]
 
+    @property
+    def centre_pair(self) -> tuple[int, int]:
+        """(upper, lower) vertex of the inner-lip centre pair, the middle of the lip pairs (MediaPipe
+        landmarks 13/14, ICT-FaceKit's iBUG 62/66): where lip-sync metrics read the mouth's opening."""
+        return int(self.upper_lip[len(self.upper_lip) // 2]), int(self.lower_lip[len(self.lower_lip) // 2])
+
     def index(self, name: str) -> int:
         try:
             return self.shape_names.index(name)

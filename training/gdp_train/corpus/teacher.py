@@ -8,6 +8,15 @@ applied as mouthClose = closure * jawOpen (ARKit's corrective), which makes the 
 centre of every p/b/m however open the jaw is. Rounding (uw, ow, w, ...) has a wide, earlier
 dominance: it is anticipated. Silence has a rest target with moderate dominance, so the face relaxes.
 
+The seal: dominance blending alone lets a neighbouring vowel's funnel or a stretch hold the lips a
+millimetre apart at a p/b/m, which a viewer reads as a missed closure. So on top of it a seal curve
+is 1 over each bilabial's whole closure interval (held through an m) with SEAL_RAMP_S raised-cosine
+ramps on either side, and over the inside of every pause of at least REST_SEAL_MIN_S (at rest the
+lips relax to closed); where it is on, closure is full and the shapes that part the lips (funnel,
+pucker, stretch, upper-lip raise, lower-lip drop) are scaled by 1 - seal. How long the lips stay
+sealed is our reading: the paper's teacher is VOCASET's capture, where a p/b/m closes for its whole
+phone.
+
 Shapes: phones [(phone, start_s, end_s)] -> weights [T, K] over the rig's shape names.
 """
 
@@ -41,6 +50,10 @@ TARGETS: dict[str, dict[str, float]] = {
 SILENCE = {"pau", "sil", "sp", ""}
 VOWELS = {"aa", "ae", "ah", "ax", "ao", "aw", "ay", "eh", "er", "ey", "ih", "iy", "ow", "oy", "uh", "uw"}
 ROUNDED = {"uw", "ow", "w", "uh", "oy", "ao", "r", "sh", "zh", "ch", "jh", "er"}
+BILABIALS = {"p", "b", "m"}
+SEAL_RAMP_S = 0.03  # 20-40 ms from open to sealed lips
+REST_SEAL_MIN_S = 0.12  # pauses at least this long relax the lips to closed
+REST_SEAL_MARGIN_S = 0.04  # ...after this long inside the pause (none at the clip's ends)
 ALIASES = {"axr": "er", "ix": "ih", "ux": "uw", "dx": "d", "nx": "n", "el": "l", "em": "m", "en": "n", "hv": "hh"}
 
 
@@ -103,11 +116,40 @@ def articulation(phones: list[tuple[str, float, float]], n_frames: int, style: S
     return {p: np.clip(num[p] / den[p], 0.0, 1.0) for p in PARAMS}
 
 
+def _ramp(x: np.ndarray) -> np.ndarray:
+    """Raised cosine from 0 (x <= 0) to 1 (x >= 1)."""
+    return 0.5 - 0.5 * np.cos(np.pi * np.clip(x, 0.0, 1.0))
+
+
+def seal(phones: list[tuple[str, float, float]], n_frames: int, offset_s: float = 0.0) -> np.ndarray:
+    """[T] in [0, 1]: 1 while the lips must be sealed (p/b/m, the inside of long pauses), with ramps."""
+    t = np.arange(n_frames) / FPS - offset_s
+    out = np.zeros(n_frames)
+    first, last = (phones[0][1], phones[-1][2]) if phones else (0.0, 0.0)
+    for phone, start, end in phones:
+        ph = normalise_phone(phone)
+        if ph in BILABIALS:
+            a, b = start, end
+        elif ph in SILENCE and end - start >= REST_SEAL_MIN_S:
+            a = start if start <= first else start + REST_SEAL_MARGIN_S
+            b = end if end >= last else end - REST_SEAL_MARGIN_S
+        else:
+            continue
+        rise = _ramp((t - (a - SEAL_RAMP_S)) / SEAL_RAMP_S) if a > first else (t >= a - 1e-9).astype(float)
+        fall = _ramp(((b + SEAL_RAMP_S) - t) / SEAL_RAMP_S) if b < last else (t <= b + 1e-9).astype(float)
+        out = np.maximum(out, np.minimum(rise, fall))
+    return out
+
+
 def weights(phones: list[tuple[str, float, float]], n_frames: int, shape_names: list[str], style: Style = Style(),
             closure: tuple[float, float] = (1.0, 0.0)) -> np.ndarray:
     """[T, K] ARKit weights for a rig whose shapes are `shape_names`; `closure` = the rig's
     (alpha, beta) with mouthClose = alpha * jawOpen + beta meeting the lips (Rig.closure_coefficients)."""
     a = articulation(phones, n_frames, style)
+    sealed = seal(phones, n_frames, style.offset_s)
+    a["closure"] = np.maximum(a["closure"], sealed)
+    for p in ("round", "funnel", "spread", "upper_up"):
+        a[p] = a[p] * (1.0 - sealed)
     lip = style.gain * (1.5 - style.jaw_vs_lip)
     jaw_gain = style.gain * (0.5 + style.jaw_vs_lip)
     left, right = 1.0 + style.asymmetry, 1.0 - style.asymmetry

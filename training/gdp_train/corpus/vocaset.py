@@ -13,10 +13,11 @@ from __future__ import annotations
 import argparse
 import json
 import pickle
-import wave
 from pathlib import Path
 
 import numpy as np
+
+from ..audio_io import write_wav
 
 M_TO_MM = 1000.0
 VOCA_SPLITS = {
@@ -25,17 +26,6 @@ VOCA_SPLITS = {
     "val": ["FaceTalk_170811_03275_TA", "FaceTalk_170908_03277_TA"],
     "test": ["FaceTalk_170809_00138_TA", "FaceTalk_170731_00024_TA"],
 }
-
-
-def write_wav_16bit(path: Path, audio: np.ndarray, rate: int) -> None:
-    """Integer samples are taken as 16-bit PCM, floats as [-1, 1]."""
-    a = np.asarray(audio)
-    scaled = a.astype(np.float64) / 32768.0 if np.issubdtype(a.dtype, np.integer) else a.astype(np.float64)
-    with wave.open(str(path), "wb") as w:
-        w.setnchannels(1)
-        w.setsampwidth(2)
-        w.setframerate(int(rate))
-        w.writeframes((np.clip(scaled, -1, 1) * 32767).astype("<i2").tobytes())
 
 
 def split_of(subject: str) -> str:
@@ -64,7 +54,7 @@ def import_vocaset(src: Path, out: Path) -> dict:
             d = folder / "sequences" / seq
             d.mkdir(parents=True, exist_ok=True)
             np.save(d / "verts.npy", np.asarray(verts[rows], np.float32) * M_TO_MM)
-            write_wav_16bit(d / "audio.wav", audio[subject][seq]["audio"], audio[subject][seq]["sample_rate"])
+            write_wav(d / "audio.wav", audio[subject][seq]["audio"], audio[subject][seq]["sample_rate"])
             frames += len(rows)
         subjects.append({"name": subject, "split": split_of(subject)})
     meta = {"rig": "flame", "rig_path": None, "fps": 60.0, "num_vertices": int(verts.shape[1]), "subjects": subjects, "frames": frames}

@@ -1,0 +1,46 @@
+"""WAV files for the trainer's tools: 16-bit PCM in and out, and band-limited resampling.
+
+Shapes: samples [S] float32 in [-1, 1] (integer arrays are taken as 16-bit PCM).
+"""
+
+from __future__ import annotations
+
+import wave
+from pathlib import Path
+
+import numpy as np
+
+
+def read_wav_mono(path: Path) -> tuple[np.ndarray, int]:
+    """A 16-bit PCM WAV as float32 mono samples (channels averaged) and its rate."""
+    with wave.open(str(path)) as w:
+        if w.getsampwidth() != 2:
+            raise ValueError(f"{path}: expected 16-bit PCM, got {8 * w.getsampwidth()}-bit")
+        x = np.frombuffer(w.readframes(w.getnframes()), dtype="<i2").astype(np.float32) / 32768.0
+        rate, channels = w.getframerate(), w.getnchannels()
+    return x.reshape(-1, channels).mean(axis=1), rate
+
+
+def write_wav(path: Path, audio: np.ndarray, rate: int = 16000) -> None:
+    """Mono 16-bit PCM; integer samples are taken as 16-bit PCM, floats as [-1, 1] (clipped)."""
+    a = np.asarray(audio)
+    scaled = a.astype(np.float64) / 32768.0 if np.issubdtype(a.dtype, np.integer) else a.astype(np.float64)
+    with wave.open(str(path), "wb") as w:
+        w.setnchannels(1)
+        w.setsampwidth(2)
+        w.setframerate(int(rate))
+        w.writeframes((np.clip(scaled, -1, 1) * 32767).astype("<i2").tobytes())
+
+
+def resample_fft(x: np.ndarray, src_hz: int, dst_hz: int) -> np.ndarray:
+    """Band-limited resampling by truncating (or zero-padding) the spectrum: exact for the clip taken
+    as periodic, good enough for recognition and alignment (the network's audio goes through the
+    Rust front-end's own resampler)."""
+    if src_hz == dst_hz:
+        return x.astype(np.float32)
+    n_out = int(round(len(x) * dst_hz / src_hz))
+    spectrum = np.fft.rfft(x)
+    keep = min(len(spectrum), n_out // 2 + 1)
+    out = np.zeros(n_out // 2 + 1, dtype=complex)
+    out[:keep] = spectrum[:keep]
+    return (np.fft.irfft(out, n_out) * (n_out / len(x))).astype(np.float32)

@@ -1,0 +1,115 @@
+"""Lip sync as a viewer sees it: do the lips meet on p/b/m, and does the mouth open with the vowels?
+
+Measured on the inner-lip centre pair of the rig (MediaPipe landmarks 13/14; ICT-FaceKit's iBUG 62/66)
+as the vertical gap upper minus lower, y up, in mm, against the clip's phone timeline:
+
+- closure rate: the share of p/b/m phones whose smallest gap within the phone's span ±1 frame is below
+  25 % of the median of the open-vowel maxima (AA AE AH AO AW AY EH) of the same animation;
+- median gap at p/b/m (mm): the median of those smallest gaps;
+- openness correlation: Pearson's r between the gap and a curve that is 1 on open vowels, 0 on p/b/m
+  and silence and 0.4 elsewhere, smoothed by a 7-frame moving average.
+
+Mean vertex error cannot see any of this: a face that never closes its lips scores well if it is
+half-open all the time.
+
+Shapes: gap [T] (mm); phones [(arpabet, start_s, end_s)].
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .corpus.teacher import SILENCE, normalise_phone
+
+OPEN_VOWELS = {"aa", "ae", "ah", "ao", "aw", "ay", "eh"}
+BILABIALS = {"p", "b", "m"}
+CLOSED_FRACTION = 0.25
+SMOOTH_FRAMES = 7
+
+
+def centre_gap_mm(vertices: np.ndarray, upper: int, lower: int) -> np.ndarray:
+    """[T, N, 3] -> [T]: vertical gap of one inner-lip pair (upper y minus lower y), mm."""
+    return (vertices[:, upper, 1] - vertices[:, lower, 1]).astype(np.float64)
+
+
+def phone_span(start_s: float, end_s: float, fps: float, n_frames: int) -> slice:
+    """Frames a phone covers, widened by one frame each side, clipped to the animation."""
+    first = max(0, int(np.floor(start_s * fps)) - 1)
+    last = min(n_frames, int(np.ceil(end_s * fps)) + 1)
+    return slice(first, max(first + 1, last))
+
+
+def openness_target(phones: list[tuple[str, float, float]], n_frames: int, fps: float) -> np.ndarray:
+    """[T]: 1 on open vowels, 0 on p/b/m and silence, 0.4 elsewhere, smoothed over 7 frames."""
+    target = np.zeros(n_frames)
+    t = (np.arange(n_frames) + 0.5) / fps
+    for phone, start, end in phones:
+        p = normalise_phone(phone)
+        value = 1.0 if p in OPEN_VOWELS else 0.0 if (p in BILABIALS or p in SILENCE) else 0.4
+        target[(t >= start) & (t < end)] = value
+    kernel = np.ones(SMOOTH_FRAMES) / SMOOTH_FRAMES
+    padded = np.pad(target, SMOOTH_FRAMES // 2, mode="edge")
+    return np.convolve(padded, kernel, mode="valid")
+
+
+@dataclass
+class LipSync:
+    """One clip's (or a pool of clips') lip-sync scores."""
+
+    bilabials: int  # p/b/m phones scored
+    closed: int  # of those, how many closed the lips
+    bilabial_gaps_mm: list[float]  # the smallest gap at each p/b/m
+    correlations: list[float]  # openness correlation per clip
+
+    @property
+    def closure_rate(self) -> float:
+        return self.closed / self.bilabials if self.bilabials else float("nan")
+
+    @property
+    def median_gap_mm(self) -> float:
+        return float(np.median(self.bilabial_gaps_mm)) if self.bilabial_gaps_mm else float("nan")
+
+    @property
+    def openness_correlation(self) -> float:
+        """The mean over clips."""
+        return float(np.mean(self.correlations)) if self.correlations else float("nan")
+
+    @property
+    def worst_correlation(self) -> float:
+        return float(np.min(self.correlations)) if self.correlations else float("nan")
+
+    def __add__(self, other: "LipSync") -> "LipSync":
+        return LipSync(self.bilabials + other.bilabials, self.closed + other.closed,
+                       self.bilabial_gaps_mm + other.bilabial_gaps_mm, self.correlations + other.correlations)
+
+    def row(self) -> dict:
+        return {"bilabials": self.bilabials, "closure_rate": self.closure_rate, "median_gap_mm": self.median_gap_mm,
+                "openness_correlation": self.openness_correlation, "worst_correlation": self.worst_correlation}
+
+
+EMPTY = LipSync(0, 0, [], [])
+
+
+def score(gap_mm: np.ndarray, phones: list[tuple[str, float, float]], fps: float) -> LipSync:
+    """Lip-sync scores of one clip's centre gap [T] against its phones."""
+    n = len(gap_mm)
+    spans = [(normalise_phone(p), phone_span(s, e, fps, n)) for p, s, e in phones if s * fps < n]
+    open_maxima = [gap_mm[sl].max() for p, sl in spans if p in OPEN_VOWELS]
+    threshold = CLOSED_FRACTION * float(np.median(open_maxima)) if open_maxima else float("nan")
+    minima = [float(gap_mm[sl].min()) for p, sl in spans if p in BILABIALS]
+    closed = int(sum(m < threshold for m in minima))
+    target = openness_target(phones, n, fps)
+    corr = []
+    if n > 2 and np.std(gap_mm) > 1e-9 and np.std(target) > 1e-9:
+        corr = [float(np.corrcoef(gap_mm, target)[0, 1])]
+    return LipSync(len(minima), closed, minima, corr)
+
+
+def markdown_row(label: str, s: LipSync) -> str:
+    return (f"| {label} | {s.closure_rate:.0%} of {s.bilabials} | {s.median_gap_mm:.2f} | "
+            f"{s.openness_correlation:.2f} (worst {s.worst_correlation:.2f}) |")
+
+
+MARKDOWN_HEADER = "| material | closure on p/b/m | median gap at p/b/m (mm) | openness correlation |\n|---|---|---|---|"

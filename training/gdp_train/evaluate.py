@@ -15,6 +15,7 @@ import numpy as np
 import torch
 
 from . import lipsync
+from .metrics import lip_vertex_error_mm, vertex_distances
 from .data import Corpus, window_index
 from .model import load_gdpnet
 
@@ -34,10 +35,9 @@ def errors(model, seqs, style: int, window: int, lips: np.ndarray) -> tuple[floa
     frames = 0
     for s in seqs:
         n = len(s.features)
-        pred = predict(model, s, style)
-        err = np.linalg.norm(pred - s.displacements.reshape(n, -1, 3), axis=2)
+        err = vertex_distances(predict(model, s, style), s.displacements)
         mve += float(err.mean()) * n
-        lve += float(err[:, lips].max(axis=1).sum())
+        lve += lip_vertex_error_mm(err, lips) * n
         frames += n
     return mve / frames, lve / frames, frames
 
@@ -47,9 +47,9 @@ def still_errors(seqs, lips: np.ndarray) -> tuple[float, float]:
     mve = lve = 0.0
     frames = 0
     for s in seqs:
-        d = np.linalg.norm(s.displacements.reshape(len(s.displacements), -1, 3), axis=2)
+        d = vertex_distances(np.zeros_like(s.displacements), s.displacements)
         mve += float(d.mean()) * len(d)
-        lve += float(d[:, lips].max(axis=1).sum())
+        lve += lip_vertex_error_mm(d, lips) * len(d)
         frames += len(d)
     return mve / frames, lve / frames
 

@@ -29,6 +29,8 @@ from torch import nn
 from torch.nn import functional as F
 
 from .data import Corpus
+from .device import pick_device
+from .metrics import mean_vertex_error_mm
 from .mesh_hierarchy import build_hierarchy, down_matrix, scaled_laplacian, up_matrix
 
 
@@ -150,23 +152,16 @@ def load_mgcn(path: Path) -> Mgcn:
     return model.eval()
 
 
-def vertex_error_mm(pred: torch.Tensor, target: torch.Tensor) -> float:
-    """Mean vertex error (eq. 11) of [F, 3N] frames."""
-    return float((pred - target).view(len(pred), -1, 3).norm(dim=2).mean())
-
-
 def pca_error_mm(train: torch.Tensor, val: torch.Tensor, k: int) -> float:
     """Reference: validation error of the best linear code of the same size (top-k PCA of train)."""
     mean = train.mean(dim=0)
     _, _, vt = torch.linalg.svd((train - mean).double(), full_matrices=False)
     basis = vt[:k].float()
-    return vertex_error_mm(((val - mean) @ basis.T) @ basis + mean, val)
+    return mean_vertex_error_mm(((val - mean) @ basis.T) @ basis + mean, val)
 
 
 def train_mgcn(corpus_dir: Path, out: Path, region: str = "mouth", epochs: int = 30, frame_stride: int = 4,
                batch: int = 64, lr: float = 1e-3, seed: int = 0, threads: int = 1, device: str = "auto") -> dict:
-    from .train import pick_device
-
     dev = pick_device(device)
     torch.manual_seed(seed)
     torch.set_num_threads(threads)
@@ -194,7 +189,7 @@ def train_mgcn(corpus_dir: Path, out: Path, region: str = "mouth", epochs: int =
         sched.step()
         model.eval()
         with torch.inference_mode():
-            val_mm = vertex_error_mm(torch.cat([model(v.to(dev)).cpu() for v in val.split(512)]), val)
+            val_mm = mean_vertex_error_mm(torch.cat([model(v.to(dev)).cpu() for v in val.split(512)]), val)
         if val_mm < best:
             best, best_state = val_mm, {k: v.detach().cpu().clone() for k, v in model.state_dict().items()}
         history.append({"epoch": epoch + 1, "val_mm": val_mm, "secs": round(time.time() - started, 1)})
@@ -204,7 +199,7 @@ def train_mgcn(corpus_dir: Path, out: Path, region: str = "mouth", epochs: int =
     save_mgcn(model, out)
     report = {"vertices": cfg.num_vertices, "pyramid": levels, "train_frames": len(train), "val_frames": len(val),
               "frame_stride": frame_stride, "val_mm": best, "pca64_val_mm": pca_error_mm(train, val, cfg.code_dim),
-              "still_val_mm": vertex_error_mm(torch.zeros_like(val), val), "history": history}
+              "still_val_mm": mean_vertex_error_mm(torch.zeros_like(val), val), "history": history}
     out.with_suffix(".json").write_text(json.dumps(report, indent=1))
     return report
 

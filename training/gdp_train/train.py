@@ -24,6 +24,8 @@ import numpy as np
 import torch
 
 from . import losses
+from .device import pick_device
+from .metrics import vertex_distances
 from .data import Corpus, FrameData
 from .model import GdpNet, GdpNetConfig, save_gdpnet
 
@@ -53,21 +55,13 @@ def vertex_errors_mm(model: GdpNet, data: FrameData, style: int | None = None, b
             one_hot = data.one_hot(idx) if style is None else torch.nn.functional.one_hot(
                 torch.full((len(idx),), style), data.num_subjects).float()
             pred = model(data.windows[idx].to(device), one_hot.to(device))
-            out.append((pred - data.targets[idx].to(device)).view(len(idx), -1, 3).norm(dim=2).mean(dim=1).cpu())
+            out.append(vertex_distances(pred, data.targets[idx].to(device)).mean(dim=1).cpu())
     model.train()
     return torch.cat(out)
 
 
-def pick_device(name: str) -> torch.device:
-    """[train] device: "auto" (CUDA when present, else CPU), "cpu" or "cuda"."""
-    if name == "auto":
-        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
-    if name == "cuda" and not torch.cuda.is_available():
-        raise ValueError("[train] device = \"cuda\" but PyTorch sees no CUDA device")
-    return torch.device(name)
-
-
-def mean_vertex_error_mm(model: GdpNet, data: FrameData) -> float:
+def val_error_as_s00_mm(model: GdpNet, data: FrameData) -> float:
+    """Validation error with every frame conditioned on its own subject index (unseen subjects: S00)."""
     return float(vertex_errors_mm(model, data).mean())
 
 
@@ -150,7 +144,7 @@ def train(corpus_dir: Path, cfg: dict, out: Path, log: Path | None = None) -> di
             best, best_time = val, elapsed
             best_state = {k: v.detach().cpu().clone() for k, v in model.state_dict().items()}
         history.append({"epoch": epoch + 1, "loss": float(np.mean(losses_epoch)), "val_mm": val,
-                        "val_mm_as_s00": mean_vertex_error_mm(model, val_data), "secs": round(elapsed, 1)})
+                        "val_mm_as_s00": val_error_as_s00_mm(model, val_data), "secs": round(elapsed, 1)})
         eta = elapsed / (epoch + 1) * (t["epochs"] - epoch - 1)
         print(f"epoch {epoch + 1}/{t['epochs']}: loss {np.mean(losses_epoch):.3f}, val {val:.4f} mm (best {best:.4f}), {elapsed:.0f} s, ~{eta:.0f} s left", flush=True)
     model.cpu().load_state_dict(best_state)

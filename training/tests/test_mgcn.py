@@ -106,7 +106,7 @@ def test_huber_is_quadratic_then_linear():
 
 
 def test_device_choice():
-    from gdp_train.train import pick_device
+    from gdp_train.device import pick_device
 
     assert pick_device("cpu").type == "cpu"
     assert pick_device("auto").type == ("cuda" if torch.cuda.is_available() else "cpu")

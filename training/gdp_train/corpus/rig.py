@@ -14,6 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .mediapipe_landmarks import LOWER_INNER, LOWER_OUTER, UPPER_INNER, UPPER_OUTER
+
 ROOT = Path(__file__).resolve().parents[3]
 MEDIAPIPE_RIG = ROOT / "assets/face/mediapipe_rig.npz"
 CM_TO_MM = 10.0
@@ -83,8 +85,6 @@ class Rig:
 
 def load_mediapipe(path: Path = MEDIAPIPE_RIG) -> Rig:
     """The authored MediaPipe rig; the lip contour is its 40 inner and outer lip-line vertices."""
-    from .mediapipe_shapes import LOWER_INNER, LOWER_OUTER, UPPER_INNER, UPPER_OUTER
-
     d = np.load(path)
     return Rig(
         "mediapipe",

@@ -116,7 +116,8 @@ def lipsync_scores(model_path: Path, corpus_dir: Path, splits=("val", "test"), s
 
 
 def lipsync_markdown(rows: list[dict]) -> str:
-    head = "| split | voices | clip | closure on p/b/m: model / teacher | median gap at p/b/m (mm): model / teacher | openness correlation: model / teacher |\n|---|---|---|---|---|---|"
+    head = ("| split | voices | clip | closure on p/b/m: model / teacher | median gap at p/b/m (mm): model / teacher | "
+            "opening on open vowels (mm): model / teacher | openness correlation: model / teacher |\n|---|---|---|---|---|---|---|")
     lines = [head]
     by_key: dict[tuple, dict] = {}
     for r in rows:
@@ -124,7 +125,8 @@ def lipsync_markdown(rows: list[dict]) -> str:
     for (sp, src, clip), pair in by_key.items():
         m, t = pair["model"], pair["teacher"]
         lines.append(f"| {sp} | {src} | {clip} | {m['closure_rate']:.0%} / {t['closure_rate']:.0%} of {m['bilabials']} | "
-                     f"{m['median_gap_mm']:.2f} / {t['median_gap_mm']:.2f} | {m['openness_correlation']:.2f} / {t['openness_correlation']:.2f} |")
+                     f"{m['median_gap_mm']:.2f} / {t['median_gap_mm']:.2f} | {m['open_vowel_gap_mm']:.2f} / {t['open_vowel_gap_mm']:.2f} | "
+                     f"{m['openness_correlation']:.2f} / {t['openness_correlation']:.2f} |")
     return "\n".join(lines)
 
 

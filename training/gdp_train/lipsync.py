@@ -62,6 +62,7 @@ class LipSync:
     closed: int  # of those, how many closed the lips
     bilabial_gaps_mm: list[float]  # the smallest gap at each p/b/m
     correlations: list[float]  # openness correlation per clip
+    open_vowel_gaps_mm: list[float]  # the largest gap at each open vowel (how far the mouth opens)
 
     @property
     def closure_rate(self) -> float:
@@ -70,6 +71,11 @@ class LipSync:
     @property
     def median_gap_mm(self) -> float:
         return float(np.median(self.bilabial_gaps_mm)) if self.bilabial_gaps_mm else float("nan")
+
+    @property
+    def open_vowel_gap_mm(self) -> float:
+        """The median opening on open vowels: a mouth that closes on p/b/m must still open."""
+        return float(np.median(self.open_vowel_gaps_mm)) if self.open_vowel_gaps_mm else float("nan")
 
     @property
     def openness_correlation(self) -> float:
@@ -81,22 +87,22 @@ class LipSync:
         return float(np.min(self.correlations)) if self.correlations else float("nan")
 
     def __add__(self, other: "LipSync") -> "LipSync":
-        return LipSync(self.bilabials + other.bilabials, self.closed + other.closed,
-                       self.bilabial_gaps_mm + other.bilabial_gaps_mm, self.correlations + other.correlations)
+        return LipSync(self.bilabials + other.bilabials, self.closed + other.closed, self.bilabial_gaps_mm + other.bilabial_gaps_mm,
+                       self.correlations + other.correlations, self.open_vowel_gaps_mm + other.open_vowel_gaps_mm)
 
     def row(self) -> dict:
-        return {"bilabials": self.bilabials, "closure_rate": self.closure_rate, "median_gap_mm": self.median_gap_mm,
+        return {"bilabials": self.bilabials, "closure_rate": self.closure_rate, "median_gap_mm": self.median_gap_mm, "open_vowel_gap_mm": self.open_vowel_gap_mm,
                 "openness_correlation": self.openness_correlation, "worst_correlation": self.worst_correlation}
 
 
-EMPTY = LipSync(0, 0, [], [])
+EMPTY = LipSync(0, 0, [], [], [])
 
 
 def score(gap_mm: np.ndarray, phones: list[tuple[str, float, float]], fps: float) -> LipSync:
     """Lip-sync scores of one clip's centre gap [T] against its phones."""
     n = len(gap_mm)
     spans = [(normalise_phone(p), phone_span(s, e, fps, n)) for p, s, e in phones if s * fps < n]
-    open_maxima = [gap_mm[sl].max() for p, sl in spans if p in OPEN_VOWELS]
+    open_maxima = [float(gap_mm[sl].max()) for p, sl in spans if p in OPEN_VOWELS]
     threshold = CLOSED_FRACTION * float(np.median(open_maxima)) if open_maxima else float("nan")
     minima = [float(gap_mm[sl].min()) for p, sl in spans if p in BILABIALS]
     closed = int(sum(m < threshold for m in minima))
@@ -104,12 +110,4 @@ def score(gap_mm: np.ndarray, phones: list[tuple[str, float, float]], fps: float
     corr = []
     if n > 2 and np.std(gap_mm) > 1e-9 and np.std(target) > 1e-9:
         corr = [float(np.corrcoef(gap_mm, target)[0, 1])]
-    return LipSync(len(minima), closed, minima, corr)
-
-
-def markdown_row(label: str, s: LipSync) -> str:
-    return (f"| {label} | {s.closure_rate:.0%} of {s.bilabials} | {s.median_gap_mm:.2f} | "
-            f"{s.openness_correlation:.2f} (worst {s.worst_correlation:.2f}) |")
-
-
-MARKDOWN_HEADER = "| material | closure on p/b/m | median gap at p/b/m (mm) | openness correlation |\n|---|---|---|---|"
+    return LipSync(len(minima), closed, minima, corr, open_maxima)

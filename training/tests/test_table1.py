@@ -71,3 +71,16 @@ def test_configs_hold_every_setting_the_trainer_reads(name):
     assert {"epochs", "lr", "batch_pairs", "lambda_v", "lambda_c", "pca_components", "seed", "threads", "device"} <= cfg["train"].keys()
     for v in table1.VARIANTS:
         assert table1.variant_config(cfg, v, ROOT / "mgcn.pt")["model"]["constraint"] == table1.VARIANTS[v]["constraint"]
+
+
+def test_lipsync_scores_rows_per_split_and_voice_with_the_teacher_as_ceiling(reports, smoke):
+    from gdp_train.evaluate import lipsync_markdown, lipsync_scores
+
+    out, _ = reports
+    rows = lipsync_scores(out / "f.safetensors", smoke, ("val",))
+    who = {r["who"]: r for r in rows if r["split"] == "val" and r["clip"] == "all"}
+    assert set(who) == {"model", "teacher"} and rows[0]["source"] == "flite"
+    assert who["teacher"]["bilabials"] > 0 and who["teacher"]["closure_rate"] == 1.0  # the sealing teacher
+    assert who["teacher"]["median_gap_mm"] < 0.3 and who["teacher"]["openness_correlation"] > 0.5
+    assert 0.0 <= who["model"]["closure_rate"] <= 1.0 and np.isfinite(who["model"]["open_vowel_gap_mm"])
+    assert "| val | flite | all |" in lipsync_markdown(rows)

@@ -49,7 +49,8 @@ pub struct ViewerApp {
 }
 
 impl ViewerApp {
-    pub fn new(cc: &eframe::CreationContext<'_>, pipeline: Pipeline, style: Style, first: Animated) -> anyhow::Result<Self> {
+    /// The window's state; playing from the start, or paused at `paused_at` seconds.
+    pub fn new(cc: &eframe::CreationContext<'_>, pipeline: Pipeline, style: Style, first: Animated, paused_at: Option<f64>) -> anyhow::Result<Self> {
         let rs = cc.wgpu_render_state.as_ref().ok_or_else(|| anyhow::anyhow!("eframe started without wgpu"))?;
         let geometry = FaceGeometry::new(&first.animation.triangles, first.animation.num_vertices());
         rs.renderer.write().callback_resources.insert(MeshRenderer::new(&rs.device, rs.target_format, &geometry));
@@ -68,7 +69,10 @@ impl ViewerApp {
         let animation = Arc::new(first.animation);
         let last_inference = format!("front-end {:.0} ms, network {:.0} ms", first.front_end_secs * 1e3, first.network_secs * 1e3);
         let mut playback = Playback::new(animation.duration_secs(), audio);
-        playback.set_playing(true);
+        match paused_at {
+            Some(secs) => playback.seek(secs),
+            None => playback.set_playing(true),
+        }
         Ok(Self {
             pipeline: Arc::new(pipeline),
             clean: Arc::clone(&animation),

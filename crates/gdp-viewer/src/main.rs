@@ -37,6 +37,14 @@ pub struct Args {
     /// Draw the wireframe over the face.
     #[arg(long)]
     pub wireframe: bool,
+    /// Open the window paused at this time (seconds) instead of playing from the start: a still to
+    /// inspect, e.g. the lips at a p/b/m. Space plays on.
+    #[arg(long, value_name = "SECS", value_parser = parse_secs)]
+    pub paused_at: Option<f64>,
+}
+
+fn parse_secs(s: &str) -> Result<f64, String> {
+    s.parse::<f64>().ok().filter(|t| t.is_finite() && *t >= 0.0).ok_or_else(|| format!("`{s}` is not a time in seconds (0 or more)"))
 }
 
 fn parse_size(s: &str) -> Result<(u32, u32), String> {
@@ -99,10 +107,10 @@ fn main() -> Result<()> {
         }
         return Ok(());
     }
-    run_window(pipeline, style)
+    run_window(pipeline, style, args.paused_at)
 }
 
-fn run_window(pipeline: pipeline::Pipeline, style: gdp_core::Style) -> Result<()> {
+fn run_window(pipeline: pipeline::Pipeline, style: gdp_core::Style, paused_at: Option<f64>) -> Result<()> {
     let first = pipeline.animate(&style, Noise::None)?;
     let mut wgpu_options = egui_wgpu::WgpuConfiguration::default();
     // Repaints are requested only while playing or computing; without vsync a software
@@ -125,7 +133,7 @@ fn run_window(pipeline: pipeline::Pipeline, style: gdp_core::Style) -> Result<()
     let result = eframe::run_native(
         "GDPnet viewer",
         options,
-        Box::new(|cc| match app::ViewerApp::new(cc, pipeline, style, first) {
+        Box::new(|cc| match app::ViewerApp::new(cc, pipeline, style, first, paused_at) {
             Ok(app) => Ok(Box::new(app)),
             Err(e) => {
                 setup_error = Some(e.to_string());

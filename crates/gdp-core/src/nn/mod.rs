@@ -1,5 +1,7 @@
-//! Neural-network building blocks on ndarray. These are the only modules that know about rayon:
-//! every layer above them is written in terms of batched matrix products.
+//! Neural-network building blocks on ndarray. Every layer's matrix product goes through
+//! `linear::matmul_into` (the `gemm` crate's kernel, rows split over the rayon pool). Outside nn,
+//! the model's encoder (per-window assembly), the resampler and the mel spectrogram split their own
+//! loops over rayon too.
 
 pub mod activation;
 pub mod attention;

@@ -111,6 +111,20 @@ fn nan_short_and_out_of_range_inputs_are_rejected() {
 }
 
 #[test]
+fn flac_fixture_decodes_to_the_same_samples_as_its_wav() {
+    // tests/data/speech/espeak_fox_16k.flac is the WAV beside it through `ffmpeg -c:a flac` (lossless).
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/data/speech");
+    let flac = AudioClip::load(dir.join("espeak_fox_16k.flac")).unwrap();
+    let wav = AudioClip::load(dir.join("espeak_fox_16k.wav")).unwrap();
+    assert_eq!(flac.samples().len(), wav.samples().len());
+    let err = flac.samples().iter().zip(wav.samples()).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
+    assert!(err < 1e-6, "FLAC and WAV differ by {err}");
+    let mut bad = std::fs::read(dir.join("espeak_fox_16k.flac")).unwrap();
+    bad.truncate(bad.len() / 2);
+    assert!(error_for("half.flac", &bad).contains("FLAC"));
+}
+
+#[test]
 fn flac_decodes_when_the_shared_recording_is_present() {
     let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/real_speech/mfa_michael.flac");
     if !p.exists() {

@@ -18,7 +18,13 @@ pub fn write_atomically(path: &Path, write: impl FnOnce(&mut BufWriter<File>) ->
         std::fs::rename(&tmp, path)
     })();
     if let Err(e) = result {
-        let _ = std::fs::remove_file(&tmp);
+        // The write failed: remove the partial temporary file. If that fails too, say where it is
+        // in the error, so nothing is left behind unknown.
+        if let Err(cleanup) = std::fs::remove_file(&tmp) {
+            if cleanup.kind() != std::io::ErrorKind::NotFound {
+                return Err(GdpError::io(path, std::io::Error::new(e.kind(), format!("{e}; and the partial file {} could not be removed: {cleanup}", tmp.display()))));
+            }
+        }
         return Err(GdpError::io(path, e));
     }
     Ok(())

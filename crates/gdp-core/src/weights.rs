@@ -58,10 +58,6 @@ impl Weights {
         names
     }
 
-    pub fn contains(&self, name: &str) -> bool {
-        self.header.info(name).is_some()
-    }
-
     /// The shape stored for `name`.
     pub fn shape(&self, name: &str) -> Result<Vec<usize>> {
         self.header.info(name).map(|i| i.shape.clone()).ok_or_else(|| self.missing(name))

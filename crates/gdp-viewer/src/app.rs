@@ -120,7 +120,9 @@ impl ViewerApp {
                 let clean = if need_clean { Some(pipeline.animate(&style, Noise::None)?.animation) } else { None };
                 Ok((noisy, clean))
             });
-            let _ = tx.send(result);
+            // The receiver is gone only when a newer job replaced this one or the window closed:
+            // then nobody wants this result, and dropping it is right.
+            tx.send(result).ok();
         });
         self.job = Some(Job { result: rx, started: Instant::now(), style: job_style, noise });
         self.dirty = false;

@@ -70,7 +70,9 @@ pub fn render_video(animation: &Animation, clip: Option<&AudioClip>, out: &Path,
     let tmp = out.with_extension("tmp.mp4");
     cmd.args(["-c:v", "libx264", "-pix_fmt", "yuv420p"]).arg(&tmp);
     let status = cmd.status().context("running ffmpeg")?;
-    let _ = std::fs::remove_dir_all(&dir);
+    if let Err(e) = std::fs::remove_dir_all(&dir) {
+        eprintln!("warning: could not remove the temporary frames in {}: {e}", dir.display());
+    }
     if !status.success() {
         bail!("ffmpeg failed ({status}) writing {}", out.display());
     }

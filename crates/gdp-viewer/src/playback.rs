@@ -37,7 +37,9 @@ impl AudioOut {
         let paused = self.player.is_paused();
         self.player.clear();
         self.queue();
-        let _ = self.player.try_seek(Duration::from_secs_f64(position_secs));
+        if let Err(e) = self.player.try_seek(Duration::from_secs_f64(position_secs)) {
+            eprintln!("audio: could not seek to {position_secs:.2} s ({e}); the sound may be out of step until the next seek");
+        }
         if !paused {
             self.player.play();
         }
@@ -95,7 +97,9 @@ impl Playback {
             if a.player.empty() {
                 a.queue();
             }
-            let _ = a.player.try_seek(Duration::from_secs_f64(self.position_secs));
+            if let Err(e) = a.player.try_seek(Duration::from_secs_f64(self.position_secs)) {
+                eprintln!("audio: could not seek to {:.2} s ({e}); the sound may be out of step until the next seek", self.position_secs);
+            }
         }
     }
 

@@ -66,15 +66,8 @@ impl Decoder {
         Ok(Self { layers, output })
     }
 
-    /// Latent `[B, latent]` → displacements `[B, 3N]` (vertex-major: x0 y0 z0 x1 …).
-    pub fn forward(&self, latent: ArrayView2<f32>) -> Array2<f32> {
-        let mut out = Array2::zeros((latent.nrows(), self.output.out_dim()));
-        self.forward_into(latent, out.view_mut());
-        out
-    }
-
-    /// As [`Decoder::forward`], writing into `out` `[B, 3N]` so the largest tensor of the network
-    /// lands in its final place without a copy.
+    /// Latent `[B, latent]` → displacements written into `out` `[B, 3N]` (vertex-major: x0 y0 z0
+    /// x1 …), so the largest tensor of the network lands in its final place without a copy.
     pub fn forward_into(&self, latent: ArrayView2<f32>, out: ArrayViewMut2<f32>) {
         let mut x = latent.to_owned();
         for layer in &self.layers {

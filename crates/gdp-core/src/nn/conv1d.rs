@@ -31,10 +31,6 @@ impl Conv1d {
         Self { weight_cols, bias, kernel, stride, padding }
     }
 
-    pub fn in_channels(&self) -> usize {
-        self.weight_cols.nrows() / self.kernel
-    }
-
     pub fn out_channels(&self) -> usize {
         self.weight_cols.ncols()
     }

@@ -19,16 +19,6 @@ impl ChannelAffine {
         Self { scale, shift }
     }
 
-    pub fn channels(&self) -> usize {
-        self.scale.len()
-    }
-
-    /// In place on `[rows, C]`.
-    pub fn apply(&self, mut x: ArrayViewMut2<f32>) {
-        for mut row in x.rows_mut() {
-            Zip::from(&mut row).and(&self.scale).and(&self.shift).for_each(|v, &s, &b| *v = *v * s + b);
-        }
-    }
 }
 
 /// LayerNorm over the last axis, `y = (x − μ) / √(σ² + ε) · γ + β`.

@@ -54,6 +54,11 @@ def openness_target(phones: list[tuple[str, float, float]], n_frames: int, fps: 
     return np.convolve(padded, kernel, mode="valid")
 
 
+def _summary(statistic, values: list[float]) -> float:
+    """`statistic` of `values`, NaN when there are none (a clip without p/b/m or open vowels)."""
+    return float(statistic(values)) if values else float("nan")
+
+
 @dataclass
 class LipSync:
     """One clip's (or a pool of clips') lip-sync scores."""
@@ -70,21 +75,21 @@ class LipSync:
 
     @property
     def median_gap_mm(self) -> float:
-        return float(np.median(self.bilabial_gaps_mm)) if self.bilabial_gaps_mm else float("nan")
+        return _summary(np.median, self.bilabial_gaps_mm)
 
     @property
     def open_vowel_gap_mm(self) -> float:
         """The median opening on open vowels: a mouth that closes on p/b/m must still open."""
-        return float(np.median(self.open_vowel_gaps_mm)) if self.open_vowel_gaps_mm else float("nan")
+        return _summary(np.median, self.open_vowel_gaps_mm)
 
     @property
     def openness_correlation(self) -> float:
         """The mean over clips."""
-        return float(np.mean(self.correlations)) if self.correlations else float("nan")
+        return _summary(np.mean, self.correlations)
 
     @property
     def worst_correlation(self) -> float:
-        return float(np.min(self.correlations)) if self.correlations else float("nan")
+        return _summary(np.min, self.correlations)
 
     def __add__(self, other: "LipSync") -> "LipSync":
         return LipSync(self.bilabials + other.bilabials, self.closed + other.closed, self.bilabial_gaps_mm + other.bilabial_gaps_mm,

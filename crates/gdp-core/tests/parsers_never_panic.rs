@@ -1,0 +1,160 @@
+//! Property tests of every parser that takes user input (WAV, FLAC, OBJ, PLY, safetensors, npy):
+//! valid files with random byte flips, insertions and truncations must load or give an error —
+//! never panic, hang or allocate what a corrupt header claims. Headers that claim huge sizes are
+//! checked on their own below.
+
+#![allow(clippy::unwrap_used)]
+
+use std::path::{Path, PathBuf};
+
+use gdp_core::features::npy::{read_matrix_npy, write_matrix_npy};
+use gdp_core::{AudioClip, Template, Weights};
+use proptest::prelude::*;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("gdp-parsers-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+fn small_wav() -> Vec<u8> {
+    let path = scratch("seed.wav");
+    let spec = hound::WavSpec { channels: 2, sample_rate: 22_050, bits_per_sample: 16, sample_format: hound::SampleFormat::Int };
+    let mut w = hound::WavWriter::create(&path, spec).unwrap();
+    for i in 0..2_000i32 {
+        w.write_sample(((i * 37) % 2000 - 1000) as i16).unwrap();
+    }
+    w.finalize().unwrap();
+    std::fs::read(path).unwrap()
+}
+
+fn small_npy() -> Vec<u8> {
+    let path = scratch("seed.npy");
+    write_matrix_npy(&path, &ndarray::Array2::from_shape_fn((6, 4), |(i, j)| (i * 4 + j) as f32)).unwrap();
+    std::fs::read(path).unwrap()
+}
+
+const OBJ: &[u8] = b"# a quad\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nf 1/1 2/1 3/1\nf 1 3 4\n";
+const PLY: &[u8] = b"ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n";
+
+#[derive(Debug, Clone)]
+enum Mutation {
+    Flip { at: usize, byte: u8 },
+    Insert { at: usize, byte: u8 },
+    Truncate { at: usize },
+}
+
+fn mutations() -> impl Strategy<Value = Vec<Mutation>> {
+    prop::collection::vec(
+        prop_oneof![
+            (any::<usize>(), any::<u8>()).prop_map(|(at, byte)| Mutation::Flip { at, byte }),
+            (any::<usize>(), any::<u8>()).prop_map(|(at, byte)| Mutation::Insert { at, byte }),
+            any::<usize>().prop_map(|at| Mutation::Truncate { at }),
+        ],
+        1..6,
+    )
+}
+
+fn mutate(seed: &[u8], ms: &[Mutation]) -> Vec<u8> {
+    let mut b = seed.to_vec();
+    for m in ms {
+        match *m {
+            Mutation::Flip { at, byte } if !b.is_empty() => {
+                let i = at % b.len();
+                b[i] ^= byte | 1;
+            }
+            Mutation::Insert { at, byte } => {
+                let i = at % (b.len() + 1);
+                b.insert(i, byte);
+            }
+            Mutation::Truncate { at } => b.truncate(at % (b.len() + 1)),
+            _ => {}
+        }
+    }
+    b
+}
+
+/// Writes the mutated bytes and runs `load`; a panic fails the property.
+fn loads_or_errs(name: &str, bytes: &[u8], load: impl Fn(&Path) -> bool) {
+    let path = scratch(name);
+    std::fs::write(&path, bytes).unwrap();
+    // Loading or refusing are both fine; only a panic (or an abort on a huge allocation) fails.
+    std::hint::black_box(load(&path));
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 256, failure_persistence: None, ..ProptestConfig::default() })]
+
+    #[test]
+    fn wav(ms in mutations()) {
+        loads_or_errs("m.wav", &mutate(&small_wav(), &ms), |p| AudioClip::load(p).is_ok());
+    }
+
+    #[test]
+    fn flac(ms in mutations()) {
+        let seed = std::fs::read(root().join("tests/data/speech/espeak_fox_16k.flac")).unwrap();
+        // Mutate the header and the first frames (where the parser's decisions are), keep it short.
+        let head = &seed[..seed.len().min(6_000)];
+        loads_or_errs("m.flac", &mutate(head, &ms), |p| AudioClip::load(p).is_ok());
+    }
+
+    #[test]
+    fn obj(ms in mutations()) {
+        loads_or_errs("m.obj", &mutate(OBJ, &ms), |p| Template::load(p).is_ok());
+    }
+
+    #[test]
+    fn ply(ms in mutations()) {
+        loads_or_errs("m.ply", &mutate(PLY, &ms), |p| Template::load(p).is_ok());
+    }
+
+    #[test]
+    fn safetensors(ms in mutations()) {
+        let seed = std::fs::read(root().join("tests/data/gdpnet/voca_io.safetensors")).unwrap();
+        let bytes = mutate(&seed[..seed.len().min(20_000)], &ms);
+        loads_or_errs("m.safetensors", &bytes, |p| Weights::open(p).is_ok());
+    }
+
+    #[test]
+    fn npy(ms in mutations()) {
+        loads_or_errs("m.npy", &mutate(&small_npy(), &ms), |p| read_matrix_npy(p).is_ok());
+    }
+}
+
+#[test]
+fn headers_claiming_huge_sizes_are_errors_not_allocations() {
+    // PLY: four billion vertices in a file of a few bytes.
+    let ply = b"ply\nformat binary_little_endian 1.0\nelement vertex 4000000000\nproperty float x\nproperty float y\nproperty float z\nend_header\n\0\0\0\0";
+    let p = scratch("huge.ply");
+    std::fs::write(&p, ply).unwrap();
+    assert!(Template::load(&p).is_err());
+    // npy: a [10^9, 384] header over 24 bytes of data.
+    let mut npy = small_npy();
+    let text = String::from_utf8_lossy(&npy).into_owned();
+    let start = text.find("'shape': (").unwrap() + "'shape': (".len();
+    let end = start + text[start..].find(')').unwrap();
+    let header = format!("{}{}{}", &text[..start], "1000000000, 384", &text[end..]);
+    npy = header.into_bytes();
+    let p = scratch("huge.npy");
+    std::fs::write(&p, &npy).unwrap();
+    assert!(read_matrix_npy(&p).is_err());
+    // WAV: a data chunk that claims 4 GB.
+    let mut wav = small_wav();
+    let data = wav.windows(4).position(|w| w == b"data").unwrap();
+    wav[data + 4..data + 8].copy_from_slice(&u32::MAX.to_le_bytes());
+    let p = scratch("huge.wav");
+    std::fs::write(&p, &wav).unwrap();
+    if let Ok(clip) = AudioClip::load(&p) {
+        assert!(clip.samples().len() < 10_000_000, "read {} samples from a few KB", clip.samples().len());
+    }
+    // safetensors: a header length of 2^63.
+    let mut st = std::fs::read(root().join("tests/data/gdpnet/voca_io.safetensors")).unwrap();
+    st[..8].copy_from_slice(&(1u64 << 63).to_le_bytes());
+    let p = scratch("huge.safetensors");
+    std::fs::write(&p, &st).unwrap();
+    assert!(Weights::open(&p).is_err());
+}

@@ -35,8 +35,8 @@ pub enum GdpError {
     #[error("bad model config: {0}")]
     Config(String),
 
-    #[error("no {what} given and the default {path} is not in this checkout; pass {flag} PATH")]
-    MissingDefault { path: PathBuf, what: &'static str, flag: &'static str },
+    #[error("no {what} given and no shipped {relative} in {searched}; pass {flag} PATH, or set GDP_ASSETS to a folder holding the assets")]
+    MissingDefault { relative: &'static str, searched: String, what: &'static str, flag: &'static str },
 
     #[error("{path}: bad .npy file: {msg}")]
     Npy { path: PathBuf, msg: String },

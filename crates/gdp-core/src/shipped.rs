@@ -1,5 +1,10 @@
-//! The files a checkout ships under `assets/` — default model, face, Whisper encoder, babble clip —
+//! The files the project ships under `assets/` — default model, face, Whisper encoder, babble clip —
 //! and the fallback every binary uses when the user names none.
+//!
+//! Where they are found, first match wins: the folder `GDP_ASSETS` names (and only it, when set);
+//! `assets/` next to the executable, or `../share/gdp/assets` from it (an installed layout:
+//! `cargo install --path crates/gdp-cli --root PREFIX`, then copy `assets/` to
+//! `PREFIX/share/gdp/assets`); last, the checkout the binary was built from.
 
 use std::path::{Path, PathBuf};
 
@@ -29,9 +34,13 @@ impl Shipped {
         }
     }
 
-    /// Where this checkout keeps it (whether or not it is there).
+    /// Where it is: the first asset folder (see the module doc) that holds it, else where the last
+    /// one would (whether or not it is there).
     pub fn path(self) -> PathBuf {
-        assets_dir().join(self.relative())
+        let dirs = asset_dirs();
+        dirs.iter().map(|d| d.join(self.relative())).find(|p| p.is_file()).unwrap_or_else(|| {
+            dirs.last().map_or_else(|| PathBuf::from(self.relative()), |d| d.join(self.relative()))
+        })
     }
 
     fn describe(self) -> (&'static str, &'static str) {
@@ -49,9 +58,10 @@ impl Shipped {
             return Ok(p);
         }
         let path = self.path();
-        if !path.exists() {
+        if !path.is_file() {
             let (what, flag) = self.describe();
-            return Err(GdpError::MissingDefault { path, what, flag });
+            let searched = asset_dirs().iter().map(|d| d.display().to_string()).collect::<Vec<_>>().join(", ");
+            return Err(GdpError::MissingDefault { relative: self.relative(), searched, what, flag });
         }
         Ok(path)
     }
@@ -62,9 +72,18 @@ pub fn workspace_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
-/// The workspace's `assets/` folder.
-pub fn assets_dir() -> PathBuf {
-    workspace_dir().join("assets")
+/// The folders searched for shipped assets, in order (see the module doc).
+pub fn asset_dirs() -> Vec<PathBuf> {
+    if let Some(dir) = std::env::var_os("GDP_ASSETS") {
+        return vec![PathBuf::from(dir)];
+    }
+    let mut dirs = Vec::new();
+    if let Some(exe_dir) = std::env::current_exe().ok().and_then(|e| e.parent().map(Path::to_path_buf)) {
+        dirs.push(exe_dir.join("assets"));
+        dirs.push(exe_dir.join("../share/gdp/assets"));
+    }
+    dirs.push(workspace_dir().join("assets"));
+    dirs
 }
 
 #[cfg(test)]

@@ -6,13 +6,13 @@ Shapes: features [T, D] @ 60 fps per sequence; window index [W]; displacements [
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import torch
 
+from .corpus.layout import read_subjects
 from .features import ensure_features, resample
 
 
@@ -36,7 +36,7 @@ class Corpus:
         self.root = root
         self.noise = noise  # speech features of degraded audio (gdp --noise), for the robustness column
         self.encoder_window = encoder_window  # (window, overlap) s of the Whisper encoder; None: its default
-        self.meta = json.loads((root / "subjects.json").read_text())
+        self.meta = read_subjects(root)
         self.region = region
         self._rig = None
         self.fps = float(self.meta["fps"])

@@ -16,7 +16,6 @@ template are stored: vertices are template + weights @ deltas, rebuilt by `data.
 from __future__ import annotations
 
 import argparse
-import json
 import time
 from pathlib import Path
 
@@ -25,6 +24,7 @@ import numpy as np
 from . import sentences, teacher, tts
 from .alignments import write_phones_tsv
 from .rig import Rig, ict_identity, load_ict, load_mediapipe
+from .layout import write_subjects
 
 SPLITS = ["train"] * 8 + ["val"] * 2 + ["test"] * 2
 MIN_SECS, MAX_SECS = 3.0, 5.0
@@ -112,8 +112,7 @@ def generate(out: Path, seed: int, subjects: int, per_subject: int, ict: Path | 
     print()
     meta = {"rig": rig.name, "rig_path": str(ict.resolve()) if ict is not None else None, "fps": teacher.FPS, "seed": seed, "shape_names": rig.shape_names, "num_vertices": rig.num_vertices,
             "subjects": specs, "frames": frames, "seconds": round(time.time() - started, 1)}
-    (out / "subjects.json").write_text(json.dumps(meta, indent=1))
-    return meta
+    return write_subjects(out, meta)
 
 
 def main() -> None:

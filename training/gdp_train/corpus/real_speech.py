@@ -9,7 +9,6 @@ The output stays outside the repository (it derives from the shared recordings).
 from __future__ import annotations
 
 import argparse
-import json
 import shutil
 from pathlib import Path
 
@@ -19,6 +18,7 @@ from . import teacher
 from .alignments import read_pocketsphinx_tsv, read_textgrid, write_phones_tsv
 from .rig import load_mediapipe
 from .timing_check import pocketsphinx_align
+from .layout import write_subjects
 
 
 def aligned_clips(folder: Path) -> list[tuple[Path, list[tuple[str, float, float]]]]:
@@ -61,8 +61,7 @@ def build(data: Path, out: Path) -> dict:
         clips.append({"sequence": seq.name, "source": audio.name, "frames": n})
     meta = {"rig": rig.name, "fps": teacher.FPS, "shape_names": rig.shape_names, "num_vertices": rig.num_vertices,
             "subjects": [{"name": "real", "split": "real", "clips": clips}]}
-    (out / "subjects.json").write_text(json.dumps(meta, indent=1))
-    return meta
+    return write_subjects(out, meta)
 
 
 def main() -> None:

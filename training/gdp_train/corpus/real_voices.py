@@ -17,18 +17,18 @@ Shapes: per sequence verts.npy [T, N, 3] (MediaPipe rig), weights.npy [T, K], ph
 from __future__ import annotations
 
 import argparse
-import json
 import shutil
 import tempfile
 from pathlib import Path
 
 import numpy as np
 
+from ..audio_io import read_wav_mono, resample_fft, write_wav
 from . import teacher
 from .alignments import read_phones_tsv, write_phones_tsv
+from .layout import read_subjects, write_subjects
 from .rig import load_ict, load_mediapipe
 from .timing_check import pocketsphinx_align
-from ..audio_io import read_wav_mono, resample_fft, write_wav
 from .transcribe import RATE, transcribe
 
 
@@ -57,7 +57,7 @@ def align(audio: Path, cache: Path) -> tuple[str, list[tuple[str, float, float]]
 
 
 def add_real_voices(corpus: Path, data: Path, styles_per_clip: int, val_clips: int, dataset: str) -> dict:
-    meta = json.loads((corpus / "subjects.json").read_text())
+    meta = read_subjects(corpus)
     rig = load_ict(Path(meta["rig_path"])) if meta.get("rig_path") else load_mediapipe()
     subjects = {s["name"]: s for s in meta["subjects"]}
     train = [s["name"] for s in meta["subjects"] if s["split"] == "train"]
@@ -95,15 +95,14 @@ def add_real_voices(corpus: Path, data: Path, styles_per_clip: int, val_clips: i
         print(f"{audio.name}: {n / teacher.FPS:.1f} s -> {', '.join(names)}", flush=True)
     meta.setdefault("real_voices", {})[dataset] = {"data": str(data.resolve()), "clips": added, "skipped": skipped,
                                                     "seconds": round(seconds, 1), "styles_per_clip": styles_per_clip}
-    (corpus / "subjects.json").write_text(json.dumps(meta, indent=1))
-    return meta
+    return write_subjects(corpus, meta)
 
 
 def summary(corpus: Path) -> list[dict]:
     """Hours of speech per voice source and split (each sequence counted once per subject that speaks it)."""
     from ..data import sequence_source
 
-    meta = json.loads((corpus / "subjects.json").read_text())
+    meta = read_subjects(corpus)
     fps = float(meta["fps"])
     rows: dict[tuple[str, str], dict] = {}
     for s in meta["subjects"]:

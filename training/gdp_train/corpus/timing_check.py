@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from .alignments import read_phones_tsv
+from .layout import read_subjects
 
 # flite's ARPAbet variants -> cmudict's (pocketsphinx) symbols.
 TO_CMU = {"ax": "ah", "pau": "sil"}
@@ -55,9 +56,7 @@ def boundary_errors(tts: list, ref: list) -> list[float]:
 
 def check(corpus: Path, clips: int, engine: str | None = None) -> dict:
     """Median boundary difference over `clips` clips (only voices of `engine` when given)."""
-    import json
-
-    voice = {s["name"]: s["voice"] for s in json.loads((corpus / "subjects.json").read_text())["subjects"]}
+    voice = {s["name"]: s["voice"] for s in read_subjects(corpus)["subjects"]}
     seqs = sorted(q for q in corpus.glob("S*/sequences/*") if engine is None or voice[q.parts[-3]].startswith(engine + ":"))
     step = max(1, len(seqs) // clips)
     errors, matched, total, failed = [], 0, 0, 0

@@ -11,13 +11,13 @@ Vertices are written in millimetres at VOCASET's 60 fps. Splits follow VOCA: 8 t
 from __future__ import annotations
 
 import argparse
-import json
 import pickle
 from pathlib import Path
 
 import numpy as np
 
 from ..audio_io import write_wav
+from .layout import write_subjects
 
 M_TO_MM = 1000.0
 VOCA_SPLITS = {
@@ -58,8 +58,7 @@ def import_vocaset(src: Path, out: Path) -> dict:
             frames += len(rows)
         subjects.append({"name": subject, "split": split_of(subject)})
     meta = {"rig": "flame", "rig_path": None, "fps": 60.0, "num_vertices": int(verts.shape[1]), "subjects": subjects, "frames": frames}
-    (out / "subjects.json").write_text(json.dumps(meta, indent=1))
-    return meta
+    return write_subjects(out, meta)
 
 
 def main() -> None:

@@ -3,22 +3,19 @@
 use std::path::PathBuf;
 
 use anyhow::{bail, Context, Result};
-use gdp_core::features::{front_end_by_name, FrontEnd, Precomputed};
+use gdp_core::features::front_end_by_name;
 use gdp_core::audio::{Noise, NoiseInjector};
-use gdp_core::cli::{EncoderWindowArgs, InputArgs};
+use gdp_core::cli::{EncoderWindowArgs, InputArgs, SpeechInput};
 use gdp_core::shipped::Shipped;
 use gdp_core::{AudioClip, GdpNet, SpeechFeatures, Template};
 
 
 /// The speech features for a model trained with the `front_end` front-end.
 fn speech_features(input: &InputArgs, front_end: &str) -> Result<SpeechFeatures> {
-    let clip = input.clip.as_ref().map(AudioClip::load).transpose()?;
-    match (&input.features, clip) {
-        (Some(f), Some(clip)) => Ok(Precomputed::load(f, input.features_fps)?.features(&clip)?),
-        (Some(f), None) => Ok(Precomputed::load(f, input.features_fps)?.features_without_audio().clone()),
-        (None, Some(clip)) => Ok(front_end_by_name(front_end, &input.whisper_path()?, input.encoder_window.window()?)?.features(&clip)?),
-        (None, None) => bail!("give a speech clip (WAV or FLAC) or --features F.npy"),
-    }
+    Ok(match input.speech_input()? {
+        SpeechInput::Clip(clip) => front_end_by_name(front_end, &input.whisper_path()?, input.encoder_window.window()?)?.features(&clip)?,
+        SpeechInput::Features { features, .. } => features,
+    })
 }
 
 #[derive(clap::Args)]

@@ -3,8 +3,11 @@
 
 use std::path::PathBuf;
 
-use crate::error::Result;
+use crate::audio::AudioClip;
+use crate::error::{GdpError, Result};
+use crate::features::precomputed::Precomputed;
 use crate::features::whisper::EncoderWindow;
+use crate::features::{FrontEnd, SpeechFeatures};
 use crate::shipped::Shipped;
 
 /// How the Whisper encoder cuts long clips (see `EncoderWindow`): training features and inference
@@ -49,7 +52,35 @@ pub struct InputArgs {
     pub encoder_window: EncoderWindowArgs,
 }
 
+/// What the user gave to speak: a clip for the model's front-end, or features from a file (checked
+/// against the clip when both are given).
+pub enum SpeechInput {
+    Clip(AudioClip),
+    Features { features: SpeechFeatures, clip: Option<AudioClip> },
+}
+
+impl SpeechInput {
+    /// The audio, when there is any (for playback and noise injection).
+    pub fn clip(&self) -> Option<&AudioClip> {
+        match self {
+            Self::Clip(c) => Some(c),
+            Self::Features { clip, .. } => clip.as_ref(),
+        }
+    }
+}
+
 impl InputArgs {
+    /// Loads the clip and/or the precomputed features the options name.
+    pub fn speech_input(&self) -> Result<SpeechInput> {
+        let clip = self.clip.as_ref().map(AudioClip::load).transpose()?;
+        match (&self.features, clip) {
+            (Some(f), Some(clip)) => Ok(SpeechInput::Features { features: Precomputed::load(f, self.features_fps)?.features(&clip)?, clip: Some(clip) }),
+            (Some(f), None) => Ok(SpeechInput::Features { features: Precomputed::load(f, self.features_fps)?.features_without_audio().clone(), clip: None }),
+            (None, Some(clip)) => Ok(SpeechInput::Clip(clip)),
+            (None, None) => Err(GdpError::Features { source_name: "command line".into(), msg: "give a speech clip (WAV or FLAC) or --features F.npy".into() }),
+        }
+    }
+
     pub fn model_path(&self) -> Result<PathBuf> {
         Shipped::Model.or_default(self.model.clone())
     }

@@ -150,7 +150,7 @@ fn sliding_clip_path_equals_explicit_windows() {
         let feats = gdp_core::SpeechFeatures::new(frames.clone(), 60.0, "ramp").unwrap();
         let style = net.style("F2").unwrap();
         let sliding = net.animate(&feats, &style).unwrap();
-        let windowed = net.forward_windows(gdp_core::features::windows(frames.view(), 0, 90, 16).view(), &style).unwrap();
+        let windowed = net.forward_windows(gdp_core::model::windows::windows(frames.view(), 0, 90, 16).view(), &style).unwrap();
         let err = (&sliding - &windowed).mapv(f32::abs).fold(0.0f32, |a, &v| a.max(v));
         assert!(err < 1e-5, "{variant}: {err}");
     }

@@ -10,10 +10,13 @@ use eframe::egui;
 use gdp_core::audio::Noise;
 use gdp_core::{Animation, Style};
 
-use crate::panel::{self, NoiseChoice};
+use crate::panel;
 use crate::pipeline::{Animated, Pipeline};
 use crate::playback::{AudioOut, Playback};
+use crate::render::colormap::{colormap, COMPARE_MAX_MM};
+use crate::render::framing::{bounds, frame_points};
 use crate::render::{FaceGeometry, MeshRenderer, OrbitCamera, Uniforms};
+use crate::state::{NoiseChoice, Readout, ViewState};
 
 /// A background run: the animation for the chosen noise, and the clean one to compare with when the
 /// style changed (a noise change alone keeps the clean animation already held).
@@ -31,19 +34,14 @@ pub struct ViewerApp {
     /// The style weights `clean` was computed with.
     clean_style: Vec<f32>,
     geometry: FaceGeometry,
-    pub camera: OrbitCamera,
-    pub playback: Playback,
-    pub style_weights: Vec<f32>,
-    pub noise: NoiseChoice,
-    pub compare: bool,
-    pub wireframe: bool,
+    /// What the user controls (the panel and the keys edit it).
+    pub state: ViewState,
     pub adapter: String,
     pub audio_note: String,
     pub status: String,
     pub last_inference: String,
     pub frame_ms: f32,
     job: Option<Job>,
-    dirty: bool,
     last_frame: Instant,
     gamma_in_shader: bool,
 }
@@ -55,7 +53,7 @@ impl ViewerApp {
         let geometry = FaceGeometry::new(&first.animation.triangles, first.animation.num_vertices());
         rs.renderer.write().callback_resources.insert(MeshRenderer::new(&rs.device, rs.target_format, &geometry));
         let info = rs.adapter.get_info();
-        let (lo, hi) = crate::headless::bounds(&first.animation);
+        let (lo, hi) = bounds(&first.animation);
         let (audio, audio_note) = match &pipeline.clip {
             Some(clip) => match AudioOut::open(clip) {
                 Ok(a) => (Some(a), "audio: playing on the default output".to_string()),
@@ -79,42 +77,39 @@ impl ViewerApp {
             clean_style: style.weights().to_vec(),
             animation,
             geometry,
-            camera: OrbitCamera::framing(lo, hi),
-            playback,
-            style_weights: style.weights().to_vec(),
-            noise: NoiseChoice::default(),
-            compare: false,
-            wireframe: false,
+            state: ViewState {
+                style_weights: style.weights().to_vec(),
+                noise: NoiseChoice::default(),
+                compare: false,
+                wireframe: false,
+                camera: OrbitCamera::framing(lo, hi),
+                playback,
+                needs_update: false,
+            },
             adapter: crate::gpu::describe(&info),
             audio_note,
             status: String::new(),
             last_inference,
             frame_ms: 0.0,
             job: None,
-            dirty: false,
             last_frame: Instant::now(),
             gamma_in_shader: !rs.target_format.is_srgb(),
         })
     }
 
-    /// Asks for a new animation with the current style and noise (debounced to one job at a time).
-    pub fn request_update(&mut self) {
-        self.dirty = true;
-    }
-
     fn start_job(&mut self) {
-        let style = match Style::blend(self.style_weights.clone()) {
+        let style = match Style::blend(self.state.style_weights.clone()) {
             Ok(s) => s,
             Err(e) => {
                 self.status = e.to_string();
                 return;
             }
         };
-        let noise = self.noise.to_noise();
-        let need_clean = noise != Noise::None && self.style_weights != self.clean_style;
+        let noise = self.state.noise.to_noise();
+        let need_clean = noise != Noise::None && self.state.style_weights != self.clean_style;
         let pipeline = Arc::clone(&self.pipeline);
         let (tx, rx) = channel();
-        let job_style = self.style_weights.clone();
+        let job_style = self.state.style_weights.clone();
         std::thread::spawn(move || {
             let result = pipeline.animate(&style, noise).and_then(|noisy| {
                 let clean = if need_clean { Some(pipeline.animate(&style, Noise::None)?.animation) } else { None };
@@ -125,7 +120,7 @@ impl ViewerApp {
             tx.send(result).ok();
         });
         self.job = Some(Job { result: rx, started: Instant::now(), style: job_style, noise });
-        self.dirty = false;
+        self.state.needs_update = false;
         self.status = "computing…".into();
     }
 
@@ -151,8 +146,8 @@ impl ViewerApp {
                     self.clean = Arc::new(clean);
                     self.clean_style = style;
                 }
-                let position = self.playback.position_secs();
-                if let (Some(audio), Some(clip)) = (&mut self.playback.audio, &animated.clip) {
+                let position = self.state.playback.position_secs();
+                if let (Some(audio), Some(clip)) = (&mut self.state.playback.audio, &animated.clip) {
                     audio.replace(clip, position);
                 }
                 self.status.clear();
@@ -163,7 +158,7 @@ impl ViewerApp {
 
     /// Per-vertex colours: the clean-vs-noisy distance as a colour map (blue 0 → red ≥ 2 mm).
     fn compare_colors(&self, frame: usize) -> Option<Vec<[f32; 3]>> {
-        if !self.compare {
+        if !self.state.compare {
             return None;
         }
         let a = self.animation.frames.index_axis(ndarray::Axis(0), frame.min(self.animation.num_frames() - 1));
@@ -173,7 +168,7 @@ impl ViewerApp {
                 .zip(b.outer_iter())
                 .map(|(p, q)| {
                     let d = ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt();
-                    colormap(d / panel::COMPARE_MAX_MM)
+                    colormap(d / COMPARE_MAX_MM)
                 })
                 .collect(),
         )
@@ -183,67 +178,56 @@ impl ViewerApp {
         let (rect, response) = ui.allocate_exact_size(ui.available_size(), egui::Sense::click_and_drag());
         if response.dragged() {
             let d = response.drag_delta();
-            self.camera.drag(d.x, d.y);
+            self.state.camera.drag(d.x, d.y);
         }
         if response.hovered() {
             let scroll = ui.input(|i| i.smooth_scroll_delta.y);
             if scroll != 0.0 {
-                self.camera.zoom(scroll);
+                self.state.camera.zoom(scroll);
             }
         }
         if response.double_clicked() {
-            self.camera.reset();
+            self.state.camera.reset();
         }
-        let t = self.playback.position_secs();
+        let t = self.state.playback.position_secs();
         let frame = ((t * self.animation.fps as f64) as usize).min(self.animation.num_frames() - 1);
-        let positions = crate::headless::frame_points(&self.animation, frame);
+        let positions = frame_points(&self.animation, frame);
         let colors = self.compare_colors(frame);
         let vertices = Arc::new(self.geometry.vertices(&positions, colors.as_deref()));
-        let eye = self.camera.eye();
+        let eye = self.state.camera.eye();
         let uniforms = Uniforms {
-            view_proj: self.camera.view_proj(rect.width() / rect.height().max(1.0)).to_cols_array_2d(),
+            view_proj: self.state.camera.view_proj(rect.width() / rect.height().max(1.0)).to_cols_array_2d(),
             eye: [eye.x, eye.y, eye.z, 1.0],
             params: [if self.gamma_in_shader { 1.0 } else { 0.0 }, 0.35, 0.0, 0.0],
         };
-        ui.painter().add(egui_wgpu::Callback::new_paint_callback(rect, FaceCallback { vertices, uniforms, wireframe: self.wireframe }));
+        ui.painter().add(egui_wgpu::Callback::new_paint_callback(rect, FaceCallback { vertices, uniforms, wireframe: self.state.wireframe }));
     }
 
     fn keys_ui(&mut self, ctx: &egui::Context) {
         ctx.input(|i| {
             if i.key_pressed(egui::Key::Space) {
-                let playing = !self.playback.playing;
-                self.playback.set_playing(playing);
+                let playing = !self.state.playback.playing;
+                self.state.playback.set_playing(playing);
             }
             if i.key_pressed(egui::Key::R) {
-                self.camera.reset();
+                self.state.camera.reset();
             }
             if i.key_pressed(egui::Key::W) {
-                self.wireframe = !self.wireframe;
+                self.state.wireframe = !self.state.wireframe;
             }
             if i.key_pressed(egui::Key::C) {
-                self.compare = !self.compare;
+                self.state.compare = !self.state.compare;
             }
             if i.key_pressed(egui::Key::L) {
-                self.playback.looping = !self.playback.looping;
+                self.state.playback.looping = !self.state.playback.looping;
             }
             let step = if i.key_pressed(egui::Key::ArrowRight) { 1.0 } else if i.key_pressed(egui::Key::ArrowLeft) { -1.0 } else { 0.0 };
             if step != 0.0 {
-                let t = self.playback.position_secs() + step;
-                self.playback.seek(t);
+                let t = self.state.playback.position_secs() + step;
+                self.state.playback.seek(t);
             }
         });
     }
-}
-
-/// Blue → green → yellow → red for x in [0, 1].
-pub fn colormap(x: f32) -> [f32; 3] {
-    let x = x.clamp(0.0, 1.0);
-    let stops = [[0.18, 0.30, 0.75], [0.20, 0.70, 0.45], [0.95, 0.85, 0.25], [0.85, 0.15, 0.10]];
-    let pos = x * 3.0;
-    let i = (pos.floor() as usize).min(2);
-    let f = pos - i as f32;
-    let (a, b) = (stops[i], stops[i + 1]);
-    [a[0] + (b[0] - a[0]) * f, a[1] + (b[1] - a[1]) * f, a[2] + (b[2] - a[2]) * f]
 }
 
 /// Hands one frame to the long-lived `MeshRenderer` held in egui-wgpu's callback resources.
@@ -282,14 +266,25 @@ impl eframe::App for ViewerApp {
         self.last_frame = now;
         let ctx = ui.ctx().clone();
         self.poll_job();
-        if self.dirty && self.job.is_none() {
+        if self.state.needs_update && self.job.is_none() {
             self.start_job();
         }
         self.keys_ui(&ctx);
-        self.playback.tick(now);
-        egui::Panel::left("controls").resizable(false).exact_size(300.0).show(ui, |ui| panel::controls_ui(self, ui));
+        self.state.playback.tick(now);
+        let info = Readout {
+            subject_names: &self.pipeline.net.config().subject_names,
+            supports_noise: self.pipeline.supports_noise(),
+            has_babble: self.pipeline.has_babble(),
+            frame_ms: self.frame_ms,
+            last_inference: &self.last_inference,
+            adapter: &self.adapter,
+            audio_note: &self.audio_note,
+            status: &self.status,
+        };
+        let state = &mut self.state;
+        egui::Panel::left("controls").resizable(false).exact_size(300.0).show(ui, |ui| panel::controls_ui(state, &info, ui));
         egui::CentralPanel::default().frame(egui::Frame::NONE.fill(egui::Color32::from_rgb(40, 43, 51))).show(ui, |ui| self.view_ui(ui));
-        if self.playback.playing || self.job.is_some() {
+        if self.state.playback.playing || self.job.is_some() {
             ctx.request_repaint();
         }
     }

@@ -9,3 +9,4 @@ pub mod panel;
 pub mod pipeline;
 pub mod playback;
 pub mod render;
+pub mod state;

@@ -5,8 +5,8 @@ use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
 use gdp_core::audio::{Noise, NoiseInjector};
-use gdp_core::cli::InputArgs;
-use gdp_core::features::{front_end_by_name, FrontEnd, Precomputed};
+use gdp_core::cli::{InputArgs, SpeechInput};
+use gdp_core::features::{front_end_by_name, FrontEnd};
 use gdp_core::shipped::Shipped;
 use gdp_core::{Animation, AudioClip, GdpNet, SpeechFeatures, Style, Template};
 
@@ -36,16 +36,10 @@ impl Pipeline {
         let net = GdpNet::load(input.model_path()?)?;
         let template = Template::load(input.template_path()?)?;
         template.check_vertex_count(net.config().num_vertices)?;
-        let clip = input.clip.as_ref().map(AudioClip::load).transpose()?;
-        let fps = input.features_fps;
-        let precomputed = match (&input.features, &clip) {
-            (Some(f), Some(c)) => Some(Precomputed::load(f, fps)?.features(c)?),
-            (Some(f), None) => Some(Precomputed::load(f, fps)?.features_without_audio().clone()),
-            (None, _) => None,
+        let (clip, precomputed) = match input.speech_input()? {
+            SpeechInput::Clip(clip) => (Some(clip), None),
+            SpeechInput::Features { features, clip } => (clip, Some(features)),
         };
-        if clip.is_none() && precomputed.is_none() {
-            bail!("give a speech clip (WAV or FLAC) or --features F.npy");
-        }
         let front_end = match precomputed {
             Some(_) => None,
             None => Some(front_end_by_name(&net.config().front_end, &input.whisper_path()?, input.encoder_window.window()?)?),

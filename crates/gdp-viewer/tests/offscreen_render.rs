@@ -6,7 +6,7 @@
 
 use gdp_core::audio::Noise;
 use gdp_core::Animation;
-use gdp_viewer::headless::{bounds, frame_points};
+use gdp_viewer::render::framing::{bounds, frame_points};
 use gdp_viewer::offscreen::Offscreen;
 use gdp_core::cli::InputArgs;
 use gdp_viewer::pipeline::Pipeline;

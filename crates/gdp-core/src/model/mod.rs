@@ -8,6 +8,7 @@
 pub mod config;
 pub mod decoder;
 pub mod encoder;
+pub mod windows;
 
 use std::path::Path;
 
@@ -15,7 +16,8 @@ use ndarray::{s, Array2, ArrayView2, ArrayView3};
 
 use crate::animation::Animation;
 use crate::error::{GdpError, Result};
-use crate::features::{window_rows, SpeechFeatures};
+use crate::features::SpeechFeatures;
+use windows::window_rows;
 use crate::mesh::Template;
 use crate::nn::ChannelAffine;
 use crate::style::Style;

@@ -73,23 +73,13 @@ class LipSync:
     def closure_rate(self) -> float:
         return self.closed / self.bilabials if self.bilabials else float("nan")
 
-    @property
-    def median_gap_mm(self) -> float:
-        return _summary(np.median, self.bilabial_gaps_mm)
-
-    @property
-    def open_vowel_gap_mm(self) -> float:
-        """The median opening on open vowels: a mouth that closes on p/b/m must still open."""
-        return _summary(np.median, self.open_vowel_gaps_mm)
-
-    @property
-    def openness_correlation(self) -> float:
-        """The mean over clips."""
-        return _summary(np.mean, self.correlations)
-
-    @property
-    def worst_correlation(self) -> float:
-        return _summary(np.min, self.correlations)
+    # The pooled statistics (NaN when a clip has no p/b/m or no open vowel): the median gap at p/b/m,
+    # the median opening on open vowels (a mouth that closes must still open), and the mean and worst
+    # openness correlation over clips.
+    median_gap_mm = property(lambda self: _summary(np.median, self.bilabial_gaps_mm))
+    open_vowel_gap_mm = property(lambda self: _summary(np.median, self.open_vowel_gaps_mm))
+    openness_correlation = property(lambda self: _summary(np.mean, self.correlations))
+    worst_correlation = property(lambda self: _summary(np.min, self.correlations))
 
     def __add__(self, other: "LipSync") -> "LipSync":
         return LipSync(self.bilabials + other.bilabials, self.closed + other.closed, self.bilabial_gaps_mm + other.bilabial_gaps_mm,

@@ -69,18 +69,21 @@ class Corpus:
         return out
 
     def rig(self):
-        """The rig the corpus was made with: the MediaPipe rig, or ICT-FaceKit from `rig_path`."""
+        """The rig the corpus was made with: the MediaPipe rig, ICT-FaceKit from `rig_path`, or (an
+        imported VOCASET) FLAME's description in the corpus' rig.npz."""
         if self._rig is None:
-            from .corpus.rig import load_ict, load_mediapipe
+            from .corpus.rig import load_ict, load_mediapipe, load_rig_description
 
             name = self.meta.get("rig")
             if name == "ict":
                 self._rig = load_ict(Path(self.meta["rig_path"]))
             elif name == "mediapipe":
                 self._rig = load_mediapipe()
+            elif name == "flame":
+                self._rig = load_rig_description(self.root / "rig.npz", name)
             else:
                 raise ValueError(f"{self.root / 'subjects.json'}: rig {name!r} has no rig description here "
-                                 "(lip vertices and the mesh are known for the mediapipe and ict rigs)")
+                                 "(known: mediapipe, ict, and flame with its rig.npz)")
         return self._rig
 
     def region_vertices(self) -> np.ndarray | None:

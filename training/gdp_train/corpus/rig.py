@@ -127,6 +127,39 @@ def load_ict(folder: Path) -> Rig:
                tris, upper, lower, mouth, face, np.array(landmarks[48:68]))
 
 
+def flame_rig_description(neutral: np.ndarray, lips: np.ndarray, triangles: np.ndarray | None, pairs: int = 7) -> dict:
+    """What evaluation needs of a FLAME corpus (an imported VOCASET), for `rig.npz` beside its
+    subjects.json: the neutral [N, 3] (mm), FLAME's triangles (or none), the lip contour (the "lips"
+    vertices of FLAME_masks.pkl, as FaceFormer's lip vertex error uses) and inner-lip pairs. The pairs
+    are our reading, FLAME ships none: the lip vertices nearest the mouth's midline, each upper one
+    (above the lips' mean height) with the lower one closest to it in x, the `pairs` closest to the
+    midline, ordered left to right."""
+    lips = np.asarray(lips, dtype=np.int64)
+    if lips.size < 2 or lips.min() < 0 or lips.max() >= len(neutral):
+        raise ValueError(f"lip vertex indices must lie in 0..{len(neutral) - 1}")
+    p = neutral[lips]
+    mid_x, mid_y = float(np.median(p[:, 0])), float(p[:, 1].mean())
+    upper, lower = lips[p[:, 1] > mid_y], lips[p[:, 1] <= mid_y]
+    if not len(upper) or not len(lower):
+        raise ValueError("the lip vertices do not span an upper and a lower lip")
+    upper = upper[np.argsort(np.abs(neutral[upper, 0] - mid_x))][:pairs]
+    lower_for = [lower[np.argmin(np.abs(neutral[lower, 0] - neutral[u, 0]) + 1e-3 * np.abs(neutral[lower, 1] - neutral[u, 1]))] for u in upper]
+    order = np.argsort(neutral[upper, 0])
+    tris = np.zeros((0, 3), np.int64) if triangles is None else np.asarray(triangles, np.int64)
+    return {"neutral": neutral.astype(np.float32), "triangles": tris, "lip_contour": np.sort(lips),
+            "upper_lip": upper[order], "lower_lip": np.array(lower_for)[order]}
+
+
+def load_rig_description(path: Path, name: str) -> Rig:
+    """A rig without blendshapes (K = 0) from a rig.npz written by flame_rig_description."""
+    if not path.is_file():
+        raise FileNotFoundError(f"{path} not found: re-import the corpus with its lip vertices (python -m gdp_train.corpus.vocaset --flame-masks ...)")
+    d = np.load(path)
+    n = len(d["neutral"])
+    return Rig(name, d["neutral"], np.zeros((0, n, 3), np.float32), [], d["triangles"], d["upper_lip"], d["lower_lip"],
+               np.arange(n), np.arange(n), d["lip_contour"])
+
+
 def ict_identity(folder: Path, coefficients: np.ndarray) -> np.ndarray:
     """An ICT-FaceKit identity: neutral + sum_k c_k * identity_delta_k (mm), [N, 3]."""
     d = np.load(folder / "ict_facekit_identities100_f16.npz")

@@ -32,7 +32,19 @@ def split_of(subject: str) -> str:
     return next((k for k, v in VOCA_SPLITS.items() if subject in v), "train")
 
 
-def import_vocaset(src: Path, out: Path) -> dict:
+def read_flame_lips(masks: Path) -> np.ndarray:
+    """The "lips" vertex indices of FLAME_masks.pkl (from FLAME's download, under FLAME's licence)."""
+    with open(masks, "rb") as f:
+        d = pickle.load(f, encoding="latin1")
+    if "lips" not in d:
+        raise ValueError(f"{masks}: no 'lips' mask (it has {', '.join(map(str, d))})")
+    return np.asarray(d["lips"], dtype=np.int64)
+
+
+def import_vocaset(src: Path, out: Path, flame_masks: Path | None = None, faces: Path | None = None) -> dict:
+    """Imports VOCASET; with FLAME's masks (`flame_masks`) it also writes rig.npz (lip vertices and
+    pairs, the neutral, and the triangles of the FLAME mesh `faces` when given), so the corpus can be
+    evaluated."""
     verts = np.load(src / "data_verts.npy", mmap_mode="r")
     with open(src / "raw_audio_fixed.pkl", "rb") as f:
         audio = pickle.load(f, encoding="latin1")
@@ -58,6 +70,13 @@ def import_vocaset(src: Path, out: Path) -> dict:
             frames += len(rows)
         subjects.append({"name": subject, "split": split_of(subject)})
     meta = {"rig": "flame", "rig_path": None, "fps": 60.0, "num_vertices": int(verts.shape[1]), "subjects": subjects, "frames": frames}
+    if flame_masks is not None:
+        from ..mesh_io import read_ply_triangles
+        from .rig import flame_rig_description
+
+        first = next(s["name"] for s in subjects if s["split"] == "train") if any(s["split"] == "train" for s in subjects) else subjects[0]["name"]
+        triangles = read_ply_triangles(faces) if faces is not None else None
+        np.savez(out / "rig.npz", **flame_rig_description(np.load(out / first / "template.npy"), read_flame_lips(flame_masks), triangles))
     return write_subjects(out, meta)
 
 
@@ -65,8 +84,10 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--vocaset", type=Path, required=True)
     ap.add_argument("--out", type=Path, required=True)
+    ap.add_argument("--flame-masks", type=Path, help="FLAME_masks.pkl (its 'lips' vertices): makes the corpus evaluable")
+    ap.add_argument("--faces", type=Path, help="a FLAME mesh (.ply) whose triangles the corpus uses (for the MGCN)")
     args = ap.parse_args()
-    meta = import_vocaset(args.vocaset, args.out)
+    meta = import_vocaset(args.vocaset, args.out, args.flame_masks, args.faces)
     print(f"{args.out}: {len(meta['subjects'])} subjects, {meta['frames']} frames")
 
 

@@ -18,7 +18,7 @@ pub struct EncoderWindowArgs {
     #[arg(long, default_value_t = EncoderWindow::DEFAULT.window_secs())]
     pub whisper_window_s: f32,
     /// Overlap of consecutive encoder windows in seconds (cross-faded).
-    #[arg(long, default_value_t = EncoderWindow::DEFAULT.overlap_mel as f32 / 100.0)]
+    #[arg(long, default_value_t = EncoderWindow::DEFAULT.overlap_secs())]
     pub whisper_overlap_s: f32,
 }
 
@@ -57,16 +57,6 @@ pub struct InputArgs {
 pub enum SpeechInput {
     Clip(AudioClip),
     Features { features: SpeechFeatures, clip: Option<AudioClip> },
-}
-
-impl SpeechInput {
-    /// The audio, when there is any (for playback and noise injection).
-    pub fn clip(&self) -> Option<&AudioClip> {
-        match self {
-            Self::Clip(c) => Some(c),
-            Self::Features { clip, .. } => clip.as_ref(),
-        }
-    }
 }
 
 impl InputArgs {

@@ -59,6 +59,10 @@ impl EncoderWindow {
         self.window_mel as f32 / MEL_FPS
     }
 
+    pub fn overlap_secs(&self) -> f32 {
+        self.overlap_mel as f32 / MEL_FPS
+    }
+
     /// First mel frame of each window over `t_mel` frames: every `window - overlap`, the last one
     /// moved back to end at the clip's end.
     pub fn starts(&self, t_mel: usize) -> Vec<usize> {
@@ -72,12 +76,6 @@ impl EncoderWindow {
             }
         }
         starts
-    }
-}
-
-impl Default for EncoderWindow {
-    fn default() -> Self {
-        Self::DEFAULT
     }
 }
 

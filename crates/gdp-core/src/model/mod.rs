@@ -17,11 +17,11 @@ use ndarray::{s, Array2, ArrayView2, ArrayView3};
 use crate::animation::Animation;
 use crate::error::{GdpError, Result};
 use crate::features::SpeechFeatures;
-use windows::window_rows;
 use crate::mesh::Template;
 use crate::nn::ChannelAffine;
 use crate::style::Style;
 use crate::weights::Weights;
+use windows::window_rows;
 
 pub use config::{Constraint, GdpNetConfig};
 use decoder::Decoder;

@@ -18,7 +18,6 @@ impl ChannelAffine {
         let shift = Zip::from(beta).and(mean).and(&scale).map_collect(|&b, &m, &s| b - m * s);
         Self { scale, shift }
     }
-
 }
 
 /// LayerNorm over the last axis, `y = (x − μ) / √(σ² + ε) · γ + β`.

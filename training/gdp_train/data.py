@@ -113,20 +113,23 @@ class Corpus:
 
     def lip_pairs(self) -> tuple[np.ndarray, np.ndarray]:
         """Positions, within the displacement vectors' vertices, of the rig's inner-lip pairs (upper, lower)."""
-        rig, region = self.rig(), self.region_vertices()
-        if region is None:
-            return rig.upper_lip, rig.lower_lip
-        position = {v: i for i, v in enumerate(region)}
-        return np.array([position[v] for v in rig.upper_lip]), np.array([position[v] for v in rig.lower_lip])
+        rig = self.rig()
+        return self._in_region(rig.upper_lip), self._in_region(rig.lower_lip)
 
     def lip_vertices(self) -> np.ndarray:
         """Positions, within the displacement vectors' vertices, of the rig's lip contour (the vertices
         the lip error is measured on)."""
-        lips, region = self.rig().lip_contour, self.region_vertices()
+        return self._in_region(self.rig().lip_contour, drop_outside=True)
+
+    def _in_region(self, vertices: np.ndarray, drop_outside: bool = False) -> np.ndarray:
+        """Rig vertex indices -> their positions within the displacement vectors' vertices (the same
+        indices when the corpus covers every vertex). A vertex outside the region is dropped with
+        `drop_outside`, else a KeyError."""
+        region = self.region_vertices()
         if region is None:
-            return lips
+            return vertices
         position = {v: i for i, v in enumerate(region)}
-        return np.array([position[v] for v in lips if v in position])
+        return np.array([position[v] for v in vertices if not drop_outside or v in position])
 
     def triangles(self) -> np.ndarray:
         """[F, 3] triangles over the displacement vectors' vertices (those wholly inside the region)."""

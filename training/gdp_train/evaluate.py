@@ -29,7 +29,7 @@ def predict(model, seq, style: int) -> np.ndarray:
         return model(windows, one_hot).numpy().reshape(n, -1, 3)
 
 
-def errors(model, seqs, style: int, window: int, lips: np.ndarray) -> tuple[float, float, int]:
+def errors(model, seqs, style: int, lips: np.ndarray) -> tuple[float, float, int]:
     """(mean vertex error, lip vertex error, frames) of `seqs` conditioned on training subject `style`."""
     mve = lve = 0.0
     frames = 0
@@ -68,7 +68,7 @@ def evaluate(model_path: Path, corpus_dir: Path, splits=("val", "test"), noise: 
         seqs = corpus.sequences(split)
         for name in sorted({s.name for s in seqs}):
             mine = [s for s in seqs if s.name == name]
-            per_style = [errors(model, mine, k, cfg.window_frames, lips) for k in range(cfg.num_subjects)]
+            per_style = [errors(model, mine, k, lips) for k in range(cfg.num_subjects)]
             best = min(range(cfg.num_subjects), key=lambda k: per_style[k][0])
             still = still_errors(mine, lips)
             rows.append({"split": split, "subject": name, "noise": noise, "frames": per_style[0][2],

@@ -78,14 +78,21 @@ def write_sequence(folder: Path, rig: Rig, template: np.ndarray, spec: dict, tex
         # Keep every clip 3-5 s (VOCASET's range) by re-speaking outliers a little faster or slower.
         target = min(max(duration, MIN_SECS + 0.2), MAX_SECS - 0.2)
         phones = tts.synthesize(spec["voice"], text, folder / "audio.wav", spec["stretch"] * target / duration)
+    n = write_teacher_targets(folder, rig, template, phones, teacher.Style(**spec["style"]), store_verts)
+    (folder / "text.txt").write_text(text + "\n")
+    return n
+
+
+def write_teacher_targets(folder: Path, rig: Rig, template: np.ndarray, phones: list[tuple[str, float, float]],
+                          style: teacher.Style, store_verts: bool) -> int:
+    """The teacher's targets for one sequence: weights.npy [T, K], phones.tsv, and (`store_verts`)
+    verts.npy [T, N, 3], the rig's deltas on the subject's own face `template`; returns T."""
     n = teacher.frame_count(phones[-1][2])
-    w = teacher.weights(phones, n, rig.shape_names, teacher.Style(**spec["style"]), rig.closure_coefficients())
+    w = teacher.weights(phones, n, rig.shape_names, style, rig.closure_coefficients())
     if store_verts:
-        # The rig's deltas on the subject's own face.
         np.save(folder / "verts.npy", rig.weights_to_vertices(w, neutral=template))
     np.save(folder / "weights.npy", w)
     write_phones_tsv(folder / "phones.tsv", phones)
-    (folder / "text.txt").write_text(text + "\n")
     return n
 
 

@@ -15,7 +15,8 @@ from pathlib import Path
 import numpy as np
 
 from . import teacher
-from .alignments import read_pocketsphinx_tsv, read_textgrid, write_phones_tsv
+from .alignments import read_pocketsphinx_tsv, read_textgrid
+from .generate import write_teacher_targets
 from .rig import load_mediapipe
 from .timing_check import pocketsphinx_align
 from .layout import write_subjects
@@ -53,11 +54,7 @@ def build(data: Path, out: Path) -> dict:
         seq = subject / "sequences" / f"{k:03d}"
         seq.mkdir(parents=True, exist_ok=True)
         shutil.copyfile(audio, seq / f"audio{audio.suffix}")
-        n = teacher.frame_count(phones[-1][2])
-        w = teacher.weights(phones, n, rig.shape_names)
-        np.save(seq / "weights.npy", w)
-        np.save(seq / "verts.npy", rig.weights_to_vertices(w))
-        write_phones_tsv(seq / "phones.tsv", phones)
+        n = write_teacher_targets(seq, rig, rig.neutral, phones, teacher.Style(), store_verts=True)
         clips.append({"sequence": seq.name, "source": audio.name, "frames": n})
     meta = {"rig": rig.name, "fps": teacher.FPS, "shape_names": rig.shape_names, "num_vertices": rig.num_vertices,
             "subjects": [{"name": "real", "split": "real", "clips": clips}]}

@@ -26,6 +26,7 @@ import numpy as np
 from ..audio_io import read_wav_mono, resample_fft, write_wav
 from . import teacher
 from .alignments import read_phones_tsv, write_phones_tsv
+from .generate import write_teacher_targets
 from .layout import read_subjects, write_subjects
 from .rig import load_ict, load_mediapipe
 from .timing_check import pocketsphinx_align
@@ -67,6 +68,7 @@ def add_real_voices(corpus: Path, data: Path, styles_per_clip: int, val_clips: i
     audios = sorted(data.glob("*.wav"))
     if not audios:
         raise FileNotFoundError(f"{data}: no .wav recordings")
+    templates = {name: np.load(corpus / name / "template.npy") for name in train + val}
     added, skipped, seconds = [], [], 0.0
     for k, audio in enumerate(audios):
         try:
@@ -80,15 +82,11 @@ def add_real_voices(corpus: Path, data: Path, styles_per_clip: int, val_clips: i
         n = teacher.frame_count(phones[-1][2])
         seconds += n / teacher.FPS
         for name in names:
-            spec = subjects[name]
             folder = corpus / name / "sequences" / f"real_{audio.stem}"
             folder.mkdir(parents=True, exist_ok=True)
             shutil.copyfile(audio, folder / "audio.wav")
-            w = teacher.weights(phones, n, rig.shape_names, teacher.Style(**spec["style"]), rig.closure_coefficients())
-            if meta.get("rig_path") is None:
-                np.save(folder / "verts.npy", rig.weights_to_vertices(w, neutral=np.load(corpus / name / "template.npy")))
-            np.save(folder / "weights.npy", w)
-            write_phones_tsv(folder / "phones.tsv", phones)
+            write_teacher_targets(folder, rig, templates[name], phones, teacher.Style(**subjects[name]["style"]),
+                                  store_verts=meta.get("rig_path") is None)
             (folder / "text.txt").write_text(text + "\n")
             (folder / "source.txt").write_text(f"real:{dataset}\n")
         added.append({"clip": audio.name, "subjects": names, "seconds": round(n / teacher.FPS, 2)})

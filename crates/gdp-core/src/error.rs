@@ -38,6 +38,12 @@ pub enum GdpError {
     #[error("no {what} given and no shipped {relative} in {searched}; pass {flag} PATH, or set GDP_ASSETS to a folder holding the assets")]
     MissingDefault { relative: &'static str, searched: String, what: &'static str, flag: &'static str },
 
+    #[error("{path}: bad glTF file: {msg}")]
+    Gltf { path: PathBuf, msg: String },
+
+    #[error("{0}")]
+    Export(String),
+
     #[error("{path}: bad .npy file: {msg}")]
     Npy { path: PathBuf, msg: String },
 }

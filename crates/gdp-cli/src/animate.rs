@@ -7,8 +7,9 @@ use gdp_core::features::front_end_by_name;
 use gdp_core::audio::{Noise, NoiseInjector};
 use gdp_core::cli::{EncoderWindowArgs, InputArgs, SpeechInput};
 use gdp_core::shipped::Shipped;
-use gdp_core::{AudioClip, GdpNet, SpeechFeatures, Template};
-
+use gdp_core::export::{pca, principal_component_rig, write_rig_glb, ArkitCurves, RetargetPlan};
+use gdp_core::rig::{BlendshapeSolver, SolvedWeights, SolverConfig, MILLIMETRES_PER_METRE};
+use gdp_core::{Animation, AudioClip, GdpNet, Rig, SpeechFeatures, Template};
 
 /// The speech features for a model trained with the `front_end` front-end.
 fn speech_features(input: &InputArgs, front_end: &str) -> Result<SpeechFeatures> {
@@ -25,9 +26,123 @@ pub struct AnimateArgs {
     /// Speaking style: a subject name, its index, or a blend `F1=0.5,M2=0.5`. Default: subject 0.
     #[arg(long, default_value = "0")]
     pub style: String,
-    /// Output: a `.npy` file ([T, N, 3] float32 positions) or a folder for an OBJ sequence.
+    /// Output, by extension: `.npy` ([T, N, 3] float32 positions); `.glb` (the rig's morph targets and a
+    /// weights animation at 60 fps; with --character, that character animated); `.csv` (Live Link
+    /// Face's columns); `.json` (ARKit curves); anything else is a folder for an OBJ sequence.
     #[arg(long, short)]
     pub out: PathBuf,
+    /// A glTF character with ARKit-named morph targets (any topology, any of the usual spellings) to
+    /// animate: `--character avatar.glb --out avatar_talking.glb`.
+    #[arg(long)]
+    pub character: Option<PathBuf>,
+    /// The rig (glTF, metres) whose neutral is the template: the solve's targets for .glb/.csv/.json.
+    /// Default: the shipped face's, when the template is the shipped face.
+    #[arg(long)]
+    pub rig: Option<PathBuf>,
+}
+
+/// What `--out`'s extension asks for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum OutputKind {
+    Npy,
+    Glb,
+    LiveLinkCsv,
+    CurvesJson,
+    ObjSequence,
+}
+
+impl OutputKind {
+    fn of(path: &std::path::Path) -> Self {
+        match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
+            Some("npy") => Self::Npy,
+            Some("glb") => Self::Glb,
+            Some("csv") => Self::LiveLinkCsv,
+            Some("json") => Self::CurvesJson,
+            _ => Self::ObjSequence,
+        }
+    }
+}
+
+/// The rig the template is the neutral of (in mm, as the template), or `None` when there is none.
+fn template_rig(args: &AnimateArgs, template: &Template) -> Result<Option<Rig>> {
+    let path = match &args.rig {
+        Some(p) => p.clone(),
+        None => match Shipped::FaceRig.or_default(None) {
+            Ok(p) => p,
+            Err(_) => return Ok(None),
+        },
+    };
+    let rig = Rig::load(&path)?.in_millimetres();
+    if rig.fits(template, 0.01) {
+        Ok(Some(rig))
+    } else if args.rig.is_some() {
+        bail!("{}: the rig's neutral is not the template {} (vertex count or positions differ by more than 0.01 mm)", path.display(), template.path.display())
+    } else {
+        Ok(None)
+    }
+}
+
+/// Solves `animation` onto `rig` and says how close the rig comes.
+fn solve(rig: &Rig, animation: &Animation) -> Result<SolvedWeights> {
+    let started = std::time::Instant::now();
+    let solved = BlendshapeSolver::new(rig, SolverConfig::default())?.solve(animation.frames.view(), animation.fps)?;
+    eprintln!(
+        "blendshape solve: {} targets, {} frames in {:.1} ms; residual {:.3} mm rms, {:.3} mm max",
+        solved.names.len(),
+        solved.weights.nrows(),
+        started.elapsed().as_secs_f64() * 1e3,
+        solved.residual_rms,
+        solved.residual_max
+    );
+    Ok(solved)
+}
+
+fn write_output(args: &AnimateArgs, template: &Template, animation: &Animation) -> Result<()> {
+    let kind = OutputKind::of(&args.out);
+    if args.character.is_some() && kind != OutputKind::Glb {
+        bail!("--character writes the animated character as glTF: give --out NAME.glb");
+    }
+    match kind {
+        OutputKind::Npy => animation.write_npy(&args.out)?,
+        OutputKind::ObjSequence => {
+            animation.write_obj_sequence(&args.out).with_context(|| format!("writing OBJ frames to {}", args.out.display()))?;
+        }
+        OutputKind::Glb | OutputKind::LiveLinkCsv | OutputKind::CurvesJson => {
+            let rig = template_rig(args, template)?;
+            if kind == OutputKind::Glb && rig.is_none() {
+                let (pcs, solved) = principal_component_rig(template, animation.frames.view(), animation.fps, pca::MAX_COMPONENTS)?;
+                eprintln!(
+                    "no rig for {}: morph targets are the animation's {} principal components; replay error {:.5} mm rms, {:.5} mm max",
+                    template.path.display(),
+                    pcs.targets.len(),
+                    solved.residual_rms,
+                    solved.residual_max
+                );
+                write_rig_glb(&pcs.scaled(1.0 / MILLIMETRES_PER_METRE), Some((solved.fps, &solved.weights)), &args.out)?;
+                return Ok(());
+            }
+            let rig = rig.with_context(|| {
+                format!("{} has no ARKit rig to solve for; pass --rig RIG.glb (its neutral must be the template)", template.path.display())
+            })?;
+            let solved = solve(&rig, animation)?;
+            match (kind, &args.character) {
+                (OutputKind::Glb, Some(character)) => {
+                    let plan = RetargetPlan::new(character, &solved.names)?;
+                    for (node, mesh, drives) in &plan.nodes {
+                        eprintln!("{}: node {node} (mesh `{mesh}`): {} of {} morph targets driven", character.display(), drives.iter().flatten().count(), drives.len());
+                    }
+                    if !plan.missing.is_empty() {
+                        eprintln!("warning: {} lacks shapes the model drives, so they will not show: {}", character.display(), plan.missing.join(", "));
+                    }
+                    plan.write_glb(&solved, &args.out)?;
+                }
+                (OutputKind::Glb, None) => write_rig_glb(&rig.scaled(1.0 / MILLIMETRES_PER_METRE), Some((solved.fps, &solved.weights)), &args.out)?,
+                (OutputKind::LiveLinkCsv, _) => ArkitCurves::from_solved(&solved).write_live_link_csv(&args.out)?,
+                _ => ArkitCurves::from_solved(&solved).write_json(&args.out)?,
+            }
+        }
+    }
+    Ok(())
 }
 
 pub fn run(args: AnimateArgs) -> Result<()> {
@@ -39,12 +154,7 @@ pub fn run(args: AnimateArgs) -> Result<()> {
     let front_end_secs = started.elapsed().as_secs_f64();
     let animation = net.animate_template(&features, &style, &template)?;
     let total_secs = started.elapsed().as_secs_f64();
-    let is_npy = args.out.extension().is_some_and(|e| e.eq_ignore_ascii_case("npy"));
-    if is_npy {
-        animation.write_npy(&args.out)?;
-    } else {
-        animation.write_obj_sequence(&args.out).with_context(|| format!("writing OBJ frames to {}", args.out.display()))?;
-    }
+    write_output(&args, &template, &animation)?;
     eprintln!(
         "{} frames ({:.2} s at {} fps, {} vertices) in {:.3} s (front-end {:.3} s) -> {}",
         animation.num_frames(),

@@ -17,6 +17,8 @@ pub enum Shipped {
     Model,
     /// The neutral MediaPipe face the default model animates.
     Template,
+    /// The same face as a rig: its 19 ARKit morph targets, in glTF.
+    FaceRig,
     /// Whisper tiny.en's encoder, converted to safetensors.
     Whisper,
     /// Six TTS voices talking at once, for babble noise.
@@ -29,6 +31,7 @@ impl Shipped {
         match self {
             Self::Model => "models/gdpnet-default.safetensors",
             Self::Template => "face/mediapipe_face.obj",
+            Self::FaceRig => "face/mediapipe_face.glb",
             Self::Whisper => "models/whisper-tiny.en-encoder.safetensors",
             Self::Babble => "noise/babble.wav",
         }
@@ -47,6 +50,7 @@ impl Shipped {
         match self {
             Self::Model => ("model", "--model"),
             Self::Template => ("template", "--template"),
+            Self::FaceRig => ("rig", "--rig"),
             Self::Whisper => ("Whisper encoder", "--whisper"),
             Self::Babble => ("babble clip", "--noise with another kind"),
         }

@@ -19,9 +19,12 @@ from pathlib import Path
 
 import numpy as np
 
+from ..gltf_rig import arkit_spelling, write_glb
 from .mediapipe_face import write_obj
 from .mediapipe_landmarks import CORNERS, EYES, LOWER_INNER, LOWER_OUTER, UPPER_INNER, UPPER_OUTER
 from .rig import MEDIAPIPE_RIG, ROOT
+
+FACE_GLB = ROOT / "assets/face/mediapipe_face.glb"
 
 CANONICAL = ROOT / "assets/face/mediapipe_canonical.obj"
 TEMPLATE = ROOT / "assets/face/mediapipe_face.obj"
@@ -173,6 +176,13 @@ def write_template(path: Path, v: np.ndarray, uvs: np.ndarray, tris: np.ndarray)
     ])
 
 
+def write_face_glb(path: Path, neutral: np.ndarray, tris: np.ndarray, names: list[str], deltas: np.ndarray) -> None:
+    """The rig as glTF (metres, ARKit names): what `gdp animate --out x.glb` animates and `Rig::load` reads."""
+    mm = 1000.0
+    write_glb(path, [{"name": "face", "positions": neutral / mm, "triangles": tris,
+                      "targets": {arkit_spelling(n): d / mm for n, d in zip(names, deltas)}}])
+
+
 def open_mouth(tris: np.ndarray) -> np.ndarray:
     """Drops the canonical mesh's triangles that span the mouth (all corners on the inner lip
     line), so the mouth is a hole that can open; renderers close it with a dark interior."""
@@ -209,6 +219,7 @@ def main() -> None:
         mouth_region=mouth,
     )
     tmp.replace(MEDIAPIPE_RIG)
+    write_face_glb(FACE_GLB, neutral, tris, names, deltas)
     print(f"{MEDIAPIPE_RIG}: {len(names)} shapes: {', '.join(names)}")
 
 

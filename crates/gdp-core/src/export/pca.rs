@@ -18,23 +18,28 @@ pub fn principal_component_rig(template: &Template, frames: ArrayView3<f32>, fps
         return Err(GdpError::Export(format!("{t} frames of {n} vertices for a template of {}", template.num_vertices())));
     }
     let base = Array2::from_shape_fn((n, 3), |(v, c)| template.vertices[v][c]);
-    let mut d = Array2::zeros((t, 3 * n));
+    let mut d = Array2::<f64>::zeros((t, 3 * n));
     for (mut row, frame) in d.outer_iter_mut().zip(frames.outer_iter()) {
-        row.assign(&(&frame - &base).into_shape_with_order(3 * n).expect("[N, 3] is contiguous"));
+        let displacement = (&frame - &base).mapv(f64::from);
+        row.assign(&displacement.into_shape_with_order(3 * n).expect("[N, 3] is contiguous"));
     }
     let c = max_components.min(t).min(3 * n).max(1);
-    // Subspace iteration: Q ← orth(Dᵀ D Q), from a fixed pseudo-random start; 12 rounds are plenty
-    // for the spectrum of speech animation (errors are measured and reported, not assumed).
+    // Randomised range finding with power iterations, in f64 and orthonormalised after every product
+    // (multiplying by DᵀD at once would square the spectrum's range and lose the small components).
     let mut state = 0x9E37_79B9_7F4A_7C15u64;
     let mut q = Array2::from_shape_fn((3 * n, c), |_| {
         state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-        ((state >> 40) as f32 / (1u64 << 24) as f32) - 0.5
+        ((state >> 11) as f64 / (1u64 << 53) as f64) - 0.5
     });
     orthonormalise(&mut q);
-    for _ in 0..12 {
-        q = d.t().dot(&d.dot(&q));
+    for _ in 0..6 {
+        let mut y = d.dot(&q);
+        orthonormalise(&mut y);
+        q = d.t().dot(&y);
         orthonormalise(&mut q);
     }
+    let q = q.mapv(|x| x as f32);
+    let d = d.mapv(|x| x as f32);
     let mut weights = d.dot(&q); // [T, C]
     let mut targets = Vec::with_capacity(c);
     for (k, mut column) in weights.axis_iter_mut(Axis(1)).enumerate() {
@@ -58,13 +63,15 @@ pub fn principal_component_rig(template: &Template, frames: ArrayView3<f32>, fps
     Ok((rig, SolvedWeights { names, weights: std::mem::take(&mut weights), fps, residual_rms, residual_max: largest }))
 }
 
-/// Modified Gram–Schmidt on the columns; a column that vanishes stays zero.
-fn orthonormalise(q: &mut Array2<f32>) {
+/// Modified Gram–Schmidt on the columns, twice over for stability; a column that vanishes stays zero.
+fn orthonormalise(q: &mut Array2<f64>) {
     for k in 0..q.ncols() {
-        for j in 0..k {
-            let r = q.column(j).dot(&q.column(k));
-            let qj = q.column(j).to_owned();
-            q.column_mut(k).scaled_add(-r, &qj);
+        for _ in 0..2 {
+            for j in 0..k {
+                let r = q.column(j).dot(&q.column(k));
+                let qj = q.column(j).to_owned();
+                q.column_mut(k).scaled_add(-r, &qj);
+            }
         }
         let norm = q.column(k).dot(&q.column(k)).sqrt();
         if norm > 1e-12 {

@@ -1,0 +1,206 @@
+//! `gdp animate` writes files other tools open: glTF with morph targets and an animation (checked by
+//! the Khronos validator and a Blender import), Live Link Face CSV, ARKit JSON, and a user's own
+//! character with the animation added and everything of theirs kept.
+
+#![allow(clippy::unwrap_used)]
+
+mod clients;
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use clients::{assert_valid_gltf, blender_import, checkout};
+use gdp_core::export::glb_builder::{GlbBuilder, ARRAY_BUFFER};
+use gdp_core::Rig;
+use serde_json::{json, Value};
+
+/// The fox clip is 5.1 s: 306 frames at 60 fps.
+const FRAMES: usize = 306;
+
+fn temp(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("gdp-export-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn animate(args: &[&str], out: &Path) -> String {
+    let clip = checkout().join("tests/data/speech/espeak_fox_16k.wav");
+    let output = Command::new(env!("CARGO_BIN_EXE_gdp")).arg("animate").arg(clip).args(args).arg("--out").arg(out).output().unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr).to_string();
+    assert!(output.status.success(), "gdp animate {args:?} --out {}: {stderr}", out.display());
+    stderr
+}
+
+fn glb_json(path: &Path) -> Value {
+    let bytes = std::fs::read(path).unwrap();
+    let glb = gltf::binary::Glb::from_slice(&bytes).unwrap();
+    serde_json::from_slice(&glb.json).unwrap()
+}
+
+#[test]
+fn the_default_face_as_glb_csv_and_json() {
+    let dir = temp("default");
+    let stderr = animate(&[], &dir.join("fox.glb"));
+    assert!(stderr.contains("blendshape solve: 19 targets, 306 frames"), "{stderr}");
+    assert_valid_gltf(&dir.join("fox.glb"));
+    let doc = glb_json(&dir.join("fox.glb"));
+    assert_eq!(doc["animations"][0]["channels"][0]["target"]["path"], "weights");
+    assert_eq!(doc["accessors"][doc["animations"][0]["samplers"][0]["input"].as_u64().unwrap() as usize]["count"], FRAMES);
+    if let Some(blender) = blender_import(&dir.join("fox.glb")) {
+        let face = &blender["meshes"][0];
+        assert_eq!(face["shape_keys"].as_array().unwrap().len(), 19, "{blender}");
+        assert!(face["shape_keys"].as_array().unwrap().contains(&json!("mouthPressLeft")));
+        assert_eq!(face["curves"]["jawOpen"]["keys"], FRAMES, "{blender}");
+        assert!(face["curves"]["jawOpen"]["max"].as_f64().unwrap() > 0.1, "the jaw opens: {blender}");
+    }
+
+    animate(&[], &dir.join("fox.csv"));
+    let csv = std::fs::read_to_string(dir.join("fox.csv")).unwrap();
+    let rows: Vec<Vec<&str>> = csv.lines().map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 1 + FRAMES);
+    assert_eq!(rows[0].len(), 2 + 52 + 9);
+    assert!(rows.iter().all(|r| r.len() == rows[0].len()));
+    let jaw = rows[0].iter().position(|c| *c == "JawOpen").unwrap();
+    let cheek = rows[0].iter().position(|c| *c == "CheekPuff").unwrap();
+    assert!(rows[1..].iter().any(|r| r[jaw].parse::<f32>().unwrap() > 0.1));
+    assert!(rows[1..].iter().all(|r| r[cheek] == "0.000000"), "the rig has no cheekPuff: 0");
+
+    animate(&["--style", "S03"], &dir.join("fox.json"));
+    let doc: Value = serde_json::from_slice(&std::fs::read(dir.join("fox.json")).unwrap()).unwrap();
+    assert_eq!(doc["fps"], 60.0);
+    assert_eq!(doc["curves"]["mouthClose"].as_array().unwrap().len(), FRAMES);
+    assert_eq!(doc["curves"].as_object().unwrap().len(), 52);
+}
+
+#[test]
+fn a_template_without_a_rig_gets_its_principal_components() {
+    let dir = temp("pca");
+    let template = checkout().join("assets/face/mediapipe_canonical.obj");
+    let stderr = animate(&["--template", template.to_str().unwrap()], &dir.join("pca.glb"));
+    assert!(stderr.contains("50 principal components; replay error"), "{stderr}");
+    assert_valid_gltf(&dir.join("pca.glb"));
+    let rig = Rig::load(dir.join("pca.glb")).unwrap();
+    assert_eq!(rig.targets.len(), 50);
+    let e = Command::new(env!("CARGO_BIN_EXE_gdp"))
+        .arg("animate")
+        .arg(checkout().join("tests/data/speech/espeak_fox_16k.wav"))
+        .args(["--template", template.to_str().unwrap(), "--out"])
+        .arg(dir.join("a.csv"))
+        .output()
+        .unwrap();
+    assert!(!e.status.success() && String::from_utf8_lossy(&e.stderr).contains("has no ARKit rig to solve for; pass --rig"));
+}
+
+/// A small head with ARKit shapes under real files' spellings, a second mesh (teeth) under a parent
+/// node, a textured material and a non-ARKit shape.
+fn synthetic_character(path: &Path) {
+    let mut b = GlbBuilder::new();
+    let (rows, cols) = (8usize, 10usize);
+    let positions: Vec<[f32; 3]> = (0..rows * cols).map(|i| [(i % cols) as f32 * 0.01 - 0.045, (i / cols) as f32 * 0.012, 0.0]).collect();
+    let triangles: Vec<[u32; 3]> = (0..rows - 1)
+        .flat_map(|r| (0..cols - 1).flat_map(move |c| {
+            let i = (r * cols + c) as u32;
+            [[i, i + 1, i + cols as u32], [i + 1, i + 1 + cols as u32, i + cols as u32]]
+        }))
+        .collect();
+    let uv_bytes: Vec<u8> = positions.iter().flat_map(|p| [p[0] * 10.0 + 0.5, p[1] * 10.0]).flat_map(|x| x.to_le_bytes()).collect();
+    let uv_view = b.push_view(&uv_bytes, Some(ARRAY_BUFFER));
+    let uv = b.push("accessors", json!({"bufferView": uv_view, "componentType": 5126, "count": positions.len(), "type": "VEC2"}));
+    let names = ["blendShape1.JawOpen", "eyeBlink_L", "EyeBlinkRight", "mouthPressLeft", "browInnerUp_R", "Key 1"];
+    let target = |k: usize| -> Vec<[f32; 3]> { (0..positions.len()).map(|v| [0.0, -0.001 * ((v + k) % 5) as f32, 0.0005 * k as f32]).collect() };
+    let pos = b.push_vec3(&positions, Some(ARRAY_BUFFER));
+    let idx = b.push_indices(&triangles);
+    let targets: Vec<Value> = (0..names.len()).map(|k| json!({"POSITION": b.push_vec3(&target(k), Some(ARRAY_BUFFER))})).collect();
+    let teeth_target = b.push_vec3(&target(0), Some(ARRAY_BUFFER));
+    let png = std::fs::read(checkout().join("docs/viewer_closed_lips_m.png")).unwrap();
+    let image_view = b.push_view(&png, None);
+    b.push("images", json!({"bufferView": image_view, "mimeType": "image/png", "name": "skin"}));
+    b.push("samplers", json!({"magFilter": 9729, "minFilter": 9729}));
+    b.push("textures", json!({"sampler": 0, "source": 0}));
+    b.push("materials", json!({"name": "skin", "pbrMetallicRoughness": {"baseColorTexture": {"index": 0}, "metallicFactor": 0.0}}));
+    b.push("materials", json!({"name": "enamel", "pbrMetallicRoughness": {"baseColorFactor": [0.9, 0.9, 0.85, 1.0]}}));
+    b.push("meshes", json!({"name": "head", "primitives": [{"attributes": {"POSITION": pos, "TEXCOORD_0": uv}, "indices": idx, "material": 0, "targets": targets}],
+        "weights": vec![0.0; names.len()], "extras": {"targetNames": names}}));
+    b.push("meshes", json!({"name": "teeth", "primitives": [{"attributes": {"POSITION": pos}, "indices": idx, "material": 1, "targets": [{"POSITION": teeth_target}]}],
+        "extras": {"targetNames": ["jawOpen"]}}));
+    b.push("nodes", json!({"name": "Armature", "children": [1, 2], "translation": [0.0, 1.6, 0.0]}));
+    b.push("nodes", json!({"name": "Head", "mesh": 0}));
+    b.push("nodes", json!({"name": "Teeth", "mesh": 1, "translation": [0.0, -0.01, -0.005]}));
+    b.push("scenes", json!({"name": "avatar", "nodes": [0]}));
+    b.json.insert("scene".into(), json!(0));
+    std::fs::write(path, b.to_bytes().unwrap()).unwrap();
+}
+
+#[test]
+fn a_users_character_keeps_everything_and_gains_the_animation() {
+    let dir = temp("character");
+    let character = dir.join("avatar.glb");
+    synthetic_character(&character);
+    assert_valid_gltf(&character);
+    let out = dir.join("avatar_talking.glb");
+    let stderr = animate(&["--character", character.to_str().unwrap()], &out);
+    assert!(stderr.contains("node 1 (mesh `head`): 5 of 6 morph targets driven"), "{stderr}");
+    assert!(stderr.contains("node 2 (mesh `teeth`): 1 of 1"), "{stderr}");
+    assert!(stderr.contains("lacks shapes the model drives") && stderr.contains("mouthClose") && !stderr.contains(" jawOpen"), "{stderr}");
+    assert_valid_gltf(&out);
+
+    let (before, after) = (glb_json(&character), glb_json(&out));
+    for key in ["nodes", "meshes", "materials", "textures", "images", "samplers", "scenes", "scene"] {
+        assert_eq!(before[key], after[key], "{key} is kept as it was");
+    }
+    for key in ["accessors", "bufferViews"] {
+        let (b, a) = (before[key].as_array().unwrap(), after[key].as_array().unwrap());
+        assert_eq!(&a[..b.len()], &b[..], "the character's {key} are kept, ours appended");
+    }
+    let bin_before = gltf::binary::Glb::from_slice(&std::fs::read(&character).unwrap()).unwrap().bin.unwrap().into_owned();
+    let bin_after = gltf::binary::Glb::from_slice(&std::fs::read(&out).unwrap()).unwrap().bin.unwrap().into_owned();
+    assert_eq!(&bin_after[..bin_before.len()], &bin_before[..], "the character's binary data is untouched");
+
+    let animation = &after["animations"][0];
+    let nodes: Vec<u64> = animation["channels"].as_array().unwrap().iter().map(|c| c["target"]["node"].as_u64().unwrap()).collect();
+    assert_eq!(nodes, vec![1, 2]);
+    let file = gdp_core::rig::GltfFile::read(&out).unwrap();
+    let anim = file.document.animations().next().unwrap();
+    let curves: Vec<Vec<f32>> = anim
+        .channels()
+        .map(|c| match c.reader(|b| file.buffers.get(b.index()).map(Vec::as_slice)).read_outputs().unwrap() {
+            gltf::animation::util::ReadOutputs::MorphTargetWeights(w) => w.into_f32().collect(),
+            _ => panic!("not a weights channel"),
+        })
+        .collect();
+    let head_column = |k: usize| -> Vec<f32> { curves[0].iter().skip(k).step_by(6).copied().collect() };
+    assert_eq!(head_column(0), curves[1], "the head's and the teeth's jawOpen are one curve");
+    assert!(head_column(0).iter().any(|&w| w > 0.1), "the jaw moves");
+    assert!(head_column(5).iter().all(|&w| w == 0.0), "`Key 1` is not an ARKit shape");
+
+    if let Some(blender) = blender_import(&out) {
+        let meshes = blender["meshes"].as_array().unwrap();
+        assert_eq!(meshes.len(), 2, "{blender}");
+        assert!(meshes.iter().all(|m| m["action"].is_string()), "{blender}");
+        let head = meshes.iter().find(|m| m["shape_keys"].as_array().unwrap().len() == 6).unwrap();
+        assert_eq!(head["curves"]["blendShape1.JawOpen"]["keys"], FRAMES, "{blender}");
+        assert!(blender["images"].as_array().unwrap().len() == 1 && head["materials"][0] == "skin", "{blender}");
+    }
+}
+
+#[test]
+fn a_character_without_arkit_shapes_is_refused_with_what_is_needed() {
+    let dir = temp("plain");
+    let mut b = GlbBuilder::new();
+    let pos = b.push_vec3(&[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]], Some(ARRAY_BUFFER));
+    let t = b.push_vec3(&[[0.0, 0.1, 0.0]; 3], Some(ARRAY_BUFFER));
+    b.push("meshes", json!({"primitives": [{"attributes": {"POSITION": pos}, "targets": [{"POSITION": t}]}], "extras": {"targetNames": ["Smile"]}}));
+    b.push("nodes", json!({"mesh": 0}));
+    std::fs::write(dir.join("plain.glb"), b.to_bytes().unwrap()).unwrap();
+    let e = Command::new(env!("CARGO_BIN_EXE_gdp"))
+        .arg("animate")
+        .arg(checkout().join("tests/data/speech/espeak_fox_16k.wav"))
+        .arg("--character")
+        .arg(dir.join("plain.glb"))
+        .arg("--out")
+        .arg(dir.join("x.glb"))
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&e.stderr);
+    assert!(!e.status.success() && stderr.contains("plain.glb") && stderr.contains("no morph target with an ARKit name") && stderr.contains("jawOpen"), "{stderr}");
+}

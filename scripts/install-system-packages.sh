@@ -8,11 +8,14 @@ packages=(
   python3-venv                                                # the training venv
   flite espeak-ng festival festvox-us-slt-hts festvox-kallpc16k  # TTS voices: corpus, babble noise
   ffmpeg                                                      # --video (optional for the viewer, used by tests of it)
+  blender python3-numpy                                       # tests import our glTF files in Blender (headless)
 )
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
 done
+# node + npm run the Khronos glTF validator in the tests (any node >= 18; keep one that is installed).
+command -v npm >/dev/null 2>&1 || missing+=(nodejs npm)
 if [ ${#missing[@]} -gt 0 ]; then
   echo "installing: ${missing[*]}" >&2
   sudo_cmd=""; [ "$(id -u)" -ne 0 ] && sudo_cmd="sudo"

@@ -95,3 +95,38 @@ def write_glb(path: Path, meshes: list[dict]) -> None:
     tmp = path.with_suffix(".tmp.glb")
     tmp.write_bytes(out)
     tmp.replace(path)
+
+
+def read_glb(path: Path) -> tuple[dict, bytes]:
+    """(JSON document, BIN chunk) of a .glb."""
+    data = path.read_bytes()
+    magic, _, _ = struct.unpack_from("<4sII", data, 0)
+    if magic != b"glTF":
+        raise ValueError(f"{path}: not a .glb file")
+    json_len, _ = struct.unpack_from("<II", data, 12)
+    doc = json.loads(data[20:20 + json_len])
+    rest = 20 + json_len
+    bin_chunk = b""
+    if rest + 8 <= len(data):
+        bin_len, _ = struct.unpack_from("<II", data, rest)
+        bin_chunk = data[rest + 8:rest + 8 + bin_len]
+    return doc, bin_chunk
+
+
+def read_weight_animation(path: Path, name: str = "speech") -> dict[int, np.ndarray]:
+    """node index -> [T, K] morph weights of the animation `name` in a .glb (float accessors)."""
+    doc, blob = read_glb(path)
+
+    def floats(accessor: int) -> np.ndarray:
+        acc = doc["accessors"][accessor]
+        view = doc["bufferViews"][acc["bufferView"]]
+        start = view.get("byteOffset", 0) + acc.get("byteOffset", 0)
+        return np.frombuffer(blob, np.float32, acc["count"] * (3 if acc["type"] == "VEC3" else 1), start)
+
+    animation = next(a for a in doc["animations"] if a.get("name") == name)
+    out = {}
+    for channel in animation["channels"]:
+        sampler = animation["samplers"][channel["sampler"]]
+        times = floats(sampler["input"])
+        out[channel["target"]["node"]] = floats(sampler["output"]).reshape(len(times), -1)
+    return out

@@ -10,6 +10,7 @@ use eframe::egui;
 use gdp_core::audio::Noise;
 use gdp_core::{Animation, Style};
 
+use crate::character_view::CharacterView;
 use crate::panel;
 use crate::pipeline::{Animated, Pipeline};
 use crate::playback::{AudioOut, Playback};
@@ -34,6 +35,9 @@ pub struct ViewerApp {
     /// The style weights `clean` was computed with.
     clean_style: Vec<f32>,
     geometry: FaceGeometry,
+    /// `--character`: drawn instead of the face, driven by each animation's solved weights.
+    character: Option<CharacterView>,
+    character_name: Option<String>,
     /// What the user controls (the panel and the keys edit it).
     pub state: ViewState,
     pub adapter: String,
@@ -48,12 +52,24 @@ pub struct ViewerApp {
 
 impl ViewerApp {
     /// The window's state; playing from the start, or paused at `paused_at` seconds.
-    pub fn new(cc: &eframe::CreationContext<'_>, pipeline: Pipeline, style: Style, first: Animated, paused_at: Option<f64>) -> anyhow::Result<Self> {
+    pub fn new(
+        cc: &eframe::CreationContext<'_>,
+        pipeline: Pipeline,
+        style: Style,
+        first: Animated,
+        paused_at: Option<f64>,
+        mut character: Option<CharacterView>,
+    ) -> anyhow::Result<Self> {
         let rs = cc.wgpu_render_state.as_ref().ok_or_else(|| anyhow::anyhow!("eframe started without wgpu"))?;
-        let geometry = FaceGeometry::new(&first.animation.triangles, first.animation.num_vertices());
+        let (geometry, (lo, hi)) = match &mut character {
+            Some(c) => {
+                c.retarget(&first.animation)?;
+                (FaceGeometry::without_caps(&c.triangles, c.num_vertices()), c.bounds())
+            }
+            None => (FaceGeometry::new(&first.animation.triangles, first.animation.num_vertices()), bounds(&first.animation)),
+        };
         rs.renderer.write().callback_resources.insert(MeshRenderer::new(&rs.device, rs.target_format, &geometry));
         let info = rs.adapter.get_info();
-        let (lo, hi) = bounds(&first.animation);
         let (audio, audio_note) = match &pipeline.clip {
             Some(clip) => match AudioOut::open(clip) {
                 Ok(a) => (Some(a), "audio: playing on the default output".to_string()),
@@ -77,6 +93,8 @@ impl ViewerApp {
             clean_style: style.weights().to_vec(),
             animation,
             geometry,
+            character_name: character.as_ref().and_then(|c| c.character.path.file_name()).map(|n| n.to_string_lossy().into_owned()),
+            character,
             state: ViewState {
                 style_weights: style.weights().to_vec(),
                 noise: NoiseChoice::default(),
@@ -138,6 +156,12 @@ impl ViewerApp {
                     animated.network_secs * 1e3,
                     wall * 1e3
                 );
+                if let Some(c) = &mut self.character {
+                    if let Err(e) = c.retarget(&animated.animation) {
+                        self.status = format!("error: {e:#}");
+                        return;
+                    }
+                }
                 self.animation = Arc::new(animated.animation);
                 if noise == Noise::None {
                     self.clean = Arc::clone(&self.animation);
@@ -191,8 +215,10 @@ impl ViewerApp {
         }
         let t = self.state.playback.position_secs();
         let frame = ((t * self.animation.fps as f64) as usize).min(self.animation.num_frames() - 1);
-        let positions = frame_points(&self.animation, frame);
-        let colors = self.compare_colors(frame);
+        let (positions, colors) = match &self.character {
+            Some(c) => (c.frame(frame), Some(c.colors.clone())),
+            None => (frame_points(&self.animation, frame), self.compare_colors(frame)),
+        };
         let vertices = Arc::new(self.geometry.vertices(&positions, colors.as_deref()));
         let eye = self.state.camera.eye();
         let uniforms = Uniforms {
@@ -275,6 +301,7 @@ impl eframe::App for ViewerApp {
             subject_names: &self.pipeline.net.config().subject_names,
             supports_noise: self.pipeline.supports_noise(),
             has_babble: self.pipeline.has_babble(),
+            character: self.character_name.as_deref(),
             frame_ms: self.frame_ms,
             last_inference: &self.last_inference,
             adapter: &self.adapter,

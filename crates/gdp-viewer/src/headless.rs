@@ -7,21 +7,35 @@ use std::process::Command;
 use anyhow::{bail, Context, Result};
 use gdp_core::{Animation, AudioClip};
 
+use crate::character_view::CharacterView;
 use crate::offscreen::Offscreen;
 use crate::render::framing::{bounds, frame_points};
 use crate::render::{FaceGeometry, OrbitCamera};
 
-pub fn render_frames(animation: &Animation, dir: &Path, size: (u32, u32), wireframe: bool) -> Result<usize> {
+/// Renders every frame of `animation` (or of `character` driven by it) as PNGs into `dir`.
+pub fn render_frames(animation: &Animation, character: Option<&mut CharacterView>, dir: &Path, size: (u32, u32), wireframe: bool) -> Result<usize> {
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    let geometry = FaceGeometry::new(&animation.triangles, animation.num_vertices());
+    let (geometry, (lo, hi)) = match &character {
+        Some(c) => (FaceGeometry::without_caps(&c.triangles, c.num_vertices()), c.bounds()),
+        None => (FaceGeometry::new(&animation.triangles, animation.num_vertices()), bounds(animation)),
+    };
+    let character = match character {
+        Some(c) => {
+            c.retarget(animation)?;
+            Some(&*c)
+        }
+        None => None,
+    };
     let mut offscreen = Offscreen::new(geometry, size.0, size.1)?;
     eprintln!("rendering {} frames on {}", animation.num_frames(), offscreen.adapter);
-    let (lo, hi) = bounds(animation);
     let camera = OrbitCamera::framing(lo, hi);
     let mut render_secs = 0.0;
     for t in 0..animation.num_frames() {
         let started = std::time::Instant::now();
-        let image = offscreen.render(&frame_points(animation, t), None, &camera, wireframe)?;
+        let image = match character {
+            Some(c) => offscreen.render(&c.frame(t), Some(&c.colors), &camera, wireframe)?,
+            None => offscreen.render(&frame_points(animation, t), None, &camera, wireframe)?,
+        };
         render_secs += started.elapsed().as_secs_f64();
         let path = dir.join(format!("frame_{t:05}.png"));
         let tmp = dir.join(format!(".frame_{t:05}.png.tmp"));
@@ -38,12 +52,19 @@ pub fn render_frames(animation: &Animation, dir: &Path, size: (u32, u32), wirefr
 }
 
 /// Renders to a temporary folder and encodes `out` with ffmpeg, muxing `clip` when given.
-pub fn render_video(animation: &Animation, clip: Option<&AudioClip>, out: &Path, size: (u32, u32), wireframe: bool) -> Result<()> {
+pub fn render_video(
+    animation: &Animation,
+    character: Option<&mut CharacterView>,
+    clip: Option<&AudioClip>,
+    out: &Path,
+    size: (u32, u32),
+    wireframe: bool,
+) -> Result<()> {
     if Command::new("ffmpeg").arg("-version").output().is_err() {
         bail!("--video needs ffmpeg on PATH (Debian: apt install ffmpeg); --render-frames DIR writes PNGs without it");
     }
     let dir = std::env::temp_dir().join(format!("gdp-video-{}", std::process::id()));
-    render_frames(animation, &dir, size, wireframe)?;
+    render_frames(animation, character, &dir, size, wireframe)?;
     let mut cmd = Command::new("ffmpeg");
     cmd.args(["-loglevel", "error", "-y", "-framerate", &animation.fps.to_string(), "-i"]).arg(dir.join("frame_%05d.png"));
     if let Some(clip) = clip {

@@ -2,6 +2,7 @@
 //! programs can render GDPnet animations without a window.
 
 pub mod app;
+pub mod character_view;
 pub mod gpu;
 pub mod headless;
 pub mod offscreen;

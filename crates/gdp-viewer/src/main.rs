@@ -1,6 +1,7 @@
 //! gdp-viewer: speech in, a talking 3D face out — in a window (wgpu + egui, runs on lavapipe) or
 //! headless (`--render-frames`, `--video`).
 
+use gdp_viewer::character_view::CharacterView;
 use gdp_viewer::{app, gpu, headless, pipeline};
 
 use std::path::PathBuf;
@@ -41,6 +42,10 @@ pub struct Args {
     /// inspect, e.g. the lips at a p/b/m. Space plays on.
     #[arg(long, value_name = "SECS", value_parser = parse_secs)]
     pub paused_at: Option<f64>,
+    /// Show this glTF character (ARKit-named morph targets, any topology) talking instead of the
+    /// default face: the animation is solved onto the face's rig and retargeted by shape name.
+    #[arg(long, value_name = "AVATAR.glb")]
+    pub character: Option<PathBuf>,
 }
 
 fn parse_secs(s: &str) -> Result<f64, String> {
@@ -72,14 +77,15 @@ fn ndarray_npy_read(path: &std::path::Path) -> Result<ndarray::Array3<f32>> {
 fn main() -> Result<()> {
     let args = Args::parse();
     let headless = args.render_frames.is_some() || args.video.is_some();
+    let mut character = args.character.as_deref().map(CharacterView::load).transpose()?;
     if let Some(animation) = precomputed_animation(&args)? {
         if let Some(dir) = &args.render_frames {
-            let n = headless::render_frames(&animation, dir, args.size, args.wireframe)?;
+            let n = headless::render_frames(&animation, character.as_mut(), dir, args.size, args.wireframe)?;
             eprintln!("wrote {n} frames to {}", dir.display());
         }
         if let Some(out) = &args.video {
             let clip = args.input.clip.as_ref().map(gdp_core::AudioClip::load).transpose()?;
-            headless::render_video(&animation, clip.as_ref(), out, args.size, args.wireframe)?;
+            headless::render_video(&animation, character.as_mut(), clip.as_ref(), out, args.size, args.wireframe)?;
             eprintln!("wrote {}", out.display());
         }
         if !headless {
@@ -98,19 +104,19 @@ fn main() -> Result<()> {
             animated.network_secs
         );
         if let Some(dir) = &args.render_frames {
-            let n = headless::render_frames(&animated.animation, dir, args.size, args.wireframe)?;
+            let n = headless::render_frames(&animated.animation, character.as_mut(), dir, args.size, args.wireframe)?;
             eprintln!("wrote {n} frames to {}", dir.display());
         }
         if let Some(out) = &args.video {
-            headless::render_video(&animated.animation, pipeline.clip.as_ref(), out, args.size, args.wireframe)?;
+            headless::render_video(&animated.animation, character.as_mut(), pipeline.clip.as_ref(), out, args.size, args.wireframe)?;
             eprintln!("wrote {}", out.display());
         }
         return Ok(());
     }
-    run_window(pipeline, style, args.paused_at)
+    run_window(pipeline, style, args.paused_at, character)
 }
 
-fn run_window(pipeline: pipeline::Pipeline, style: gdp_core::Style, paused_at: Option<f64>) -> Result<()> {
+fn run_window(pipeline: pipeline::Pipeline, style: gdp_core::Style, paused_at: Option<f64>, character: Option<CharacterView>) -> Result<()> {
     let first = pipeline.animate(&style, Noise::None)?;
     let mut wgpu_options = egui_wgpu::WgpuConfiguration::default();
     // Repaints are requested only while playing or computing; without vsync a software
@@ -133,7 +139,7 @@ fn run_window(pipeline: pipeline::Pipeline, style: gdp_core::Style, paused_at: O
     let result = eframe::run_native(
         "GDPnet viewer",
         options,
-        Box::new(|cc| match app::ViewerApp::new(cc, pipeline, style, first, paused_at) {
+        Box::new(|cc| match app::ViewerApp::new(cc, pipeline, style, first, paused_at, character) {
             Ok(app) => Ok(Box::new(app)),
             Err(e) => {
                 setup_error = Some(e.to_string());

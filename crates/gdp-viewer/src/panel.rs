@@ -86,6 +86,11 @@ fn noise_ui(state: &mut ViewState, info: &Readout, ui: &mut egui::Ui) {
     if state.noise != before {
         state.needs_update = true;
     }
+    if let Some(name) = info.character {
+        ui.label(format!("showing {name}: compare colours are for the default face"));
+        state.compare = false;
+        return;
+    }
     ui.checkbox(&mut state.compare, "compare: colour = distance to the clean animation");
     if state.compare {
         let (rect, _) = ui.allocate_exact_size(egui::vec2(ui.available_width(), 10.0), egui::Sense::hover());

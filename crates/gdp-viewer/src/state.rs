@@ -56,6 +56,8 @@ pub struct Readout<'a> {
     pub subject_names: &'a [String],
     pub supports_noise: bool,
     pub has_babble: bool,
+    /// The name of the `--character` shown instead of the face (the compare colours need the face).
+    pub character: Option<&'a str>,
     pub frame_ms: f32,
     pub last_inference: &'a str,
     pub adapter: &'a str,

@@ -31,6 +31,10 @@ pub struct MeshGeometry {
     pub targets: Vec<MorphTarget>,
     /// The base colour of the first primitive's material (linear RGBA), if it has one.
     pub base_color: Option<[f32; 4]>,
+    /// The image index of that material's base colour texture, if it has one.
+    pub base_color_texture: Option<usize>,
+    /// `[N]` TEXCOORD_0 (zeros for primitives without), when any primitive has them.
+    pub uvs: Option<Vec<[f32; 2]>>,
 }
 
 pub(crate) fn gltf_error(path: &Path, msg: impl std::fmt::Display) -> GdpError {
@@ -58,6 +62,18 @@ impl GltfFile {
         Ok(Self { document: gltf.document, buffers, path: path.to_path_buf() })
     }
 
+    /// The encoded bytes (PNG or JPEG) of image `index`.
+    pub fn image_bytes(&self, index: usize) -> Result<Vec<u8>> {
+        let image = self.document.images().nth(index).ok_or_else(|| gltf_error(&self.path, format!("no image {index}")))?;
+        match image.source() {
+            gltf::image::Source::View { view, .. } => {
+                let buffer = self.buffers.get(view.buffer().index()).ok_or_else(|| gltf_error(&self.path, "an image in a missing buffer"))?;
+                buffer.get(view.offset()..view.offset() + view.length()).map(<[u8]>::to_vec).ok_or_else(|| gltf_error(&self.path, format!("image {index} runs past its buffer")))
+            }
+            gltf::image::Source::Uri { uri, .. } => read_uri(&self.path, uri),
+        }
+    }
+
     /// The geometry of mesh `mesh`: every triangle primitive, vertices concatenated in order.
     pub fn mesh_geometry(&self, mesh: &gltf::Mesh) -> Result<MeshGeometry> {
         let path = &self.path;
@@ -68,6 +84,8 @@ impl GltfFile {
             triangles: Vec::new(),
             targets: Vec::new(),
             base_color: None,
+            base_color_texture: None,
+            uvs: None,
         };
         for primitive in mesh.primitives() {
             if primitive.mode() != gltf::mesh::Mode::Triangles {
@@ -89,7 +107,15 @@ impl GltfFile {
                 .read_morph_targets()
                 .map(|(p, _, _)| p.map(|p| p.collect()).unwrap_or_else(|| vec![[0.0; 3]; positions.len()]))
                 .collect();
+            if let Some(uvs) = reader.read_tex_coords(0) {
+                let all = geometry.uvs.get_or_insert_with(|| vec![[0.0; 2]; geometry.positions.len()]);
+                all.extend(uvs.into_f32());
+            } else if let Some(all) = &mut geometry.uvs {
+                all.extend(std::iter::repeat_n([0.0; 2], positions.len()));
+            }
             if geometry.positions.is_empty() {
+                let pbr = primitive.material().pbr_metallic_roughness();
+                geometry.base_color_texture = pbr.base_color_texture().map(|t| t.texture().source().index());
                 geometry.targets = targets
                     .into_iter()
                     .enumerate()

@@ -2,11 +2,13 @@
 //! a per-vertex animation into their weights, and ARKit's naming.
 
 pub mod arkit;
+pub mod character;
 pub mod gltf_file;
 pub mod solver;
 
 use std::path::{Path, PathBuf};
 
+pub use character::{Character, CharacterPart};
 pub use gltf_file::{GltfFile, MeshGeometry, MorphTarget};
 pub use solver::{BlendshapeSolver, SolvedWeights, SolverConfig};
 

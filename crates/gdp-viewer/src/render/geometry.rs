@@ -90,6 +90,11 @@ impl FaceGeometry {
         Self { triangles: triangles.to_vec(), holes, edges, num_vertices }
     }
 
+    /// A mesh drawn as it is, its holes left open (a character's eye sockets hold its own eyes).
+    pub fn without_caps(triangles: &[[u32; 3]], num_vertices: usize) -> Self {
+        Self { holes: Vec::new(), ..Self::new(triangles, num_vertices) }
+    }
+
     /// Triangle indices: the face, then one fan per hole over the cap vertices appended after it.
     pub fn indices(&self) -> Vec<u32> {
         let mut out: Vec<u32> = self.triangles.iter().flatten().copied().collect();

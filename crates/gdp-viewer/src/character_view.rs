@@ -1,0 +1,107 @@
+//! `--character avatar.glb`: the user's character talking instead of the default face. Each
+//! animation the network makes is solved onto the shipped rig and the weights drive the character's
+//! ARKit-named morph targets (gdp-core's retargeting); the viewer draws every mesh of its scene with
+//! its material's base colour, times its base-colour texture sampled at each vertex's UV.
+
+use std::path::Path;
+
+use anyhow::{Context, Result};
+use gdp_core::rig::{BlendshapeSolver, Character, GltfFile, SolverConfig, MILLIMETRES_PER_METRE};
+use gdp_core::shipped::Shipped;
+use gdp_core::{Animation, Rig};
+use ndarray::Array2;
+
+use crate::render::geometry::SKIN;
+
+pub struct CharacterView {
+    /// In mm, like the default face, so the camera and lights see the same scale.
+    pub character: Character,
+    solver: BlendshapeSolver,
+    /// `[T, K]` rig weights of the current animation.
+    weights: Array2<f32>,
+    /// Per vertex, linear RGB.
+    pub colors: Vec<[f32; 3]>,
+    pub triangles: Vec<[u32; 3]>,
+}
+
+/// sRGB-encoded 8-bit → linear.
+fn linear(c: u8) -> f32 {
+    (c as f32 / 255.0).powf(2.2)
+}
+
+/// Per-vertex colours of every part: base colour factor × texture at the vertex's UV.
+fn vertex_colors(character: &Character) -> Result<Vec<[f32; 3]>> {
+    let file = GltfFile::read(&character.path)?;
+    let mut colors = Vec::with_capacity(character.num_vertices());
+    for part in &character.parts {
+        let g = &part.geometry;
+        let factor = g.base_color.map_or(SKIN, |c| [c[0], c[1], c[2]]);
+        let texture = match (g.base_color_texture, &g.uvs) {
+            (Some(index), Some(_)) => {
+                let bytes = file.image_bytes(index)?;
+                Some(image::load_from_memory(&bytes).with_context(|| format!("{}: image {index} of mesh `{}`", character.path.display(), g.name))?.to_rgb8())
+            }
+            _ => None,
+        };
+        for i in 0..g.positions.len() {
+            let tex = match (&texture, &g.uvs) {
+                (Some(img), Some(uvs)) => {
+                    let [u, v] = uvs[i];
+                    let x = ((u.rem_euclid(1.0)) * (img.width() - 1) as f32).round() as u32;
+                    let y = ((v.rem_euclid(1.0)) * (img.height() - 1) as f32).round() as u32;
+                    let p = img.get_pixel(x, y);
+                    [linear(p[0]), linear(p[1]), linear(p[2])]
+                }
+                _ => [1.0; 3],
+            };
+            colors.push([factor[0] * tex[0], factor[1] * tex[1], factor[2] * tex[2]]);
+        }
+    }
+    Ok(colors)
+}
+
+impl CharacterView {
+    /// The character at `path`, driven through the shipped face's rig.
+    pub fn load(path: &Path) -> Result<Self> {
+        let rig = Rig::load(Shipped::FaceRig.or_default(None)?)?.in_millimetres();
+        let solver = BlendshapeSolver::new(&rig, SolverConfig::default())?;
+        let mut character = Character::load(path, solver.names())?;
+        if !character.missing.is_empty() {
+            eprintln!("warning: {} lacks shapes the model drives, so they will not show: {}", path.display(), character.missing.join(", "));
+        }
+        let scale = |p: &mut [f32; 3]| p.iter_mut().for_each(|c| *c *= MILLIMETRES_PER_METRE);
+        for part in &mut character.parts {
+            part.geometry.positions.iter_mut().for_each(scale);
+            part.geometry.targets.iter_mut().flat_map(|t| t.deltas.iter_mut()).for_each(scale);
+        }
+        let colors = vertex_colors(&character)?;
+        let triangles = character.triangles();
+        let weights = Array2::zeros((1, solver.names().len()));
+        Ok(Self { character, solver, weights, colors, triangles })
+    }
+
+    /// Solves `animation` (the default face's) into the weights the character plays.
+    pub fn retarget(&mut self, animation: &Animation) -> Result<()> {
+        self.weights = self.solver.solve(animation.frames.view(), animation.fps)?.weights;
+        Ok(())
+    }
+
+    pub fn num_vertices(&self) -> usize {
+        self.character.num_vertices()
+    }
+
+    /// World positions (mm) at frame `t` (clamped to the animation).
+    pub fn frame(&self, t: usize) -> Vec<[f32; 3]> {
+        let row = self.weights.row(t.min(self.weights.nrows().saturating_sub(1)));
+        self.character.pose(row.as_slice().unwrap_or(&[]))
+    }
+
+    /// Bounds of the character at rest, for the camera.
+    pub fn bounds(&self) -> (glam::Vec3, glam::Vec3) {
+        let points = self.character.pose(&[]);
+        points.iter().fold((glam::Vec3::splat(f32::INFINITY), glam::Vec3::splat(f32::NEG_INFINITY)), |(lo, hi), p| {
+            let p = glam::Vec3::from(*p);
+            (lo.min(p), hi.max(p))
+        })
+    }
+}

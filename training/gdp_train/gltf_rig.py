@@ -5,7 +5,7 @@ the shipped face (assets/face/mediapipe_face.glb, from corpus/mediapipe_shapes.p
 ICT-FaceKit as a character to retarget onto (never committed).
 
     meshes: [{"name", "positions" [N, 3] m, "triangles" [F, 3], "targets" {name: [N, 3] m},
-              "color" (r, g, b) linear}]
+              "color" (r, g, b) linear, optional "vertex_colors" [N, 3] linear (COLOR_0)}]
 """
 
 from __future__ import annotations
@@ -73,6 +73,8 @@ def write_glb(path: Path, meshes: list[dict]) -> None:
                                "NORMAL": b.accessor(vertex_normals(v, f.astype(np.int64)), "VEC3", ARRAY_BUFFER, True)},
                 "indices": b.accessor(f.reshape(-1), "SCALAR", ELEMENT_ARRAY_BUFFER, False),
                 "material": len(b.doc["materials"])}
+        if "vertex_colors" in m:
+            prim["attributes"]["COLOR_0"] = b.accessor(np.asarray(m["vertex_colors"], np.float32), "VEC3", ARRAY_BUFFER, False)
         b.doc["materials"].append({"name": m["name"], "pbrMetallicRoughness": {
             "baseColorFactor": [*m.get("color", (0.8, 0.58, 0.48)), 1.0], "metallicFactor": 0.0, "roughnessFactor": 0.6}})
         mesh = {"name": m["name"], "primitives": [prim]}

@@ -136,7 +136,8 @@ fn write_output(args: &AnimateArgs, template: &Template, animation: &Animation) 
                     }
                     plan.write_glb(&solved, &args.out)?;
                 }
-                (OutputKind::Glb, None) => write_rig_glb(&rig.scaled(1.0 / MILLIMETRES_PER_METRE), Some((solved.fps, &solved.weights)), &args.out)?,
+                // The rig's own file, animated: its eyes, teeth and materials come along.
+                (OutputKind::Glb, None) => RetargetPlan::new(&rig.path, &solved.names)?.write_glb(&solved, &args.out)?,
                 (OutputKind::LiveLinkCsv, _) => ArkitCurves::from_solved(&solved).write_live_link_csv(&args.out)?,
                 _ => ArkitCurves::from_solved(&solved).write_json(&args.out)?,
             }

@@ -47,7 +47,12 @@ fn the_default_face_as_glb_csv_and_json() {
     assert_eq!(doc["animations"][0]["channels"][0]["target"]["path"], "weights");
     assert_eq!(doc["accessors"][doc["animations"][0]["samplers"][0]["input"].as_u64().unwrap() as usize]["count"], FRAMES);
     if let Some(blender) = blender_import(&dir.join("fox.glb")) {
-        let face = &blender["meshes"][0];
+        let meshes = blender["meshes"].as_array().unwrap();
+        let names: Vec<&str> = meshes.iter().map(|m| m["object"].as_str().unwrap()).collect();
+        assert!(["face", "eye_R", "eye_L", "teeth_upper", "teeth_lower", "tongue"].iter().all(|n| names.contains(n)), "{names:?}");
+        let face = meshes.iter().find(|m| m["object"] == "face").unwrap();
+        let tongue = meshes.iter().find(|m| m["object"] == "tongue").unwrap();
+        assert_eq!(tongue["curves"]["jawOpen"]["keys"], FRAMES, "the tongue follows the jaw: {blender}");
         assert_eq!(face["shape_keys"].as_array().unwrap().len(), 19, "{blender}");
         assert!(face["shape_keys"].as_array().unwrap().contains(&json!("mouthPressLeft")));
         assert_eq!(face["curves"]["jawOpen"]["keys"], FRAMES, "{blender}");

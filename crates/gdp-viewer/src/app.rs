@@ -35,7 +35,8 @@ pub struct ViewerApp {
     /// The style weights `clean` was computed with.
     clean_style: Vec<f32>,
     geometry: FaceGeometry,
-    /// `--character`: drawn instead of the face, driven by each animation's solved weights.
+    /// The scene drawn: `--character`, or the default face with its eyes and teeth; `None` for a
+    /// template that is not the shipped face (then the animation's mesh alone).
     character: Option<CharacterView>,
     character_name: Option<String>,
     /// What the user controls (the panel and the keys edit it).
@@ -64,7 +65,7 @@ impl ViewerApp {
         let (geometry, (lo, hi)) = match &mut character {
             Some(c) => {
                 c.retarget(&first.animation)?;
-                (FaceGeometry::without_caps(&c.triangles, c.num_vertices()), c.bounds())
+                (c.geometry(), c.bounds())
             }
             None => (FaceGeometry::new(&first.animation.triangles, first.animation.num_vertices()), bounds(&first.animation)),
         };
@@ -93,7 +94,11 @@ impl ViewerApp {
             clean_style: style.weights().to_vec(),
             animation,
             geometry,
-            character_name: character.as_ref().and_then(|c| c.character.path.file_name()).map(|n| n.to_string_lossy().into_owned()),
+            character_name: character
+                .as_ref()
+                .filter(|c| c.face_range().is_none())
+                .and_then(|c| c.character.path.file_name())
+                .map(|n| n.to_string_lossy().into_owned()),
             character,
             state: ViewState {
                 style_weights: style.weights().to_vec(),
@@ -216,7 +221,7 @@ impl ViewerApp {
         let t = self.state.playback.position_secs();
         let frame = ((t * self.animation.fps as f64) as usize).min(self.animation.num_frames() - 1);
         let (positions, colors) = match &self.character {
-            Some(c) => (c.frame(frame), Some(c.colors.clone())),
+            Some(c) => (c.frame(frame, &self.animation), Some(c.colors_with(self.compare_colors(frame)))),
             None => (frame_points(&self.animation, frame), self.compare_colors(frame)),
         };
         let vertices = Arc::new(self.geometry.vertices(&positions, colors.as_deref()));

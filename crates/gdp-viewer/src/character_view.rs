@@ -1,17 +1,23 @@
-//! `--character avatar.glb`: the user's character talking instead of the default face. Each
-//! animation the network makes is solved onto the shipped rig and the weights drive the character's
-//! ARKit-named morph targets (gdp-core's retargeting); the viewer draws every mesh of its scene with
-//! its material's base colour, times its base-colour texture sampled at each vertex's UV.
+//! What the viewer draws: a glTF scene whose morph targets the speech drives. Each animation the
+//! network makes is solved onto the shipped rig, and the weights drive the scene's ARKit-named morph
+//! targets (gdp-core's retargeting). Every mesh is drawn with its material's base colour, times its
+//! vertex colours and its base-colour texture sampled at each vertex's UV.
+//!
+//! Two uses: `--character avatar.glb`, the user's character talking instead of the default face;
+//! and the default face itself, from the shipped glb with its eyes, teeth and tongue — there the
+//! face part shows the network's vertices exactly, not their solve.
 
 use std::path::Path;
 
 use anyhow::{Context, Result};
 use gdp_core::rig::{BlendshapeSolver, Character, GltfFile, SolverConfig, MILLIMETRES_PER_METRE};
 use gdp_core::shipped::Shipped;
-use gdp_core::{Animation, Rig};
+use gdp_core::{Animation, Rig, Template};
+use std::ops::Range;
 use ndarray::Array2;
 
 use crate::render::geometry::SKIN;
+use crate::render::FaceGeometry;
 
 pub struct CharacterView {
     /// In mm, like the default face, so the camera and lights see the same scale.
@@ -22,6 +28,8 @@ pub struct CharacterView {
     /// Per vertex, linear RGB.
     pub colors: Vec<[f32; 3]>,
     pub triangles: Vec<[u32; 3]>,
+    /// The part that is the model's own face (the default face), shown as the animation has it.
+    face_part: Option<usize>,
 }
 
 /// sRGB-encoded 8-bit → linear.
@@ -54,7 +62,8 @@ fn vertex_colors(character: &Character) -> Result<Vec<[f32; 3]>> {
                 }
                 _ => [1.0; 3],
             };
-            colors.push([factor[0] * tex[0], factor[1] * tex[1], factor[2] * tex[2]]);
+            let vertex = g.colors.as_ref().map_or([1.0; 3], |c| c[i]);
+            colors.push([factor[0] * tex[0] * vertex[0], factor[1] * tex[1] * vertex[1], factor[2] * tex[2] * vertex[2]]);
         }
     }
     Ok(colors)
@@ -77,7 +86,48 @@ impl CharacterView {
         let colors = vertex_colors(&character)?;
         let triangles = character.triangles();
         let weights = Array2::zeros((1, solver.names().len()));
-        Ok(Self { character, solver, weights, colors, triangles })
+        Ok(Self { character, solver, weights, colors, triangles, face_part: None })
+    }
+
+    /// The shipped face with its eyes, teeth and tongue, when `template` is that face (`None` for
+    /// other templates, or when the shipped glb is absent).
+    pub fn shipped_face(template: &Template) -> Result<Option<Self>> {
+        let path = Shipped::FaceRig.path();
+        if !path.is_file() {
+            return Ok(None);
+        }
+        let mut view = Self::load(&path)?;
+        let face = view.character.parts.iter().position(|p| {
+            p.geometry.positions.len() == template.num_vertices()
+                && p.geometry.positions.iter().zip(&template.vertices).all(|(a, b)| (0..3).all(|c| (a[c] - b[c]).abs() < 0.01))
+        });
+        Ok(face.map(|i| {
+            view.face_part = Some(i);
+            view
+        }))
+    }
+
+    /// The vertex range of the face part, if this is the default face.
+    pub fn face_range(&self) -> Option<Range<usize>> {
+        let i = self.face_part?;
+        let start: usize = self.character.parts[..i].iter().map(|p| p.geometry.positions.len()).sum();
+        Some(start..start + self.character.parts[i].geometry.positions.len())
+    }
+
+    /// The triangles whose holes get dark caps: the default face's (mouth, eyes); none of a character's.
+    pub fn capped_triangles(&self) -> Vec<[u32; 3]> {
+        let Some(range) = self.face_range() else { return Vec::new() };
+        let start = range.start as u32;
+        self.character.parts[self.face_part.unwrap_or(0)].geometry.triangles.iter().map(|t| [t[0] + start, t[1] + start, t[2] + start]).collect()
+    }
+
+    /// Per-vertex colours, the face part's replaced by `face` when given (the compare colour map).
+    pub fn colors_with(&self, face: Option<Vec<[f32; 3]>>) -> Vec<[f32; 3]> {
+        let mut colors = self.colors.clone();
+        if let (Some(range), Some(face)) = (self.face_range(), face) {
+            colors[range].copy_from_slice(&face);
+        }
+        colors
     }
 
     /// Solves `animation` (the default face's) into the weights the character plays.
@@ -90,10 +140,23 @@ impl CharacterView {
         self.character.num_vertices()
     }
 
-    /// World positions (mm) at frame `t` (clamped to the animation).
-    pub fn frame(&self, t: usize) -> Vec<[f32; 3]> {
+    /// World positions (mm) at frame `t` of `animation` (clamped to it): the default face's part as
+    /// the animation has it, every other part posed by the solved weights.
+    pub fn frame(&self, t: usize, animation: &Animation) -> Vec<[f32; 3]> {
         let row = self.weights.row(t.min(self.weights.nrows().saturating_sub(1)));
-        self.character.pose(row.as_slice().unwrap_or(&[]))
+        let mut points = self.character.pose(row.as_slice().unwrap_or(&[]));
+        if let Some(range) = self.face_range() {
+            let frame = animation.frames.index_axis(ndarray::Axis(0), t.min(animation.num_frames().saturating_sub(1)));
+            for (p, v) in points[range].iter_mut().zip(frame.outer_iter()) {
+                *p = [v[0], v[1], v[2]];
+            }
+        }
+        points
+    }
+
+    /// The geometry to draw: caps over the default face's holes, none on a character.
+    pub fn geometry(&self) -> FaceGeometry {
+        FaceGeometry::with_caps_from(&self.triangles, self.num_vertices(), &self.capped_triangles())
     }
 
     /// Bounds of the character at rest, for the camera.

@@ -12,11 +12,11 @@ use crate::offscreen::Offscreen;
 use crate::render::framing::{bounds, frame_points};
 use crate::render::{FaceGeometry, OrbitCamera};
 
-/// Renders every frame of `animation` (or of `character` driven by it) as PNGs into `dir`.
+/// Renders every frame of `animation` (with `character`, that scene driven by it) as PNGs into `dir`.
 pub fn render_frames(animation: &Animation, character: Option<&mut CharacterView>, dir: &Path, size: (u32, u32), wireframe: bool) -> Result<usize> {
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     let (geometry, (lo, hi)) = match &character {
-        Some(c) => (FaceGeometry::without_caps(&c.triangles, c.num_vertices()), c.bounds()),
+        Some(c) => (c.geometry(), c.bounds()),
         None => (FaceGeometry::new(&animation.triangles, animation.num_vertices()), bounds(animation)),
     };
     let character = match character {
@@ -33,7 +33,7 @@ pub fn render_frames(animation: &Animation, character: Option<&mut CharacterView
     for t in 0..animation.num_frames() {
         let started = std::time::Instant::now();
         let image = match character {
-            Some(c) => offscreen.render(&c.frame(t), Some(&c.colors), &camera, wireframe)?,
+            Some(c) => offscreen.render(&c.frame(t, animation), Some(&c.colors), &camera, wireframe)?,
             None => offscreen.render(&frame_points(animation, t), None, &camera, wireframe)?,
         };
         render_secs += started.elapsed().as_secs_f64();

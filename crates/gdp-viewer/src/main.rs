@@ -74,11 +74,19 @@ fn ndarray_npy_read(path: &std::path::Path) -> Result<ndarray::Array3<f32>> {
     <ndarray::Array3<f32> as ndarray_npy::ReadNpyExt>::read_npy(bytes.as_slice()).with_context(|| format!("{}: not a [T, N, 3] float32 .npy", path.display()))
 }
 
+/// What to draw: `--character`, else the shipped face with eyes and teeth when the template is it.
+fn scene(args: &Args, template: &gdp_core::Template) -> Result<Option<CharacterView>> {
+    match &args.character {
+        Some(path) => Ok(Some(CharacterView::load(path)?)),
+        None => CharacterView::shipped_face(template),
+    }
+}
+
 fn main() -> Result<()> {
     let args = Args::parse();
     let headless = args.render_frames.is_some() || args.video.is_some();
-    let mut character = args.character.as_deref().map(CharacterView::load).transpose()?;
     if let Some(animation) = precomputed_animation(&args)? {
+        let mut character = scene(&args, &gdp_core::Template::load(args.input.template_path()?)?)?;
         if let Some(dir) = &args.render_frames {
             let n = headless::render_frames(&animation, character.as_mut(), dir, args.size, args.wireframe)?;
             eprintln!("wrote {n} frames to {}", dir.display());
@@ -95,6 +103,7 @@ fn main() -> Result<()> {
     }
     let pipeline = pipeline::Pipeline::load(&args.input)?;
     let style = pipeline.net.style(&args.style)?;
+    let mut character = scene(&args, &pipeline.template)?;
     if headless {
         let animated = pipeline.animate(&style, Noise::None)?;
         eprintln!(

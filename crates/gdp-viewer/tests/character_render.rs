@@ -58,7 +58,7 @@ fn a_character_is_drawn_in_its_colour_and_moves_with_the_speech() {
     let args = <Args as clap::Parser>::parse_from([std::ffi::OsStr::new("gdp-viewer"), clip.as_os_str()]);
     let animation = Pipeline::load(&args.input).unwrap().animate(&gdp_core::Style::one_hot(0, 8).unwrap(), Noise::None).unwrap().animation;
     view.retarget(&animation).unwrap();
-    let drop = |t: usize| view.frame(t).iter().map(|p| p[1]).fold(f32::INFINITY, f32::min);
+    let drop = |t: usize| view.frame(t, &animation).iter().map(|p| p[1]).fold(f32::INFINITY, f32::min);
     let widest = (0..animation.num_frames()).max_by(|&a, &b| drop(b).total_cmp(&drop(a))).unwrap();
     assert!(drop(widest) < -50.0 - 5.0, "the jaw opens the square's lower half by millimetres: {}", drop(widest));
 
@@ -71,8 +71,8 @@ fn a_character_is_drawn_in_its_colour_and_moves_with_the_speech() {
         }
     };
     let camera = OrbitCamera::framing(lo, hi);
-    let rest = offscreen.render(&view.frame(0), Some(&view.colors), &camera, false).unwrap();
-    let open = offscreen.render(&view.frame(widest), Some(&view.colors), &camera, false).unwrap();
+    let rest = offscreen.render(&view.frame(0, &animation), Some(&view.colors), &camera, false).unwrap();
+    let open = offscreen.render(&view.frame(widest, &animation), Some(&view.colors), &camera, false).unwrap();
     let centre = rest.get_pixel(SIZE / 2, SIZE / 2).0;
     assert!(centre[0] > 100 && centre[0] as u32 > 2 * centre[1] as u32 && centre[1] == centre[2], "drawn in its red base colour: {centre:?}");
     let changed = rest.pixels().zip(open.pixels()).filter(|(a, b)| a != b).count();

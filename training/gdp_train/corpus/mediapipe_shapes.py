@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from ..gltf_rig import arkit_spelling, write_glb
+from .mediapipe_accessories import accessories, open_eyes
 from .mediapipe_face import write_obj
 from .mediapipe_landmarks import CORNERS, EYES, LOWER_INNER, LOWER_OUTER, UPPER_INNER, UPPER_OUTER
 from .rig import MEDIAPIPE_RIG, ROOT
@@ -177,10 +178,17 @@ def write_template(path: Path, v: np.ndarray, uvs: np.ndarray, tris: np.ndarray)
 
 
 def write_face_glb(path: Path, neutral: np.ndarray, tris: np.ndarray, names: list[str], deltas: np.ndarray) -> None:
-    """The rig as glTF (metres, ARKit names): what `gdp animate --out x.glb` animates and `Rig::load` reads."""
+    """The rig as glTF (metres, ARKit names): what `gdp animate --out x.glb` animates, `Rig::load` reads
+    (the mesh with the most targets: the face) and the viewer shows — with its eyes opened onto
+    eyeballs, and teeth and a tongue (corpus/mediapipe_accessories.py)."""
     mm = 1000.0
-    write_glb(path, [{"name": "face", "positions": neutral / mm, "triangles": tris,
-                      "targets": {arkit_spelling(n): d / mm for n, d in zip(names, deltas)}}])
+    face = {"name": "face", "positions": neutral / mm, "triangles": open_eyes(tris),
+            "targets": {arkit_spelling(n): d / mm for n, d in zip(names, deltas)}}
+    parts = accessories(neutral, deltas[names.index("jawOpen")])
+    for part in parts:
+        part["positions"] = part["positions"] / mm
+        part["targets"] = {n: d / mm for n, d in part.get("targets", {}).items()}
+    write_glb(path, [face, *parts])
 
 
 def open_mouth(tris: np.ndarray) -> np.ndarray:

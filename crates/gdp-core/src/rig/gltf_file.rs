@@ -35,6 +35,8 @@ pub struct MeshGeometry {
     pub base_color_texture: Option<usize>,
     /// `[N]` TEXCOORD_0 (zeros for primitives without), when any primitive has them.
     pub uvs: Option<Vec<[f32; 2]>>,
+    /// `[N]` COLOR_0 as linear RGB (white for primitives without), when any primitive has them.
+    pub colors: Option<Vec<[f32; 3]>>,
 }
 
 pub(crate) fn gltf_error(path: &Path, msg: impl std::fmt::Display) -> GdpError {
@@ -86,6 +88,7 @@ impl GltfFile {
             base_color: None,
             base_color_texture: None,
             uvs: None,
+            colors: None,
         };
         for primitive in mesh.primitives() {
             if primitive.mode() != gltf::mesh::Mode::Triangles {
@@ -112,6 +115,12 @@ impl GltfFile {
                 all.extend(uvs.into_f32());
             } else if let Some(all) = &mut geometry.uvs {
                 all.extend(std::iter::repeat_n([0.0; 2], positions.len()));
+            }
+            if let Some(colors) = reader.read_colors(0) {
+                let all = geometry.colors.get_or_insert_with(|| vec![[1.0; 3]; geometry.positions.len()]);
+                all.extend(colors.into_rgb_f32());
+            } else if let Some(all) = &mut geometry.colors {
+                all.extend(std::iter::repeat_n([1.0; 3], positions.len()));
             }
             if geometry.positions.is_empty() {
                 let pbr = primitive.material().pbr_metallic_roughness();

@@ -76,8 +76,20 @@ fn boundary_loops(triangles: &[[u32; 3]]) -> Vec<Vec<u32>> {
 }
 
 impl FaceGeometry {
+    /// A face mesh whose holes (mouth, eyes) get dark caps.
     pub fn new(triangles: &[[u32; 3]], num_vertices: usize) -> Self {
-        let mut loops = boundary_loops(triangles);
+        Self::with_caps_from(triangles, num_vertices, triangles)
+    }
+
+    /// A mesh drawn as it is, its holes left open (a character's eye sockets hold its own eyes).
+    pub fn without_caps(triangles: &[[u32; 3]], num_vertices: usize) -> Self {
+        Self::with_caps_from(triangles, num_vertices, &[])
+    }
+
+    /// `triangles` with caps over the holes of the part `capped` (a subset of them: the face among
+    /// its eyes and teeth, whose own open edges must stay open).
+    pub fn with_caps_from(triangles: &[[u32; 3]], num_vertices: usize, capped: &[[u32; 3]]) -> Self {
+        let mut loops = boundary_loops(capped);
         loops.sort_by_key(|l| std::cmp::Reverse(l.len()));
         let holes = loops.into_iter().skip(1).collect();
         let mut edges: Vec<[u32; 2]> = triangles
@@ -88,11 +100,6 @@ impl FaceGeometry {
         edges.sort_unstable();
         edges.dedup();
         Self { triangles: triangles.to_vec(), holes, edges, num_vertices }
-    }
-
-    /// A mesh drawn as it is, its holes left open (a character's eye sockets hold its own eyes).
-    pub fn without_caps(triangles: &[[u32; 3]], num_vertices: usize) -> Self {
-        Self { holes: Vec::new(), ..Self::new(triangles, num_vertices) }
     }
 
     /// Triangle indices: the face, then one fan per hole over the cap vertices appended after it.

@@ -3,6 +3,7 @@
 mod animate;
 mod bench;
 mod bench_front_end;
+mod bench_solve;
 
 use clap::{Parser, Subcommand};
 
@@ -23,6 +24,8 @@ enum Command {
     Bench(bench::BenchArgs),
     /// Time the Rust Whisper front-end against ctranslate2 on the same audio, in one run.
     BenchFrontEnd(bench_front_end::BenchFrontEndArgs),
+    /// Time the blendshape solve (frames/s on one thread) on the shipped face.
+    BenchSolve(bench_solve::BenchSolveArgs),
     /// Print a model's configuration (sizes, switches, subject names).
     Info {
         /// Model weights (.safetensors).
@@ -37,6 +40,7 @@ fn main() -> anyhow::Result<()> {
         Command::Features(args) => animate::features(args),
         Command::Bench(args) => bench::run(args),
         Command::BenchFrontEnd(args) => bench_front_end::run(args),
+        Command::BenchSolve(args) => bench_solve::run(args),
         Command::Info { model } => {
             let path = gdp_core::shipped::Shipped::Model.or_default(model)?;
             let net = gdp_core::GdpNet::load(&path)?;

@@ -97,7 +97,7 @@ fn a_template_without_a_rig_gets_its_principal_components() {
 }
 
 /// A small head with ARKit shapes under real files' spellings, a second mesh (teeth) under a parent
-/// node, a textured material and a non-ARKit shape.
+/// node, a textured material, a skin and a non-ARKit shape.
 fn synthetic_character(path: &Path) {
     let mut b = GlbBuilder::new();
     let (rows, cols) = (8usize, 10usize);
@@ -113,6 +113,16 @@ fn synthetic_character(path: &Path) {
     let uv = b.push("accessors", json!({"bufferView": uv_view, "componentType": 5126, "count": positions.len(), "type": "VEC2"}));
     let names = ["blendShape1.JawOpen", "eyeBlink_L", "EyeBlinkRight", "mouthPressLeft", "browInnerUp_R", "Key 1"];
     let target = |k: usize| -> Vec<[f32; 3]> { (0..positions.len()).map(|v| [0.0, -0.001 * ((v + k) % 5) as f32, 0.0005 * k as f32]).collect() };
+    // Skinned to one joint (the Armature node): JOINTS_0 / WEIGHTS_0 and identity inverse binds.
+    let joints_view = b.push_view(&vec![0u8; positions.len() * 4], Some(ARRAY_BUFFER));
+    let joints = b.push("accessors", json!({"bufferView": joints_view, "componentType": 5121, "count": positions.len(), "type": "VEC4"}));
+    let weight_bytes: Vec<u8> = positions.iter().flat_map(|_| [1.0f32, 0.0, 0.0, 0.0]).flat_map(|x| x.to_le_bytes()).collect();
+    let weights_view = b.push_view(&weight_bytes, Some(ARRAY_BUFFER));
+    let skin_weights = b.push("accessors", json!({"bufferView": weights_view, "componentType": 5126, "count": positions.len(), "type": "VEC4"}));
+    let identity: Vec<u8> = [1.0f32, 0., 0., 0., 0., 1., 0., 0., 0., 0., 1., 0., 0., 0., 0., 1.].iter().flat_map(|x| x.to_le_bytes()).collect();
+    let bind_view = b.push_view(&identity, None);
+    let binds = b.push("accessors", json!({"bufferView": bind_view, "componentType": 5126, "count": 1, "type": "MAT4"}));
+    b.push("skins", json!({"name": "rig", "joints": [0], "inverseBindMatrices": binds}));
     let pos = b.push_vec3(&positions, Some(ARRAY_BUFFER));
     let idx = b.push_indices(&triangles);
     let targets: Vec<Value> = (0..names.len()).map(|k| json!({"POSITION": b.push_vec3(&target(k), Some(ARRAY_BUFFER))})).collect();
@@ -124,12 +134,12 @@ fn synthetic_character(path: &Path) {
     b.push("textures", json!({"sampler": 0, "source": 0}));
     b.push("materials", json!({"name": "skin", "pbrMetallicRoughness": {"baseColorTexture": {"index": 0}, "metallicFactor": 0.0}}));
     b.push("materials", json!({"name": "enamel", "pbrMetallicRoughness": {"baseColorFactor": [0.9, 0.9, 0.85, 1.0]}}));
-    b.push("meshes", json!({"name": "head", "primitives": [{"attributes": {"POSITION": pos, "TEXCOORD_0": uv}, "indices": idx, "material": 0, "targets": targets}],
+    b.push("meshes", json!({"name": "head", "primitives": [{"attributes": {"POSITION": pos, "TEXCOORD_0": uv, "JOINTS_0": joints, "WEIGHTS_0": skin_weights}, "indices": idx, "material": 0, "targets": targets}],
         "weights": vec![0.0; names.len()], "extras": {"targetNames": names}}));
     b.push("meshes", json!({"name": "teeth", "primitives": [{"attributes": {"POSITION": pos}, "indices": idx, "material": 1, "targets": [{"POSITION": teeth_target}]}],
         "extras": {"targetNames": ["jawOpen"]}}));
     b.push("nodes", json!({"name": "Armature", "children": [1, 2], "translation": [0.0, 1.6, 0.0]}));
-    b.push("nodes", json!({"name": "Head", "mesh": 0}));
+    b.push("nodes", json!({"name": "Head", "mesh": 0, "skin": 0}));
     b.push("nodes", json!({"name": "Teeth", "mesh": 1, "translation": [0.0, -0.01, -0.005]}));
     b.push("scenes", json!({"name": "avatar", "nodes": [0]}));
     b.json.insert("scene".into(), json!(0));
@@ -150,7 +160,7 @@ fn a_users_character_keeps_everything_and_gains_the_animation() {
     assert_valid_gltf(&out);
 
     let (before, after) = (glb_json(&character), glb_json(&out));
-    for key in ["nodes", "meshes", "materials", "textures", "images", "samplers", "scenes", "scene"] {
+    for key in ["nodes", "meshes", "materials", "textures", "images", "samplers", "skins", "scenes", "scene"] {
         assert_eq!(before[key], after[key], "{key} is kept as it was");
     }
     for key in ["accessors", "bufferViews"] {

@@ -199,6 +199,29 @@ fn a_users_character_keeps_everything_and_gains_the_animation() {
 }
 
 #[test]
+fn a_gltf_character_with_files_beside_it_becomes_one_glb() {
+    let dir = temp("gltf");
+    let glb = dir.join("avatar.glb");
+    synthetic_character(&glb);
+    let mut doc = glb_json(&glb);
+    let bin = gltf::binary::Glb::from_slice(&std::fs::read(&glb).unwrap()).unwrap().bin.unwrap().into_owned();
+    std::fs::write(dir.join("avatar data.bin"), &bin).unwrap();
+    doc["buffers"][0]["uri"] = json!("avatar%20data.bin");
+    std::fs::copy(checkout().join("docs/viewer_closed_lips_m.png"), dir.join("skin.png")).unwrap();
+    doc["images"][0] = json!({"uri": "skin.png", "name": "skin"});
+    std::fs::write(dir.join("avatar.gltf"), serde_json::to_vec_pretty(&doc).unwrap()).unwrap();
+    let out = dir.join("talking.glb");
+    animate(&["--character", dir.join("avatar.gltf").to_str().unwrap()], &out);
+    assert_valid_gltf(&out);
+    let after = glb_json(&out);
+    assert_eq!(after["buffers"].as_array().unwrap().len(), 1);
+    assert!(after["buffers"][0].get("uri").is_none(), "one self-contained file");
+    assert_eq!(after["images"][0]["mimeType"], "image/png");
+    assert!(after["images"][0].get("uri").is_none());
+    assert_eq!(after["animations"][0]["channels"].as_array().unwrap().len(), 2);
+}
+
+#[test]
 fn a_character_without_arkit_shapes_is_refused_with_what_is_needed() {
     let dir = temp("plain");
     let mut b = GlbBuilder::new();

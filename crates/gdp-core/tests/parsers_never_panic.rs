@@ -1,4 +1,4 @@
-//! Property tests of every parser that takes user input (WAV, FLAC, OBJ, PLY, safetensors, npy):
+//! Property tests of every parser that takes user input (WAV, FLAC, OBJ, PLY, safetensors, npy, glTF):
 //! valid files with random byte flips, insertions and truncations must load or give an error —
 //! never panic, hang or allocate what a corrupt header claims. Headers that claim huge sizes are
 //! checked on their own below.
@@ -8,7 +8,10 @@
 use std::path::{Path, PathBuf};
 
 use gdp_core::features::npy::{read_matrix_npy, write_matrix_npy};
-use gdp_core::{AudioClip, Template, Weights};
+use gdp_core::export::glb_builder::GlbBuilder;
+use gdp_core::export::{write_rig_glb, RetargetPlan};
+use gdp_core::rig::{Character, MorphTarget};
+use gdp_core::{AudioClip, Rig, Template, Weights};
 use proptest::prelude::*;
 
 fn root() -> PathBuf {
@@ -35,6 +38,21 @@ fn small_wav() -> Vec<u8> {
 fn small_npy() -> Vec<u8> {
     let path = scratch("seed.npy");
     write_matrix_npy(&path, &ndarray::Array2::from_shape_fn((6, 4), |(i, j)| (i * 4 + j) as f32)).unwrap();
+    std::fs::read(path).unwrap()
+}
+
+/// A two-target rig with an animation, as `gdp animate` writes one.
+fn small_glb(name: &str) -> Vec<u8> {
+    let path = scratch(name);
+    let target = |name: &str, dy: f32| MorphTarget { name: name.into(), deltas: vec![[0.0, dy, 0.0]; 4] };
+    let rig = Rig {
+        name: "quad".into(),
+        neutral: vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]],
+        triangles: vec![[0, 1, 2], [0, 2, 3]],
+        targets: vec![target("jawOpen", -0.1), target("eyeBlink_L", 0.05)],
+        path: path.clone(),
+    };
+    write_rig_glb(&rig, Some((60.0, &ndarray::arr2(&[[0.0, 1.0], [0.5, 0.5], [1.0, 0.0]]))), &path).unwrap();
     std::fs::read(path).unwrap()
 }
 
@@ -120,6 +138,24 @@ proptest! {
     }
 
     #[test]
+    fn glb(ms in mutations()) {
+        let names = vec!["jawOpen".to_string()];
+        loads_or_errs("m.glb", &mutate(&small_glb("seed.glb"), &ms), |p| {
+            Rig::load(p).is_ok() | RetargetPlan::new(p, &names).is_ok() | GlbBuilder::from_file(p).is_ok() | Character::load(p, &names).is_ok()
+        });
+    }
+
+    #[test]
+    fn gltf_json(ms in mutations()) {
+        // The JSON of a .gltf (the glb's JSON chunk with its buffer as a data: URI is not needed:
+        // a missing or short buffer must be an error too).
+        let glb = small_glb("seed-json.glb");
+        let json_len = u32::from_le_bytes(glb[12..16].try_into().unwrap()) as usize;
+        let names = vec!["jawOpen".to_string()];
+        loads_or_errs("m.gltf", &mutate(&glb[20..20 + json_len], &ms), |p| Rig::load(p).is_ok() | Character::load(p, &names).is_ok());
+    }
+
+    #[test]
     fn npy(ms in mutations()) {
         loads_or_errs("m.npy", &mutate(&small_npy(), &ms), |p| read_matrix_npy(p).is_ok());
     }
@@ -150,6 +186,30 @@ fn headers_claiming_huge_sizes_are_errors_not_allocations() {
     std::fs::write(&p, &wav).unwrap();
     if let Ok(clip) = AudioClip::load(&p) {
         assert!(clip.samples().len() < 10_000_000, "read {} samples from a few KB", clip.samples().len());
+    }
+    // glTF: an accessor that claims a billion vertices, and a buffer view past its buffer.
+    let glb = small_glb("seed-huge.glb");
+    let json_len = u32::from_le_bytes(glb[12..16].try_into().unwrap()) as usize;
+    let text = String::from_utf8_lossy(&glb[20..20 + json_len]).into_owned();
+    for (from, to) in [("\"count\":4,", "\"count\":1000000000,"), ("\"byteLength\":48", "\"byteLength\":4800000")] {
+        assert!(text.contains(from), "{from} in {text}");
+        let mut json = text.replacen(from, to, 1).into_bytes();
+        while json.len() % 4 != 0 {
+            json.push(b' ');
+        }
+        let bin = &glb[20 + json_len..];
+        let mut edited = Vec::new();
+        edited.extend_from_slice(b"glTF");
+        edited.extend_from_slice(&2u32.to_le_bytes());
+        edited.extend_from_slice(&((12 + 8 + json.len() + bin.len()) as u32).to_le_bytes());
+        edited.extend_from_slice(&(json.len() as u32).to_le_bytes());
+        edited.extend_from_slice(b"JSON");
+        edited.extend_from_slice(&json);
+        edited.extend_from_slice(bin);
+        let p = scratch("huge.glb");
+        std::fs::write(&p, &edited).unwrap();
+        let e = Rig::load(&p).unwrap_err().to_string();
+        assert!(e.contains("huge.glb"), "{to}: {e}");
     }
     // safetensors: a header length of 2^63.
     let mut st = std::fs::read(root().join("tests/data/gdpnet/voca_io.safetensors")).unwrap();

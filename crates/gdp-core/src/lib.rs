@@ -34,6 +34,7 @@ pub mod model;
 pub mod nn;
 pub mod rig;
 pub mod shipped;
+pub mod stream;
 pub mod style;
 pub mod weights;
 

@@ -109,11 +109,22 @@ impl MelSpectrogram {
     /// Whisper's normalised log-mel `[T, n_mels]`: log10(max(mel, 1e-10)), floored at its maximum
     /// minus 8, then (x + 4) / 4.
     pub fn whisper_log_mel(&self, samples: &[f32]) -> Array2<f32> {
-        let mut log = self.power(samples).mapv(|v| v.max(1e-10).log10());
+        let mut log = self.log10_mel(samples);
         let max = log.fold(f32::NEG_INFINITY, |a, &b| a.max(b));
-        log.mapv_inplace(|v| (v.max(max - 8.0) + 4.0) / 4.0);
+        whisper_normalise(&mut log, max);
         log
     }
+
+    /// log10(max(mel, 1e-10)) `[T, n_mels]`, before Whisper's normalisation.
+    pub fn log10_mel(&self, samples: &[f32]) -> Array2<f32> {
+        self.power(samples).mapv(|v| v.max(1e-10).log10())
+    }
+}
+
+/// Whisper's normalisation of a log10 mel with peak `max`: floored at `max − 8`, then (x + 4) / 4.
+/// Offline the peak is the clip's; a stream uses the peak so far (`gdp_core::stream`).
+pub fn whisper_normalise(log: &mut Array2<f32>, max: f32) {
+    log.mapv_inplace(|v| (v.max(max - 8.0) + 4.0) / 4.0);
 }
 
 #[cfg(test)]

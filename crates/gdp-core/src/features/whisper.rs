@@ -180,6 +180,11 @@ impl WhisperEncoder {
         self.mel.whisper_log_mel(clip.samples())
     }
 
+    /// log10 mel `[T_mel, n_mels]` of `samples` (16 kHz) before normalisation ([`super::mel::whisper_normalise`]).
+    pub fn log10_mel(&self, samples: &[f32]) -> Array2<f32> {
+        self.mel.log10_mel(samples)
+    }
+
     /// One encoder pass: mel `[T_mel, n_mels]` (T_mel ≤ 3000) → `[⌈T_mel / 2⌉, d_model]`.
     pub fn encode_mel(&self, mel: ArrayView2<f32>) -> Result<Array2<f32>> {
         let t_mel = mel.nrows();

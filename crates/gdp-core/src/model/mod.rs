@@ -101,6 +101,18 @@ impl GdpNet {
         Ok(())
     }
 
+    /// Displacements `[count, 3N]` of `count` consecutive frames, from the `count + W − 1` feature
+    /// rows (at the model's fps) under their windows, laid out as [`windows::window_rows`] does.
+    pub fn forward_window_rows(&self, rows: ArrayView2<f32>, count: usize, style: &Style) -> Result<Array2<f32>> {
+        let expected = [count + self.config.window_frames - 1, self.config.feature_dim];
+        if count == 0 || rows.dim() != (expected[0], expected[1]) {
+            return Err(GdpError::Features { source_name: "window rows".into(), msg: format!("got {:?} for {count} frames, expected {expected:?}", rows.dim()) });
+        }
+        let mut out = Array2::zeros((count, 3 * self.config.num_vertices));
+        self.forward_rows(rows, count, 1, style, &mut out)?;
+        Ok(out)
+    }
+
     /// Displacements `[T, 3N]` for every animation frame of `features` (resampled to the model's
     /// fps), computed in batches of `batch_frames` so working memory does not grow with the clip.
     pub fn animate(&self, features: &SpeechFeatures, style: &Style) -> Result<Array2<f32>> {

@@ -1,0 +1,301 @@
+//! `Streamer`: speech pushed in as it arrives, face frames out as soon as they are final, with a
+//! fixed, stated look-ahead ([`StreamConfig::lookahead_secs`]).
+//!
+//! ```text
+//! PCM 16 kHz ─(every hop: the window [hop − context, hop + right])→ front-end → features of the hop @ 50 fps
+//!   ─(linear, one frame ahead)→ @ 60 fps ─(GdpNet's W-frame windows)→ displacements ─(solve)→ rig weights
+//! ```
+//!
+//! Every step is a function of absolute sample and frame positions, never of how the audio was cut
+//! into chunks: pushing one sample at a time or three seconds at a time gives the same frames.
+//! Memory is bounded: only the context the next steps read is kept.
+
+pub mod config;
+
+pub use config::StreamConfig;
+
+use ndarray::{Array2, ArrayView2};
+
+use config::{FEATURE_FPS, SAMPLES_PER_FEATURE};
+use crate::audio::AudioClip;
+use crate::error::{GdpError, Result};
+use crate::features::mel::whisper_normalise;
+use crate::features::{FrontEnd, WhisperEncoder};
+use crate::mesh::Template;
+use crate::rig::BlendshapeSolver;
+use crate::{GdpNet, Style};
+
+/// One animation frame, final.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StreamFrame {
+    pub index: usize,
+    /// `index / fps`: when in the speech this frame is.
+    pub time_secs: f64,
+    /// `[N]` positions.
+    pub vertices: Vec<[f32; 3]>,
+    /// The rig's weights (empty without a solver), in the solver's target order.
+    pub weights: Vec<f32>,
+}
+
+/// The front-end as the stream runs it. Whisper's log-mel is normalised to the loudest mel value
+/// heard so far (offline: the clip's, which a live stream cannot know); other front-ends see each
+/// window as a clip.
+pub enum StreamFrontEnd {
+    Whisper(WhisperEncoder),
+    Clipwise(Box<dyn FrontEnd>),
+}
+
+impl StreamFrontEnd {
+    fn dim(&self) -> usize {
+        match self {
+            Self::Whisper(w) => w.dim(),
+            Self::Clipwise(f) => f.dim(),
+        }
+    }
+}
+
+/// Rows at absolute indices, the oldest dropped once no step reads them.
+#[derive(Debug, Clone, Default)]
+struct RowBuffer {
+    data: Vec<f32>,
+    dim: usize,
+    /// Absolute index of the first row held.
+    offset: usize,
+    /// Rows made so far (absolute count).
+    len: usize,
+}
+
+impl RowBuffer {
+    fn new(dim: usize) -> Self {
+        Self { dim, ..Self::default() }
+    }
+
+    fn push(&mut self, row: &[f32]) {
+        self.data.extend_from_slice(row);
+        self.len += 1;
+    }
+
+    fn row(&self, index: usize) -> &[f32] {
+        let i = index - self.offset;
+        &self.data[i * self.dim..(i + 1) * self.dim]
+    }
+
+    /// Drops rows before `index`.
+    fn forget_before(&mut self, index: usize) {
+        let index = index.clamp(self.offset, self.len);
+        self.data.drain(..(index - self.offset) * self.dim);
+        self.offset = index;
+    }
+}
+
+pub struct Streamer {
+    net: GdpNet,
+    front_end: StreamFrontEnd,
+    /// The loudest log10 mel value so far (Whisper).
+    peak_log_mel: f32,
+    template: Template,
+    style: Style,
+    solver: Option<BlendshapeSolver>,
+    config: StreamConfig,
+    /// 16 kHz samples, `samples[0]` being absolute sample `samples_offset`.
+    samples: Vec<f32>,
+    samples_offset: usize,
+    received: usize,
+    finished: bool,
+    /// Front-end frames (50 fps) made final, and the next encoder block.
+    features: RowBuffer,
+    next_block: usize,
+    /// Features at the animation rate.
+    animation_features: RowBuffer,
+    next_frame: usize,
+    previous_weights: Option<Vec<f32>>,
+}
+
+impl Streamer {
+    /// A stream animating `template` with `net` in `style`; with a `solver`, frames carry rig weights.
+    pub fn new(net: GdpNet, front_end: StreamFrontEnd, template: Template, style: Style, solver: Option<BlendshapeSolver>, config: StreamConfig) -> Result<Self> {
+        template.check_vertex_count(net.config().num_vertices)?;
+        style.check_len(net.config().num_subjects())?;
+        if front_end.dim() != net.config().feature_dim {
+            return Err(GdpError::Config(format!("the front-end gives {} channels, the model reads {}", front_end.dim(), net.config().feature_dim)));
+        }
+        let dim = front_end.dim();
+        Ok(Self {
+            net,
+            front_end,
+            peak_log_mel: f32::NEG_INFINITY,
+            template,
+            style,
+            solver,
+            config,
+            samples: Vec::new(),
+            samples_offset: 0,
+            received: 0,
+            finished: false,
+            features: RowBuffer::new(dim),
+            next_block: 0,
+            animation_features: RowBuffer::new(dim),
+            next_frame: 0,
+            previous_weights: None,
+        })
+    }
+
+    /// The algorithmic look-ahead (see [`StreamConfig::lookahead_secs`]), in milliseconds.
+    pub fn lookahead_ms(&self) -> f64 {
+        self.config.lookahead_secs(self.net.config().window_frames, self.fps()) * 1e3
+    }
+
+    pub fn fps(&self) -> f64 {
+        self.net.config().fps as f64
+    }
+
+    pub fn config(&self) -> StreamConfig {
+        self.config
+    }
+
+    /// Samples held now (bounded by the context, whatever the stream's length).
+    pub fn buffered_samples(&self) -> usize {
+        self.samples.len()
+    }
+
+    /// Adds 16 kHz mono samples; returns the frames that became final.
+    pub fn push(&mut self, samples: &[f32]) -> Result<Vec<StreamFrame>> {
+        if self.finished {
+            return Err(GdpError::Config("push after finish: the stream has ended".into()));
+        }
+        if let Some(i) = samples.iter().position(|s| !s.is_finite()) {
+            return Err(GdpError::Audio { path: "stream".into(), msg: format!("sample {} is {}", self.received + i, samples[i]) });
+        }
+        self.samples.extend_from_slice(samples);
+        self.received += samples.len();
+        self.advance()
+    }
+
+    /// Ends the stream: the frames still owed, the end of the audio standing in for the future.
+    pub fn finish(&mut self) -> Result<Vec<StreamFrame>> {
+        if self.finished {
+            return Ok(Vec::new());
+        }
+        self.finished = true;
+        if self.received < AudioClip::MIN_SAMPLES {
+            return Err(GdpError::Audio { path: "stream".into(), msg: format!("{} samples; at least {} are needed", self.received, AudioClip::MIN_SAMPLES) });
+        }
+        self.advance()
+    }
+
+    /// Front-end frames of the whole stream once it has ended (as the offline front-end makes).
+    fn total_features(&self) -> Option<usize> {
+        self.finished.then(|| (self.received / (SAMPLES_PER_FEATURE / 2)).div_ceil(2))
+    }
+
+    fn advance(&mut self) -> Result<Vec<StreamFrame>> {
+        self.encode_ready_blocks()?;
+        self.resample_ready();
+        let frames = self.animate_ready()?;
+        // Forget what no later step reads.
+        let first_sample = self.next_block * self.config.hop_frames;
+        let keep_samples = first_sample.saturating_sub(self.config.context_frames) * SAMPLES_PER_FEATURE;
+        let drop = keep_samples.clamp(self.samples_offset, self.received) - self.samples_offset;
+        self.samples.drain(..drop);
+        self.samples_offset += drop;
+        let step = FEATURE_FPS / self.fps();
+        self.features.forget_before((self.animation_features.len as f64 * step).floor() as usize);
+        self.animation_features.forget_before(self.next_frame.saturating_sub(self.net.config().window_frames / 2));
+        Ok(frames)
+    }
+
+    /// Runs the front-end for every hop whose window has arrived.
+    fn encode_ready_blocks(&mut self) -> Result<()> {
+        let hop = self.config.hop_frames;
+        loop {
+            let first = self.next_block * hop;
+            let total = self.total_features();
+            if total.is_some_and(|t| first >= t) {
+                return Ok(());
+            }
+            let last = (first + hop).min(total.unwrap_or(usize::MAX));
+            let window_end = (first + hop + self.config.right_frames) * SAMPLES_PER_FEATURE;
+            if total.is_none() && self.received < window_end {
+                return Ok(());
+            }
+            let window_end = window_end.min(self.received);
+            let window_start = first.saturating_sub(self.config.context_frames) * SAMPLES_PER_FEATURE;
+            let segment = self.samples[window_start - self.samples_offset..window_end - self.samples_offset].to_vec();
+            let feats = match &self.front_end {
+                StreamFrontEnd::Whisper(whisper) => {
+                    let mut mel = whisper.log10_mel(&segment);
+                    self.peak_log_mel = mel.fold(self.peak_log_mel, |a, &b| a.max(b));
+                    whisper_normalise(&mut mel, self.peak_log_mel);
+                    whisper.encode_mel(mel.view())?
+                }
+                StreamFrontEnd::Clipwise(f) => f.features(&AudioClip::from_samples(segment, AudioClip::SAMPLE_RATE_HZ, "stream")?)?.frames,
+            };
+            let local = first - window_start / SAMPLES_PER_FEATURE;
+            for j in local..local + (last - first) {
+                let row = feats.row(j.min(feats.nrows() - 1));
+                self.features.push(row.as_slice().expect("row-major features"));
+            }
+            self.next_block += 1;
+        }
+    }
+
+    /// 50 → 60 fps, exactly as `SpeechFeatures::resample`: frame j at time j / fps, linear between
+    /// the two feature frames around it (the last repeated past the end).
+    fn resample_ready(&mut self) {
+        let fps = self.fps();
+        let step = FEATURE_FPS as f32 as f64 / fps as f32 as f64;
+        let total_out = self.total_features().map(|n| ((n as f64 * fps / FEATURE_FPS).round() as usize).max(1));
+        loop {
+            let j = self.animation_features.len;
+            let n_in = self.features.len;
+            let mut pos = j as f64 * step;
+            match total_out {
+                Some(t) if j >= t => return,
+                Some(_) => pos = pos.min((n_in - 1) as f64),
+                None if pos.floor() as usize + 1 >= n_in => return,
+                None => {}
+            }
+            let lo = pos.floor() as usize;
+            let hi = (lo + 1).min(n_in - 1);
+            let frac = (pos - lo as f64) as f32;
+            let row: Vec<f32> = self.features.row(lo).iter().zip(self.features.row(hi)).map(|(a, b)| a * (1.0 - frac) + b * frac).collect();
+            self.animation_features.push(&row);
+        }
+    }
+
+    /// GdpNet for every frame whose window has arrived, then the rig solve.
+    fn animate_ready(&mut self) -> Result<Vec<StreamFrame>> {
+        let w = self.net.config().window_frames;
+        let available = self.animation_features.len;
+        let ready = if self.finished { available } else { available.saturating_sub(w / 2 - 1) };
+        let mut out = Vec::new();
+        while self.next_frame < ready {
+            let first = self.next_frame;
+            let count = (ready - first).min(crate::model::DEFAULT_BATCH_FRAMES);
+            let dim = self.animation_features.dim;
+            let mut rows = Array2::zeros((count + w - 1, dim));
+            for (r, mut row) in rows.outer_iter_mut().enumerate() {
+                let index = (first + r).saturating_sub(w / 2).min(available - 1);
+                row.assign(&ndarray::ArrayView1::from(self.animation_features.row(index)));
+            }
+            let displacements = self.net.forward_window_rows(rows.view(), count, &self.style)?;
+            for (k, d) in displacements.outer_iter().enumerate() {
+                let vertices: Vec<[f32; 3]> = self.template.vertices.iter().enumerate().map(|(v, p)| [p[0] + d[3 * v], p[1] + d[3 * v + 1], p[2] + d[3 * v + 2]]).collect();
+                let weights = match &self.solver {
+                    Some(solver) => {
+                        let flat: Vec<f32> = vertices.iter().flatten().copied().collect();
+                        let frame = ArrayView2::from_shape((vertices.len(), 3), &flat).expect("[N, 3]");
+                        let w = solver.solve_frame(frame, self.previous_weights.as_deref())?;
+                        self.previous_weights = Some(w.clone());
+                        w
+                    }
+                    None => Vec::new(),
+                };
+                let index = first + k;
+                out.push(StreamFrame { index, time_secs: index as f64 / self.fps(), vertices, weights });
+            }
+            self.next_frame += count;
+        }
+        Ok(out)
+    }
+}

@@ -4,6 +4,7 @@ mod animate;
 mod bench;
 mod bench_front_end;
 mod bench_solve;
+mod stream;
 
 use clap::{Parser, Subcommand};
 
@@ -18,6 +19,8 @@ struct Cli {
 enum Command {
     /// Animate a face from speech and write the result (.npy [T, N, 3] or a folder of OBJ frames).
     Animate(animate::AnimateArgs),
+    /// Animate live speech: raw PCM on stdin → one JSON line per frame (time, ARKit weights) as soon as it is final.
+    Stream(stream::StreamArgs),
     /// Compute a clip's speech features (Whisper or MFCC, 50 fps) into a [T, D] .npy.
     Features(animate::FeaturesArgs),
     /// Time GdpNet against PyTorch on the same weights, in one run, and print the ratios.
@@ -38,6 +41,7 @@ fn main() -> anyhow::Result<()> {
     match Cli::parse().command {
         Command::Animate(args) => animate::run(args),
         Command::Features(args) => animate::features(args),
+        Command::Stream(args) => stream::run(args),
         Command::Bench(args) => bench::run(args),
         Command::BenchFrontEnd(args) => bench_front_end::run(args),
         Command::BenchSolve(args) => bench_solve::run(args),

@@ -83,3 +83,24 @@ impl InputArgs {
         Shipped::Whisper.or_default(self.whisper.clone())
     }
 }
+
+/// The streaming window (see `gdp_core::stream::StreamConfig`): how much speech the front-end sees
+/// around each hop. Longer right context or hops: closer to the offline animation, more look-ahead.
+#[derive(clap::Args, Debug, Clone)]
+pub struct StreamWindowArgs {
+    /// Seconds of past speech each encoder pass sees.
+    #[arg(long, default_value_t = crate::stream::StreamConfig::DEFAULT.context_frames as f64 / 50.0)]
+    pub stream_context_s: f64,
+    /// Seconds of speech each encoder pass makes final.
+    #[arg(long, default_value_t = crate::stream::StreamConfig::DEFAULT.hop_frames as f64 / 50.0)]
+    pub stream_hop_s: f64,
+    /// Seconds of future speech each encoder pass sees (adds to the look-ahead).
+    #[arg(long, default_value_t = crate::stream::StreamConfig::DEFAULT.right_frames as f64 / 50.0)]
+    pub stream_right_s: f64,
+}
+
+impl StreamWindowArgs {
+    pub fn config(&self) -> Result<crate::stream::StreamConfig> {
+        crate::stream::StreamConfig::from_secs(self.stream_context_s, self.stream_hop_s, self.stream_right_s)
+    }
+}

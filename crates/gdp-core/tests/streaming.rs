@@ -96,7 +96,7 @@ fn measure_stream_windows() {
     let whisper = WhisperEncoder::load(checkout().join("assets/models/whisper-tiny.en-encoder.safetensors")).unwrap();
     let template = Template::load(checkout().join("assets/face/mediapipe_face.obj")).unwrap();
     let offline = net.animate_template(&whisper.features(&clip).unwrap(), &net.style("0").unwrap(), &template).unwrap();
-    for (context, hop, right) in [(50, 2, 1), (100, 2, 1), (200, 2, 1), (100, 1, 2), (100, 1, 1), (100, 5, 5), (100, 10, 25)] {
+    for (context, hop, right) in [(50, 3, 0), (75, 3, 0), (50, 2, 1), (75, 2, 1), (50, 5, 5), (50, 10, 25)] {
         let config = StreamConfig { context_frames: context, hop_frames: hop, right_frames: right };
         let started = std::time::Instant::now();
         let (frames, _) = run(clip.samples(), 4_000, config);

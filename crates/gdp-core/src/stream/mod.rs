@@ -20,9 +20,11 @@ use config::{FEATURE_FPS, SAMPLES_PER_FEATURE};
 use crate::audio::AudioClip;
 use crate::error::{GdpError, Result};
 use crate::features::mel::whisper_normalise;
-use crate::features::{FrontEnd, WhisperEncoder};
+use crate::features::whisper::EncoderWindow;
+use crate::features::{front_end_by_name, FrontEnd, WhisperEncoder};
 use crate::mesh::Template;
-use crate::rig::BlendshapeSolver;
+use crate::rig::{BlendshapeSolver, Rig, SolverConfig};
+use std::path::Path;
 use crate::{GdpNet, Style};
 
 /// One animation frame, final.
@@ -138,6 +140,36 @@ impl Streamer {
             next_frame: 0,
             previous_weights: None,
         })
+    }
+
+    /// A stream from files: the model, Whisper's weights (for a Whisper model), the template, and a
+    /// rig whose neutral is the template (frames then carry its weights; a rig that does not fit the
+    /// template is left out). `style` as [`GdpNet::style`] reads it.
+    pub fn load(model: &Path, whisper: &Path, template: &Path, rig: Option<&Path>, style: &str, config: StreamConfig) -> Result<Self> {
+        let net = GdpNet::load(model)?;
+        let front_end = match net.config().front_end.as_str() {
+            "whisper-tiny.en" => StreamFrontEnd::Whisper(WhisperEncoder::load(whisper)?),
+            other => StreamFrontEnd::Clipwise(front_end_by_name(other, whisper, EncoderWindow::DEFAULT)?),
+        };
+        let template = Template::load(template)?;
+        let solver = match rig {
+            Some(path) => {
+                let rig = Rig::load(path)?.in_millimetres();
+                rig.fits(&template, 0.01).then(|| BlendshapeSolver::new(&rig, SolverConfig::default())).transpose()?
+            }
+            None => None,
+        };
+        let style = net.style(style)?;
+        Self::new(net, front_end, template, style, solver, config)
+    }
+
+    /// The names of the weights frames carry (the rig's targets; empty without a rig).
+    pub fn weight_names(&self) -> Vec<String> {
+        self.solver.as_ref().map(|s| s.names().to_vec()).unwrap_or_default()
+    }
+
+    pub fn template(&self) -> &Template {
+        &self.template
     }
 
     /// The algorithmic look-ahead (see [`StreamConfig::lookahead_secs`]), in milliseconds.

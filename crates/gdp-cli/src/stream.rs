@@ -1,0 +1,189 @@
+//! `gdp stream`: raw PCM on stdin (or a WAV paced like a live source), one JSON line per animation
+//! frame on stdout as soon as it is final — its time and the ARKit weights — flushed per frame.
+
+use std::io::{BufWriter, Read, Write};
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+use anyhow::{bail, Context, Result};
+use gdp_core::audio::resample::StreamResampler;
+use gdp_core::cli::StreamWindowArgs;
+use gdp_core::rig::arkit::arkit_name;
+use gdp_core::shipped::Shipped;
+use gdp_core::stream::{StreamFrame, Streamer};
+use gdp_core::{Animation, AudioClip};
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum PcmFormat {
+    /// Signed 16-bit little-endian.
+    S16le,
+    /// 32-bit float little-endian.
+    F32le,
+}
+
+impl PcmFormat {
+    fn bytes(self) -> usize {
+        match self {
+            Self::S16le => 2,
+            Self::F32le => 4,
+        }
+    }
+
+    fn decode(self, b: &[u8]) -> f32 {
+        match self {
+            Self::S16le => i16::from_le_bytes([b[0], b[1]]) as f32 / 32768.0,
+            Self::F32le => f32::from_le_bytes([b[0], b[1], b[2], b[3]]),
+        }
+    }
+}
+
+#[derive(clap::Args)]
+pub struct StreamArgs {
+    /// Sample format of the PCM on stdin.
+    #[arg(long, value_enum, default_value = "s16le")]
+    pub format: PcmFormat,
+    /// Sample rate of the PCM on stdin (resampled to 16 kHz as it arrives).
+    #[arg(long, default_value_t = 16_000)]
+    pub rate: u32,
+    /// Interleaved channels on stdin (mixed to mono).
+    #[arg(long, default_value_t = 1)]
+    pub channels: usize,
+    /// Read this WAV/FLAC instead of stdin, paced at real time like a live source (for demos).
+    #[arg(long, value_name = "CLIP")]
+    pub realtime: Option<PathBuf>,
+    /// Also write the whole animation, [T, N, 3] float32, at the end (as `gdp animate --out x.npy`).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Speaking style: a subject name, its index, or a blend.
+    #[arg(long, default_value = "0")]
+    pub style: String,
+    #[arg(long)]
+    pub model: Option<PathBuf>,
+    #[arg(long)]
+    pub template: Option<PathBuf>,
+    #[arg(long)]
+    pub whisper: Option<PathBuf>,
+    #[command(flatten)]
+    pub window: StreamWindowArgs,
+}
+
+/// Writes frames as JSON lines and keeps them for `--out`.
+struct Sink<W: Write> {
+    out: W,
+    names: Vec<String>,
+    kept: Option<Vec<Vec<[f32; 3]>>>,
+}
+
+impl<W: Write> Sink<W> {
+    fn write(&mut self, frames: Vec<StreamFrame>) -> Result<()> {
+        for f in frames {
+            let weights: serde_json::Map<String, serde_json::Value> =
+                self.names.iter().zip(&f.weights).map(|(n, w)| (n.clone(), serde_json::json!((f64::from(*w) * 1e5).round() / 1e5))).collect();
+            let line = serde_json::json!({"frame": f.index, "time": (f.time_secs * 1e4).round() / 1e4, "weights": weights});
+            writeln!(self.out, "{line}")?;
+            self.out.flush()?;
+            if let Some(kept) = &mut self.kept {
+                kept.push(f.vertices);
+            }
+        }
+        Ok(())
+    }
+}
+
+pub fn run(args: StreamArgs) -> Result<()> {
+    if args.channels == 0 || args.rate == 0 {
+        bail!("--channels and --rate must be positive");
+    }
+    let template_path = Shipped::Template.or_default(args.template.clone())?;
+    let rig = Shipped::FaceRig.or_default(None).ok();
+    let mut streamer = Streamer::load(
+        &Shipped::Model.or_default(args.model.clone())?,
+        &Shipped::Whisper.or_default(args.whisper.clone())?,
+        &template_path,
+        rig.as_deref(),
+        &args.style,
+        args.window.config()?,
+    )?;
+    let names: Vec<String> = streamer.weight_names().iter().map(|n| arkit_name(n).map_or_else(|| n.clone(), str::to_string)).collect();
+    let (rate, mut source): (u32, Box<dyn FnMut(&mut Vec<f32>) -> Result<bool>>) = match &args.realtime {
+        Some(path) => (AudioClip::SAMPLE_RATE_HZ, paced_clip(AudioClip::load(path)?)),
+        None => (args.rate, stdin_pcm(args.format, args.channels)),
+    };
+    let mut resampler = StreamResampler::new(rate, AudioClip::SAMPLE_RATE_HZ);
+    let input_lookahead_ms = resampler.lookahead_input_samples() * 1e3 / rate as f64;
+    let c = streamer.config();
+    eprintln!(
+        "streaming at {} fps: look-ahead {:.0} ms (encoder windows {} ms of context, {} ms hops, {} ms of right context; GdpNet's window){}",
+        streamer.fps(),
+        streamer.lookahead_ms() + input_lookahead_ms,
+        c.context_frames * 20,
+        c.hop_frames * 20,
+        c.right_frames * 20,
+        if input_lookahead_ms > 0.0 { format!(", of which {input_lookahead_ms:.1} ms for resampling {rate} Hz") } else { String::new() }
+    );
+    let stdout = std::io::stdout();
+    let mut sink = Sink { out: BufWriter::new(stdout.lock()), names, kept: args.out.as_ref().map(|_| Vec::new()) };
+    let mut chunk = Vec::new();
+    loop {
+        chunk.clear();
+        let more = source(&mut chunk)?;
+        let samples = resampler.push(&chunk);
+        sink.write(streamer.push(&samples)?)?;
+        if !more {
+            break;
+        }
+    }
+    let tail = resampler.finish();
+    sink.write(streamer.push(&tail)?)?;
+    sink.write(streamer.finish()?)?;
+    if let (Some(path), Some(kept)) = (&args.out, sink.kept.take()) {
+        let n = streamer.template().num_vertices();
+        let flat: Vec<f32> = kept.iter().flatten().flatten().copied().collect();
+        let frames = ndarray::Array3::from_shape_vec((kept.len(), n, 3), flat).context("frames of one size")?;
+        let animation = Animation { frames, fps: streamer.fps() as f32, triangles: streamer.template().triangles.clone() };
+        animation.write_npy(path)?;
+        eprintln!("{} frames -> {}", animation.num_frames(), path.display());
+    }
+    Ok(())
+}
+
+/// Reads stdin in pieces of up to 10 ms at 48 kHz; `false` at the end of input. A trailing partial
+/// sample is an error (the stream was cut mid-sample).
+fn stdin_pcm(format: PcmFormat, channels: usize) -> Box<dyn FnMut(&mut Vec<f32>) -> Result<bool>> {
+    let frame_bytes = format.bytes() * channels;
+    let mut pending: Vec<u8> = Vec::new();
+    let mut stdin = std::io::stdin();
+    let mut buf = vec![0u8; 480 * frame_bytes];
+    Box::new(move |out| {
+        let n = stdin.read(&mut buf).context("reading PCM from stdin")?;
+        pending.extend_from_slice(&buf[..n]);
+        let whole = pending.len() / frame_bytes * frame_bytes;
+        for frame in pending[..whole].chunks_exact(frame_bytes) {
+            let sum: f32 = frame.chunks_exact(format.bytes()).map(|b| format.decode(b)).sum();
+            out.push(sum / channels as f32);
+        }
+        pending.drain(..whole);
+        if n == 0 && !pending.is_empty() {
+            bail!("stdin ended inside a sample: {} stray bytes (is --format or --channels right?)", pending.len());
+        }
+        Ok(n > 0)
+    })
+}
+
+/// A clip handed out 10 ms at a time, each piece when the wall clock reaches it.
+fn paced_clip(clip: AudioClip) -> Box<dyn FnMut(&mut Vec<f32>) -> Result<bool>> {
+    let started = Instant::now();
+    let piece = AudioClip::SAMPLE_RATE_HZ as usize / 100;
+    let mut at = 0usize;
+    Box::new(move |out| {
+        let samples = clip.samples();
+        let due = Duration::from_secs_f64((at + piece) as f64 / AudioClip::SAMPLE_RATE_HZ as f64);
+        if let Some(wait) = due.checked_sub(started.elapsed()) {
+            std::thread::sleep(wait);
+        }
+        let end = (at + piece).min(samples.len());
+        out.extend_from_slice(&samples[at..end]);
+        at = end;
+        Ok(at < samples.len())
+    })
+}

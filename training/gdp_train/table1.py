@@ -149,7 +149,7 @@ def main() -> None:
     ap.add_argument("--region", default="mouth", choices=["mouth", "face"], help="vertices of an ICT corpus")
     ap.add_argument("--epochs", type=int, help="override [train] epochs")
     ap.add_argument("--threads", type=int, help="override [train] threads (1 per job when two jobs share 2 cores)")
-    ap.add_argument("--front-end", choices=["whisper-tiny.en", "mfcc"], help="override [data] front_end")
+    ap.add_argument("--front-end", choices=["whisper-tiny.en", "whisper-tiny.en-stream", "mfcc"], help="override [data] front_end")
     ap.add_argument("--real-speech", type=Path, help="real-speech corpus (gdp_train.corpus.real_speech) to score the variants on")
     ap.add_argument("--noise", default="", help="comma-separated gdp --noise specs for Table 2's noise rows")
     args = ap.parse_args()

@@ -27,11 +27,15 @@ pub trait FrontEnd: Send + Sync {
     fn features(&self, clip: &AudioClip) -> Result<SpeechFeatures>;
 }
 
-/// The audio front-end a model's config names (`whisper-tiny.en` or `mfcc`); Whisper's weights are
-/// read from `whisper_weights` and it cuts long clips into `window`s.
+/// The audio front-end a model's config names (`whisper-tiny.en`, `whisper-tiny.en-stream` or
+/// `mfcc`); Whisper's weights are read from `whisper_weights` and `whisper-tiny.en` cuts long clips
+/// into `window`s (`-stream` computes them as a live stream does, see `gdp_core::stream`).
 pub fn front_end_by_name(name: &str, whisper_weights: &std::path::Path, window: whisper::EncoderWindow) -> Result<Box<dyn FrontEnd>> {
     match name {
         "whisper-tiny.en" => Ok(Box::new(WhisperEncoder::load(whisper_weights)?.with_window(window))),
+        crate::stream::StreamingWhisper::NAME => {
+            Ok(Box::new(crate::stream::StreamingWhisper::new(WhisperEncoder::load(whisper_weights)?, crate::stream::StreamConfig::DEFAULT)))
+        }
         "mfcc" => Ok(Box::new(Mfcc::default())),
         other => Err(GdpError::Features {
             source_name: other.into(),

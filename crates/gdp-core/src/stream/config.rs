@@ -24,9 +24,10 @@ pub struct StreamConfig {
 }
 
 impl StreamConfig {
-    /// 2 s of context, 40 ms hops, 20 ms of right context: 197 ms of look-ahead for a W = 16 model
-    /// (docs/results.md, "Streaming", has the measurements behind the choice).
-    pub const DEFAULT: Self = Self { context_frames: 100, hop_frames: 2, right_frames: 1 };
+    /// 0.5 s of context, 60 ms hops, no right context: 197 ms of look-ahead for a W = 16 model, and
+    /// an encoder pass of 0.56 s per 60 ms of speech (docs/results.md, "Streaming", has the
+    /// measurements). The default model is trained on features computed exactly so.
+    pub const DEFAULT: Self = Self { context_frames: 25, hop_frames: 3, right_frames: 0 };
 
     /// From seconds (rounded to 20 ms frames); errors unless hop > 0 and the window fits Whisper's 30 s.
     pub fn from_secs(context_s: f64, hop_s: f64, right_s: f64) -> Result<Self> {
@@ -77,8 +78,8 @@ mod tests {
         let ms = StreamConfig::DEFAULT.lookahead_secs(16, 60.0) * 1e3;
         assert!(ms <= 200.0 && ms > 150.0, "{ms} ms");
         // A longer hop waits longer.
-        assert!(StreamConfig { hop_frames: 5, ..StreamConfig::DEFAULT }.lookahead_secs(16, 60.0) * 1e3 > ms + 50.0);
+        assert!(StreamConfig { hop_frames: 5, ..StreamConfig::DEFAULT }.lookahead_secs(16, 60.0) * 1e3 > ms + 30.0);
         assert!(StreamConfig::from_secs(1.0, 0.0, 0.02).is_err());
-        assert_eq!(StreamConfig::from_secs(2.0, 0.04, 0.02).unwrap(), StreamConfig::DEFAULT);
+        assert_eq!(StreamConfig::from_secs(0.5, 0.06, 0.0).unwrap(), StreamConfig::DEFAULT);
     }
 }

@@ -11,20 +11,21 @@
 //! Memory is bounded: only the context the next steps read is kept.
 
 pub mod config;
+pub mod features;
 
 pub use config::StreamConfig;
+pub use features::{FeatureStream, StreamFrontEnd, StreamingWhisper};
 
 use ndarray::{Array2, ArrayView2};
 
-use config::{FEATURE_FPS, SAMPLES_PER_FEATURE};
-use crate::audio::AudioClip;
+use config::FEATURE_FPS;
 use crate::error::{GdpError, Result};
-use crate::features::mel::whisper_normalise;
 use crate::features::whisper::EncoderWindow;
-use crate::features::{front_end_by_name, FrontEnd, WhisperEncoder};
+use crate::features::{front_end_by_name, WhisperEncoder};
 use crate::mesh::Template;
 use crate::rig::{BlendshapeSolver, Rig, SolverConfig};
 use std::path::Path;
+use std::sync::Arc;
 use crate::{GdpNet, Style};
 
 /// One animation frame, final.
@@ -37,23 +38,6 @@ pub struct StreamFrame {
     pub vertices: Vec<[f32; 3]>,
     /// The rig's weights (empty without a solver), in the solver's target order.
     pub weights: Vec<f32>,
-}
-
-/// The front-end as the stream runs it. Whisper's log-mel is normalised to the loudest mel value
-/// heard so far (offline: the clip's, which a live stream cannot know); other front-ends see each
-/// window as a clip.
-pub enum StreamFrontEnd {
-    Whisper(WhisperEncoder),
-    Clipwise(Box<dyn FrontEnd>),
-}
-
-impl StreamFrontEnd {
-    fn dim(&self) -> usize {
-        match self {
-            Self::Whisper(w) => w.dim(),
-            Self::Clipwise(f) => f.dim(),
-        }
-    }
 }
 
 /// Rows at absolute indices, the oldest dropped once no step reads them.
@@ -92,21 +76,14 @@ impl RowBuffer {
 
 pub struct Streamer {
     net: GdpNet,
-    front_end: StreamFrontEnd,
-    /// The loudest log10 mel value so far (Whisper).
-    peak_log_mel: f32,
+    features_in: FeatureStream,
     template: Template,
     style: Style,
     solver: Option<BlendshapeSolver>,
     config: StreamConfig,
-    /// 16 kHz samples, `samples[0]` being absolute sample `samples_offset`.
-    samples: Vec<f32>,
-    samples_offset: usize,
-    received: usize,
     finished: bool,
-    /// Front-end frames (50 fps) made final, and the next encoder block.
+    /// Front-end frames (50 fps) made final.
     features: RowBuffer,
-    next_block: usize,
     /// Features at the animation rate.
     animation_features: RowBuffer,
     next_frame: usize,
@@ -124,18 +101,13 @@ impl Streamer {
         let dim = front_end.dim();
         Ok(Self {
             net,
-            front_end,
-            peak_log_mel: f32::NEG_INFINITY,
+            features_in: FeatureStream::new(front_end, config),
             template,
             style,
             solver,
             config,
-            samples: Vec::new(),
-            samples_offset: 0,
-            received: 0,
             finished: false,
             features: RowBuffer::new(dim),
-            next_block: 0,
             animation_features: RowBuffer::new(dim),
             next_frame: 0,
             previous_weights: None,
@@ -147,9 +119,18 @@ impl Streamer {
     /// template is left out). `style` as [`GdpNet::style`] reads it.
     pub fn load(model: &Path, whisper: &Path, template: &Path, rig: Option<&Path>, style: &str, config: StreamConfig) -> Result<Self> {
         let net = GdpNet::load(model)?;
-        let front_end = match net.config().front_end.as_str() {
-            "whisper-tiny.en" => StreamFrontEnd::Whisper(WhisperEncoder::load(whisper)?),
-            other => StreamFrontEnd::Clipwise(front_end_by_name(other, whisper, EncoderWindow::DEFAULT)?),
+        let (front_end, config) = match net.config().front_end.as_str() {
+            "whisper-tiny.en" => (StreamFrontEnd::Whisper(Arc::new(WhisperEncoder::load(whisper)?)), config),
+            // A model trained on streamed features: its window is part of it.
+            StreamingWhisper::NAME if config != StreamConfig::DEFAULT => {
+                return Err(GdpError::Config(format!(
+                    "{}: the model was trained on features streamed with the default window ({:?}); it cannot stream with {config:?}",
+                    model.display(),
+                    StreamConfig::DEFAULT
+                )))
+            }
+            StreamingWhisper::NAME => (StreamFrontEnd::Whisper(Arc::new(WhisperEncoder::load(whisper)?)), config),
+            other => (StreamFrontEnd::Clipwise(Arc::from(front_end_by_name(other, whisper, EncoderWindow::DEFAULT)?)), config),
         };
         let template = Template::load(template)?;
         let solver = match rig {
@@ -187,20 +168,13 @@ impl Streamer {
 
     /// Samples held now (bounded by the context, whatever the stream's length).
     pub fn buffered_samples(&self) -> usize {
-        self.samples.len()
+        self.features_in.buffered_samples()
     }
 
     /// Adds 16 kHz mono samples; returns the frames that became final.
     pub fn push(&mut self, samples: &[f32]) -> Result<Vec<StreamFrame>> {
-        if self.finished {
-            return Err(GdpError::Config("push after finish: the stream has ended".into()));
-        }
-        if let Some(i) = samples.iter().position(|s| !s.is_finite()) {
-            return Err(GdpError::Audio { path: "stream".into(), msg: format!("sample {} is {}", self.received + i, samples[i]) });
-        }
-        self.samples.extend_from_slice(samples);
-        self.received += samples.len();
-        self.advance()
+        let rows = self.features_in.push(samples)?;
+        self.advance(rows)
     }
 
     /// Ends the stream: the frames still owed, the end of the audio standing in for the future.
@@ -208,67 +182,22 @@ impl Streamer {
         if self.finished {
             return Ok(Vec::new());
         }
+        let rows = self.features_in.finish()?;
         self.finished = true;
-        if self.received < AudioClip::MIN_SAMPLES {
-            return Err(GdpError::Audio { path: "stream".into(), msg: format!("{} samples; at least {} are needed", self.received, AudioClip::MIN_SAMPLES) });
+        self.advance(rows)
+    }
+
+    fn advance(&mut self, rows: Array2<f32>) -> Result<Vec<StreamFrame>> {
+        for row in rows.outer_iter() {
+            self.features.push(row.as_slice().expect("row-major rows"));
         }
-        self.advance()
-    }
-
-    /// Front-end frames of the whole stream once it has ended (as the offline front-end makes).
-    fn total_features(&self) -> Option<usize> {
-        self.finished.then(|| (self.received / (SAMPLES_PER_FEATURE / 2)).div_ceil(2))
-    }
-
-    fn advance(&mut self) -> Result<Vec<StreamFrame>> {
-        self.encode_ready_blocks()?;
         self.resample_ready();
         let frames = self.animate_ready()?;
         // Forget what no later step reads.
-        let first_sample = self.next_block * self.config.hop_frames;
-        let keep_samples = first_sample.saturating_sub(self.config.context_frames) * SAMPLES_PER_FEATURE;
-        let drop = keep_samples.clamp(self.samples_offset, self.received) - self.samples_offset;
-        self.samples.drain(..drop);
-        self.samples_offset += drop;
         let step = FEATURE_FPS / self.fps();
         self.features.forget_before((self.animation_features.len as f64 * step).floor() as usize);
         self.animation_features.forget_before(self.next_frame.saturating_sub(self.net.config().window_frames / 2));
         Ok(frames)
-    }
-
-    /// Runs the front-end for every hop whose window has arrived.
-    fn encode_ready_blocks(&mut self) -> Result<()> {
-        let hop = self.config.hop_frames;
-        loop {
-            let first = self.next_block * hop;
-            let total = self.total_features();
-            if total.is_some_and(|t| first >= t) {
-                return Ok(());
-            }
-            let last = (first + hop).min(total.unwrap_or(usize::MAX));
-            let window_end = (first + hop + self.config.right_frames) * SAMPLES_PER_FEATURE;
-            if total.is_none() && self.received < window_end {
-                return Ok(());
-            }
-            let window_end = window_end.min(self.received);
-            let window_start = first.saturating_sub(self.config.context_frames) * SAMPLES_PER_FEATURE;
-            let segment = self.samples[window_start - self.samples_offset..window_end - self.samples_offset].to_vec();
-            let feats = match &self.front_end {
-                StreamFrontEnd::Whisper(whisper) => {
-                    let mut mel = whisper.log10_mel(&segment);
-                    self.peak_log_mel = mel.fold(self.peak_log_mel, |a, &b| a.max(b));
-                    whisper_normalise(&mut mel, self.peak_log_mel);
-                    whisper.encode_mel(mel.view())?
-                }
-                StreamFrontEnd::Clipwise(f) => f.features(&AudioClip::from_samples(segment, AudioClip::SAMPLE_RATE_HZ, "stream")?)?.frames,
-            };
-            let local = first - window_start / SAMPLES_PER_FEATURE;
-            for j in local..local + (last - first) {
-                let row = feats.row(j.min(feats.nrows() - 1));
-                self.features.push(row.as_slice().expect("row-major features"));
-            }
-            self.next_block += 1;
-        }
     }
 
     /// 50 → 60 fps, exactly as `SpeechFeatures::resample`: frame j at time j / fps, linear between
@@ -276,7 +205,7 @@ impl Streamer {
     fn resample_ready(&mut self) {
         let fps = self.fps();
         let step = FEATURE_FPS as f32 as f64 / fps as f32 as f64;
-        let total_out = self.total_features().map(|n| ((n as f64 * fps / FEATURE_FPS).round() as usize).max(1));
+        let total_out = self.features_in.total_features().map(|n| ((n as f64 * fps / FEATURE_FPS).round() as usize).max(1));
         loop {
             let j = self.animation_features.len;
             let n_in = self.features.len;

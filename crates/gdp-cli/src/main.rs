@@ -4,6 +4,7 @@ mod animate;
 mod bench;
 mod bench_front_end;
 mod bench_solve;
+mod bench_stream;
 mod stream;
 
 use clap::{Parser, Subcommand};
@@ -29,6 +30,8 @@ enum Command {
     BenchFrontEnd(bench_front_end::BenchFrontEndArgs),
     /// Time the blendshape solve (frames/s on one thread) on the shipped face.
     BenchSolve(bench_solve::BenchSolveArgs),
+    /// Time the live path: latency from speech to frame (p50, p99) and CPU per second of speech.
+    BenchStream(bench_stream::BenchStreamArgs),
     /// Print a model's configuration (sizes, switches, subject names).
     Info {
         /// Model weights (.safetensors).
@@ -45,6 +48,7 @@ fn main() -> anyhow::Result<()> {
         Command::Bench(args) => bench::run(args),
         Command::BenchFrontEnd(args) => bench_front_end::run(args),
         Command::BenchSolve(args) => bench_solve::run(args),
+        Command::BenchStream(args) => bench_stream::run(args),
         Command::Info { model } => {
             let path = gdp_core::shipped::Shipped::Model.or_default(model)?;
             let net = gdp_core::GdpNet::load(&path)?;

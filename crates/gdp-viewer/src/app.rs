@@ -262,10 +262,10 @@ impl ViewerApp {
 }
 
 /// Hands one frame to the long-lived `MeshRenderer` held in egui-wgpu's callback resources.
-struct FaceCallback {
-    vertices: Arc<Vec<crate::render::geometry::Vertex>>,
-    uniforms: Uniforms,
-    wireframe: bool,
+pub struct FaceCallback {
+    pub vertices: Arc<Vec<crate::render::geometry::Vertex>>,
+    pub uniforms: Uniforms,
+    pub wireframe: bool,
 }
 
 impl egui_wgpu::CallbackTrait for FaceCallback {

@@ -144,12 +144,16 @@ impl CharacterView {
     /// the animation has it, every other part posed by the solved weights.
     pub fn frame(&self, t: usize, animation: &Animation) -> Vec<[f32; 3]> {
         let row = self.weights.row(t.min(self.weights.nrows().saturating_sub(1)));
-        let mut points = self.character.pose(row.as_slice().unwrap_or(&[]));
-        if let Some(range) = self.face_range() {
-            let frame = animation.frames.index_axis(ndarray::Axis(0), t.min(animation.num_frames().saturating_sub(1)));
-            for (p, v) in points[range].iter_mut().zip(frame.outer_iter()) {
-                *p = [v[0], v[1], v[2]];
-            }
+        let frame = animation.frames.index_axis(ndarray::Axis(0), t.min(animation.num_frames().saturating_sub(1)));
+        let face: Vec<[f32; 3]> = frame.outer_iter().map(|v| [v[0], v[1], v[2]]).collect();
+        self.compose(&face, row.as_slice().unwrap_or(&[]))
+    }
+
+    /// World positions (mm) for one live frame: the face's vertices and the rig weights solved from them.
+    pub fn compose(&self, face: &[[f32; 3]], weights: &[f32]) -> Vec<[f32; 3]> {
+        let mut points = self.character.pose(weights);
+        if let Some(range) = self.face_range().filter(|r| r.len() == face.len()) {
+            points[range].copy_from_slice(face);
         }
         points
     }

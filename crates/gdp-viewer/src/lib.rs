@@ -5,6 +5,8 @@ pub mod app;
 pub mod character_view;
 pub mod gpu;
 pub mod headless;
+pub mod live;
+pub mod live_app;
 pub mod offscreen;
 pub mod panel;
 pub mod pipeline;

@@ -46,6 +46,14 @@ pub struct Args {
     /// default face: the animation is solved onto the face's rig and retargeted by shape name.
     #[arg(long, value_name = "AVATAR.glb")]
     pub character: Option<PathBuf>,
+    /// Animate the default microphone live (exits with a message when there is none).
+    #[arg(long, conflicts_with_all = ["stream", "render_frames", "video", "animation"])]
+    pub mic: bool,
+    /// Play a WAV/FLAC through the live streaming path (fed at real time), instead of animating it whole.
+    #[arg(long, value_name = "CLIP", conflicts_with_all = ["render_frames", "video", "animation"])]
+    pub stream: Option<PathBuf>,
+    #[command(flatten)]
+    pub window: gdp_core::cli::StreamWindowArgs,
 }
 
 fn parse_secs(s: &str) -> Result<f64, String> {
@@ -82,8 +90,55 @@ fn scene(args: &Args, template: &gdp_core::Template) -> Result<Option<CharacterV
     }
 }
 
+/// `--mic` / `--stream`: the live window.
+fn run_live(args: &Args) -> Result<()> {
+    use gdp_core::shipped::Shipped;
+    use gdp_viewer::live::{Live, LiveSource};
+    let template_path = args.input.template_path()?;
+    let rig = Shipped::FaceRig.or_default(None).ok();
+    let streamer = gdp_core::stream::Streamer::load(&args.input.model_path()?, &args.input.whisper_path()?, &template_path, rig.as_deref(), &args.style, args.window.config()?)?;
+    let template = streamer.template().clone();
+    let (source, audio) = match &args.stream {
+        Some(path) => {
+            let clip = gdp_core::AudioClip::load(path)?;
+            (LiveSource::Clip(clip.clone()), Some(clip))
+        }
+        None => (LiveSource::Microphone, None),
+    };
+    let live = match Live::start(source, streamer) {
+        Ok(l) => l,
+        Err(e) if args.mic => {
+            eprintln!("gdp-viewer --mic: {e:#}");
+            std::process::exit(1);
+        }
+        Err(e) => return Err(e),
+    };
+    eprintln!("{}; look-ahead {:.0} ms", live.note, live.lookahead_ms);
+    let scene = scene(args, &template)?;
+    let options = window_options();
+    let mut setup_error = None;
+    let result = eframe::run_native(
+        "GDPnet live",
+        options,
+        Box::new(|cc| match gdp_viewer::live_app::LiveApp::new(cc, live, scene, template, audio) {
+            Ok(app) => Ok(Box::new(app)),
+            Err(e) => {
+                setup_error = Some(e.to_string());
+                Err(e.into())
+            }
+        }),
+    );
+    if let Some(e) = setup_error {
+        bail!("could not start the viewer: {e}");
+    }
+    result.map_err(|e| anyhow::anyhow!("could not open a window: {e} (no display? run under xvfb-run)"))
+}
+
 fn main() -> Result<()> {
     let args = Args::parse();
+    if args.mic || args.stream.is_some() {
+        return run_live(&args);
+    }
     let headless = args.render_frames.is_some() || args.video.is_some();
     if let Some(animation) = precomputed_animation(&args)? {
         let mut character = scene(&args, &gdp_core::Template::load(args.input.template_path()?)?)?;
@@ -127,23 +182,7 @@ fn main() -> Result<()> {
 
 fn run_window(pipeline: pipeline::Pipeline, style: gdp_core::Style, paused_at: Option<f64>, character: Option<CharacterView>) -> Result<()> {
     let first = pipeline.animate(&style, Noise::None)?;
-    let mut wgpu_options = egui_wgpu::WgpuConfiguration::default();
-    // Repaints are requested only while playing or computing; without vsync a software
-    // rasteriser is not held to the display's refresh on top of its own cost.
-    wgpu_options.surface.present_mode = wgpu::PresentMode::AutoNoVsync;
-    if let egui_wgpu::WgpuSetup::CreateNew(create) = &mut wgpu_options.wgpu_setup {
-        // A hardware GPU when present, else lavapipe: eframe's default would refuse a CPU adapter.
-        create.native_adapter_selector = Some(std::sync::Arc::new(|adapters, _surface| {
-            gpu::pick_adapter(adapters).ok_or_else(|| "no graphics adapter (install mesa-vulkan-drivers for lavapipe)".to_string())
-        }));
-    }
-    let options = eframe::NativeOptions {
-        viewport: eframe::egui::ViewportBuilder::default().with_inner_size([1280.0, 760.0]).with_title("GDPnet viewer"),
-        renderer: eframe::Renderer::Wgpu,
-        depth_buffer: 32,
-        wgpu_options,
-        ..Default::default()
-    };
+    let options = window_options();
     let mut setup_error = None;
     let result = eframe::run_native(
         "GDPnet viewer",
@@ -160,4 +199,25 @@ fn run_window(pipeline: pipeline::Pipeline, style: gdp_core::Style, paused_at: O
         bail!("could not start the viewer: {e}");
     }
     result.map_err(|e| anyhow::anyhow!("could not open a window: {e} (no display? run under xvfb-run, or use --render-frames DIR)"))
+}
+
+/// The window both apps open: lavapipe when there is no GPU, no vsync, a depth buffer.
+fn window_options() -> eframe::NativeOptions {
+    let mut wgpu_options = egui_wgpu::WgpuConfiguration::default();
+    // Repaints are requested only while playing or computing; without vsync a software
+    // rasteriser is not held to the display's refresh on top of its own cost.
+    wgpu_options.surface.present_mode = wgpu::PresentMode::AutoNoVsync;
+    if let egui_wgpu::WgpuSetup::CreateNew(create) = &mut wgpu_options.wgpu_setup {
+        // A hardware GPU when present, else lavapipe: eframe's default would refuse a CPU adapter.
+        create.native_adapter_selector = Some(std::sync::Arc::new(|adapters, _surface| {
+            gpu::pick_adapter(adapters).ok_or_else(|| "no graphics adapter (install mesa-vulkan-drivers for lavapipe)".to_string())
+        }));
+    }
+    eframe::NativeOptions {
+        viewport: eframe::egui::ViewportBuilder::default().with_inner_size([1280.0, 760.0]).with_title("GDPnet viewer"),
+        renderer: eframe::Renderer::Wgpu,
+        depth_buffer: 32,
+        wgpu_options,
+        ..Default::default()
+    }
 }

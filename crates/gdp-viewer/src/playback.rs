@@ -26,6 +26,14 @@ impl AudioOut {
         Ok(out)
     }
 
+    pub fn is_paused(&self) -> bool {
+        self.player.is_paused()
+    }
+
+    pub fn play(&self) {
+        self.player.play();
+    }
+
     fn queue(&self) {
         let rate = NonZero::new(AudioClip::SAMPLE_RATE_HZ).expect("non-zero rate");
         self.player.append(rodio::buffer::SamplesBuffer::new(NonZero::new(1).expect("one channel"), rate, self.samples.clone()));

@@ -1,0 +1,87 @@
+//! `gdp bench-stream`: the live path's latency and cost. A clip is fed at real time in 10 ms pieces,
+//! as a microphone would deliver it; for each frame, latency = when the frame came out − when the
+//! speech at its time arrived (the look-ahead plus the compute). p50 and p99 per thread count, and
+//! the CPU the process used per second of speech.
+
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, Result};
+use gdp_core::cli::StreamWindowArgs;
+use gdp_core::shipped::Shipped;
+use gdp_core::stream::Streamer;
+use gdp_core::AudioClip;
+
+#[derive(clap::Args)]
+pub struct BenchStreamArgs {
+    /// The clip to stream (default: the test clip of the checkout).
+    #[arg(long)]
+    pub clip: Option<PathBuf>,
+    /// Thread counts.
+    #[arg(long, value_delimiter = ',', default_value = "1,2")]
+    pub threads: Vec<usize>,
+    #[command(flatten)]
+    pub window: StreamWindowArgs,
+}
+
+/// User + system CPU seconds of this process so far (Linux `/proc/self/stat`).
+fn cpu_secs() -> Result<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").context("reading /proc/self/stat")?;
+    let after = stat.rsplit_once(") ").map(|(_, s)| s).context("parsing /proc/self/stat")?;
+    let fields: Vec<&str> = after.split_whitespace().collect();
+    let ticks: f64 = fields[11].parse::<f64>()? + fields[12].parse::<f64>()?;
+    Ok(ticks / 100.0)
+}
+
+fn percentile(sorted: &[f64], p: f64) -> f64 {
+    sorted[((sorted.len() - 1) as f64 * p).round() as usize]
+}
+
+pub fn run(args: BenchStreamArgs) -> Result<()> {
+    let clip_path = args.clip.unwrap_or_else(|| gdp_core::shipped::workspace_dir().join("tests/data/speech/espeak_fox_16k.wav"));
+    let clip = AudioClip::load(&clip_path)?;
+    let piece = AudioClip::SAMPLE_RATE_HZ as usize / 100;
+    println!("| threads | look-ahead | latency p50 | latency p99 | CPU per second of speech |");
+    println!("|---|---|---|---|---|");
+    for &threads in &args.threads {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
+        let rig = Shipped::FaceRig.or_default(None).ok();
+        let mut streamer = Streamer::load(
+            &Shipped::Model.or_default(None)?,
+            &Shipped::Whisper.or_default(None)?,
+            &Shipped::Template.or_default(None)?,
+            rig.as_deref(),
+            "0",
+            args.window.config()?,
+        )?;
+        let (mut latencies, cpu) = pool.install(|| -> Result<(Vec<f64>, f64)> {
+            let mut latencies = Vec::new();
+            let cpu0 = cpu_secs()?;
+            let started = Instant::now();
+            let mut note = |frames: Vec<gdp_core::stream::StreamFrame>| {
+                let now = started.elapsed().as_secs_f64();
+                latencies.extend(frames.iter().map(|f| now - f.time_secs));
+            };
+            for (k, chunk) in clip.samples().chunks(piece).enumerate() {
+                let due = Duration::from_secs_f64(((k + 1) * piece) as f64 / AudioClip::SAMPLE_RATE_HZ as f64);
+                if let Some(wait) = due.checked_sub(started.elapsed()) {
+                    std::thread::sleep(wait);
+                }
+                note(streamer.push(chunk)?);
+            }
+            // The end of speech is not live: frames owed at the end are not latencies.
+            streamer.finish()?;
+            Ok((latencies, (cpu_secs()? - cpu0) / clip.duration_secs()))
+        })?;
+        latencies.sort_by(f64::total_cmp);
+        println!(
+            "| {threads} | {:.0} ms | {:.0} ms | {:.0} ms | {:.0} % of one core |",
+            streamer.lookahead_ms(),
+            percentile(&latencies, 0.5) * 1e3,
+            percentile(&latencies, 0.99) * 1e3,
+            cpu * 100.0
+        );
+    }
+    println!("({:.1} s of {}, fed at real time in 10 ms pieces)", clip.duration_secs(), clip_path.display());
+    Ok(())
+}

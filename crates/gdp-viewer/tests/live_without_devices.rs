@@ -1,0 +1,28 @@
+//! `--mic` on a machine without a microphone (CI) says so in one line and exits non-zero — no
+//! panic; without a display, `--stream` fails the same way, naming the display.
+
+#![allow(clippy::unwrap_used)]
+
+use std::process::Command;
+
+fn viewer(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_gdp-viewer")).args(args).env_remove("DISPLAY").env_remove("WAYLAND_DISPLAY").output().unwrap()
+}
+
+#[test]
+fn mic_without_a_device_or_display_is_a_message_and_a_failure() {
+    let out = viewer(&["--mic"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert!(stderr.contains("gdp-viewer --mic:") || stderr.contains("could not open a window"), "{stderr}");
+}
+
+#[test]
+fn stream_without_a_display_is_a_message_and_a_failure() {
+    let clip = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/data/speech/espeak_fox_16k.wav");
+    let out = viewer(&["--stream", clip.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && !stderr.contains("panicked"), "{stderr}");
+    assert!(stderr.contains("look-ahead 197 ms") && stderr.contains("could not open a window"), "{stderr}");
+}

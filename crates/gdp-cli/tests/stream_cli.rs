@@ -1,0 +1,62 @@
+//! `gdp stream`: PCM on stdin in any rate, format and channel count → a JSON line per frame with its
+//! time and ARKit weights, `--out` the whole [T, N, 3]; a stream cut mid-sample is an error.
+
+#![allow(clippy::unwrap_used)]
+
+use std::io::Write;
+use std::path::PathBuf;
+use std::process::{Command, Stdio};
+
+use gdp_core::AudioClip;
+
+fn checkout() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn stream(args: &[&str], stdin: Vec<u8>) -> std::process::Output {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_gdp"))
+        .arg("stream")
+        .args(args)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut pipe = child.stdin.take().unwrap();
+    std::thread::spawn(move || pipe.write_all(&stdin).ok());
+    child.wait_with_output().unwrap()
+}
+
+#[test]
+fn stdin_pcm_becomes_json_lines_and_an_animation() {
+    let clip = AudioClip::load(checkout().join("tests/data/speech/espeak_fox_16k.wav")).unwrap();
+    let s16: Vec<u8> = clip.samples().iter().flat_map(|s| ((s.clamp(-1.0, 1.0) * 32767.0) as i16).to_le_bytes()).collect();
+    let dir = std::env::temp_dir().join(format!("gdp-stream-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("stream.npy");
+    let done = stream(&["--out", out.to_str().unwrap()], s16.clone());
+    let stderr = String::from_utf8_lossy(&done.stderr);
+    assert!(done.status.success(), "{stderr}");
+    assert!(stderr.contains("look-ahead 197 ms"), "{stderr}");
+    let lines: Vec<serde_json::Value> = String::from_utf8_lossy(&done.stdout).lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    assert_eq!(lines.len(), 306);
+    assert_eq!(lines[60]["frame"], 60);
+    assert_eq!(lines[60]["time"], 1.0);
+    assert_eq!(lines[0]["weights"].as_object().unwrap().len(), 19);
+    assert!(lines.iter().any(|l| l["weights"]["jawOpen"].as_f64().unwrap() > 0.1), "the jaw moves");
+    let animation: ndarray::Array3<f32> = ndarray_npy::read_npy(&out).unwrap();
+    assert_eq!(animation.dim(), (306, 468, 3));
+
+    // Stereo f32 at 48 kHz: the same speech, resampled as it arrives.
+    let stereo = gdp_core::audio::resample::resample(clip.samples(), 16_000, 48_000);
+    let f32le: Vec<u8> = stereo.iter().flat_map(|s| [s.to_le_bytes(), s.to_le_bytes()]).flatten().collect();
+    let done = stream(&["--format", "f32le", "--rate", "48000", "--channels", "2"], f32le);
+    assert!(done.status.success(), "{}", String::from_utf8_lossy(&done.stderr));
+    assert_eq!(String::from_utf8_lossy(&done.stdout).lines().count(), 306);
+
+    // A stream cut inside a sample.
+    let mut cut = s16;
+    cut.push(7);
+    let done = stream(&[], cut);
+    assert!(!done.status.success() && String::from_utf8_lossy(&done.stderr).contains("stdin ended inside a sample"));
+}

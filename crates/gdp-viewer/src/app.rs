@@ -48,6 +48,8 @@ pub struct ViewerApp {
     pub frame_ms: f32,
     job: Option<Job>,
     last_frame: Instant,
+    /// `--measure-fps N`: frames still to show, and when counting began.
+    measure: Option<(usize, usize, Option<Instant>)>,
     gamma_in_shader: bool,
 }
 
@@ -116,8 +118,32 @@ impl ViewerApp {
             frame_ms: 0.0,
             job: None,
             last_frame: Instant::now(),
+            measure: None,
             gamma_in_shader: !rs.target_format.is_srgb(),
         })
+    }
+
+    /// With `Some(n)`: count `n` frames once playing, print `fps=…` and close the window.
+    pub fn measuring_fps(mut self, frames: Option<usize>) -> Self {
+        self.measure = frames.map(|n| (n.max(1), 0, None));
+        self
+    }
+
+    /// Counts one shown frame; closes the window after the last.
+    fn count_frame(&mut self, ctx: &egui::Context, now: Instant) {
+        let Some((total, shown, started)) = &mut self.measure else { return };
+        // The first frames include start-up (shader compilation); count from the second.
+        let Some(t0) = *started else {
+            *started = Some(now);
+            return;
+        };
+        *shown += 1;
+        if *shown >= *total {
+            let fps = *shown as f64 / now.duration_since(t0).as_secs_f64();
+            println!("fps={fps:.1}");
+            ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+            self.measure = None;
+        }
     }
 
     fn start_job(&mut self) {
@@ -316,7 +342,9 @@ impl eframe::App for ViewerApp {
         let state = &mut self.state;
         egui::Panel::left("controls").resizable(false).exact_size(300.0).show(ui, |ui| panel::controls_ui(state, &info, ui));
         egui::CentralPanel::default().frame(egui::Frame::NONE.fill(egui::Color32::from_rgb(40, 43, 51))).show(ui, |ui| self.view_ui(ui));
-        if self.state.playback.playing || self.job.is_some() {
+        let measuring = self.measure.is_some();
+        self.count_frame(&ctx, now);
+        if self.state.playback.playing || self.job.is_some() || measuring {
             ctx.request_repaint();
         }
     }

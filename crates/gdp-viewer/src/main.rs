@@ -46,6 +46,10 @@ pub struct Args {
     /// default face: the animation is solved onto the face's rig and retargeted by shape name.
     #[arg(long, value_name = "AVATAR.glb")]
     pub character: Option<PathBuf>,
+    /// Open the window, play this many frames, print `fps=<number>` (frames shown per second of wall
+    /// time) and exit: the viewer's frame rate, measured.
+    #[arg(long, value_name = "N", conflicts_with_all = ["render_frames", "video", "animation", "paused_at"])]
+    pub measure_fps: Option<usize>,
     /// Animate the default microphone live (exits with a message when there is none).
     #[arg(long, conflicts_with_all = ["stream", "render_frames", "video", "animation"])]
     pub mic: bool,
@@ -177,17 +181,23 @@ fn main() -> Result<()> {
         }
         return Ok(());
     }
-    run_window(pipeline, style, args.paused_at, character)
+    run_window(pipeline, style, args.paused_at, character, args.measure_fps)
 }
 
-fn run_window(pipeline: pipeline::Pipeline, style: gdp_core::Style, paused_at: Option<f64>, character: Option<CharacterView>) -> Result<()> {
+fn run_window(
+    pipeline: pipeline::Pipeline,
+    style: gdp_core::Style,
+    paused_at: Option<f64>,
+    character: Option<CharacterView>,
+    measure_fps: Option<usize>,
+) -> Result<()> {
     let first = pipeline.animate(&style, Noise::None)?;
     let options = window_options();
     let mut setup_error = None;
     let result = eframe::run_native(
         "GDPnet viewer",
         options,
-        Box::new(|cc| match app::ViewerApp::new(cc, pipeline, style, first, paused_at, character) {
+        Box::new(|cc| match app::ViewerApp::new(cc, pipeline, style, first, paused_at, character).map(|a| a.measuring_fps(measure_fps)) {
             Ok(app) => Ok(Box::new(app)),
             Err(e) => {
                 setup_error = Some(e.to_string());

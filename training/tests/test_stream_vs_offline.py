@@ -1,0 +1,40 @@
+"""The live path against the offline one on the shared real recordings: `gdp stream` (PCM on stdin,
+fed whole) against `gdp animate` — mean vertex distance, and lip sync (closure on p/b/m, openness
+correlation) within 0.05 of offline. The shipped model is trained on the streamed features
+(`whisper-tiny.en-stream`), so the two see the same features and differ only by rounding."""
+
+import subprocess
+
+import numpy as np
+import pytest
+
+from gdp_train import lipsync
+from gdp_train.corpus.real_speech import aligned_clips
+from gdp_train.features import ROOT, gdp_binary
+
+REAL = ROOT.parent / "shared/data/real_speech"
+needs_shared = pytest.mark.skipif(not REAL.exists(), reason=f"{REAL} is absent (../shared is not beside the checkout)")
+CENTRE = (13, 14)  # MediaPipe inner-lip centre pair
+
+
+@needs_shared
+def test_stream_matches_offline_on_real_speech(tmp_path):
+    scores = {"offline": lipsync.EMPTY, "stream": lipsync.EMPTY}
+    distances = []
+    for audio, phones in aligned_clips(REAL):
+        offline, streamed = tmp_path / f"{audio.stem}_offline.npy", tmp_path / f"{audio.stem}_stream.npy"
+        subprocess.run([str(gdp_binary()), "animate", str(audio), "--out", str(offline)], check=True, capture_output=True)
+        # The recordings are 16 kHz mono 16-bit: ffmpeg hands over their samples as they are.
+        pcm = subprocess.run(["ffmpeg", "-loglevel", "error", "-i", str(audio), "-f", "s16le", "-"], check=True, capture_output=True).stdout
+        done = subprocess.run([str(gdp_binary()), "stream", "--out", str(streamed)], input=pcm, capture_output=True, check=True)
+        assert b"look-ahead 197 ms" in done.stderr, done.stderr
+        a, b = np.load(offline), np.load(streamed)
+        assert a.shape == b.shape, (a.shape, b.shape)
+        distances.append(float(np.linalg.norm(a - b, axis=2).mean()))
+        for name, anim in (("offline", a), ("stream", b)):
+            scores[name] += lipsync.score(lipsync.centre_gap_mm(anim, *CENTRE), phones, 60.0)
+    rows = {k: v.row() for k, v in scores.items()}
+    print({"mean_vertex_distance_mm": distances, **rows})
+    assert max(distances) <= 0.1, distances
+    assert abs(rows["stream"]["closure_rate"] - rows["offline"]["closure_rate"]) <= 0.05, rows
+    assert abs(rows["stream"]["openness_correlation"] - rows["offline"]["openness_correlation"]) <= 0.05, rows

@@ -29,8 +29,22 @@ pub struct AnimateArgs {
     /// Output, by extension: `.npy` ([T, N, 3] float32 positions); `.glb` (the rig's morph targets and a
     /// weights animation at 60 fps; with --character, that character animated); `.csv` (Live Link
     /// Face's columns); `.json` (ARKit curves); anything else is a folder for an OBJ sequence.
-    #[arg(long, short)]
-    pub out: PathBuf,
+    #[arg(long, short, required_unless_present = "out_dir", conflicts_with = "out_dir")]
+    pub out: Option<PathBuf>,
+    /// More clips, after the first: with --out-dir, all animated in one process.
+    #[arg(requires = "out_dir")]
+    pub more_clips: Vec<PathBuf>,
+    /// Animate every clip given into this folder, `<clip name>.<--format>`; finished outputs are
+    /// skipped (a rerun resumes), each written atomically.
+    #[arg(long)]
+    pub out_dir: Option<PathBuf>,
+    /// The output kind for --out-dir: npy, glb, csv or json.
+    #[arg(long, default_value = "npy", value_parser = ["npy", "glb", "csv", "json"])]
+    pub format: String,
+    /// With --out-dir, only clips `i`, `i + n`, `i + 2n`, … of those given (0-based): `--shard i/n`
+    /// splits one list across machines or array jobs.
+    #[arg(long, value_name = "I/N", value_parser = parse_shard)]
+    pub shard: Option<(usize, usize)>,
     /// A glTF character with ARKit-named morph targets (any topology, any of the usual spellings) to
     /// animate: `--character avatar.glb --out avatar_talking.glb`.
     #[arg(long)]
@@ -39,6 +53,15 @@ pub struct AnimateArgs {
     /// Default: the shipped face's, when the template is the shipped face.
     #[arg(long)]
     pub rig: Option<PathBuf>,
+}
+
+fn parse_shard(s: &str) -> Result<(usize, usize), String> {
+    let (i, n) = s.split_once('/').ok_or_else(|| format!("`{s}` is not I/N"))?;
+    let (i, n) = (i.parse::<usize>().map_err(|e| format!("`{i}`: {e}"))?, n.parse::<usize>().map_err(|e| format!("`{n}`: {e}"))?);
+    if n == 0 || i >= n {
+        return Err(format!("shard {i}/{n}: need 0 <= I < N"));
+    }
+    Ok((i, n))
 }
 
 /// What `--out`'s extension asks for.
@@ -83,9 +106,12 @@ fn template_rig(args: &AnimateArgs, template: &Template) -> Result<Option<Rig>> 
 }
 
 /// Solves `animation` onto `rig` and says how close the rig comes.
-fn solve(rig: &Rig, animation: &Animation) -> Result<SolvedWeights> {
+fn solve(rig: &Rig, animation: &Animation, verbose: bool) -> Result<SolvedWeights> {
     let started = std::time::Instant::now();
     let solved = BlendshapeSolver::new(rig, SolverConfig::default())?.solve(animation.frames.view(), animation.fps)?;
+    if !verbose {
+        return Ok(solved);
+    }
     eprintln!(
         "blendshape solve: {} targets, {} frames in {:.1} ms; residual {:.3} mm rms, {:.3} mm max",
         solved.names.len(),
@@ -97,15 +123,15 @@ fn solve(rig: &Rig, animation: &Animation) -> Result<SolvedWeights> {
     Ok(solved)
 }
 
-fn write_output(args: &AnimateArgs, template: &Template, animation: &Animation) -> Result<()> {
-    let kind = OutputKind::of(&args.out);
+pub(crate) fn write_output(args: &AnimateArgs, out: &std::path::Path, template: &Template, animation: &Animation, verbose: bool) -> Result<()> {
+    let kind = OutputKind::of(out);
     if args.character.is_some() && kind != OutputKind::Glb {
         bail!("--character writes the animated character as glTF: give --out NAME.glb");
     }
     match kind {
-        OutputKind::Npy => animation.write_npy(&args.out)?,
+        OutputKind::Npy => animation.write_npy(out)?,
         OutputKind::ObjSequence => {
-            animation.write_obj_sequence(&args.out).with_context(|| format!("writing OBJ frames to {}", args.out.display()))?;
+            animation.write_obj_sequence(out).with_context(|| format!("writing OBJ frames to {}", out.display()))?;
         }
         OutputKind::Glb | OutputKind::LiveLinkCsv | OutputKind::CurvesJson => {
             let rig = template_rig(args, template)?;
@@ -118,13 +144,13 @@ fn write_output(args: &AnimateArgs, template: &Template, animation: &Animation) 
                     solved.residual_rms,
                     solved.residual_max
                 );
-                write_rig_glb(&pcs.scaled(1.0 / MILLIMETRES_PER_METRE), Some((solved.fps, &solved.weights)), &args.out)?;
+                write_rig_glb(&pcs.scaled(1.0 / MILLIMETRES_PER_METRE), Some((solved.fps, &solved.weights)), out)?;
                 return Ok(());
             }
             let rig = rig.with_context(|| {
                 format!("{} has no ARKit rig to solve for; pass --rig RIG.glb (its neutral must be the template)", template.path.display())
             })?;
-            let solved = solve(&rig, animation)?;
+            let solved = solve(&rig, animation, verbose)?;
             match (kind, &args.character) {
                 (OutputKind::Glb, Some(character)) => {
                     let plan = RetargetPlan::new(character, &solved.names)?;
@@ -134,12 +160,12 @@ fn write_output(args: &AnimateArgs, template: &Template, animation: &Animation) 
                     if !plan.missing.is_empty() {
                         eprintln!("warning: {} lacks shapes the model drives, so they will not show: {}", character.display(), plan.missing.join(", "));
                     }
-                    plan.write_glb(&solved, &args.out)?;
+                    plan.write_glb(&solved, out)?;
                 }
                 // The rig's own file, animated: its eyes, teeth and materials come along.
-                (OutputKind::Glb, None) => RetargetPlan::new(&rig.path, &solved.names)?.write_glb(&solved, &args.out)?,
-                (OutputKind::LiveLinkCsv, _) => ArkitCurves::from_solved(&solved).write_live_link_csv(&args.out)?,
-                _ => ArkitCurves::from_solved(&solved).write_json(&args.out)?,
+                (OutputKind::Glb, None) => RetargetPlan::new(&rig.path, &solved.names)?.write_glb(&solved, out)?,
+                (OutputKind::LiveLinkCsv, _) => ArkitCurves::from_solved(&solved).write_live_link_csv(out)?,
+                _ => ArkitCurves::from_solved(&solved).write_json(out)?,
             }
         }
     }
@@ -147,6 +173,10 @@ fn write_output(args: &AnimateArgs, template: &Template, animation: &Animation) 
 }
 
 pub fn run(args: AnimateArgs) -> Result<()> {
+    if let Some(dir) = &args.out_dir {
+        return crate::animate_many::run(&args, dir);
+    }
+    let out = args.out.clone().context("give --out or --out-dir")?;
     let net = GdpNet::load(args.input.model_path()?)?;
     let template = Template::load(args.input.template_path()?)?;
     let style = net.style(&args.style)?;
@@ -155,7 +185,7 @@ pub fn run(args: AnimateArgs) -> Result<()> {
     let front_end_secs = started.elapsed().as_secs_f64();
     let animation = net.animate_template(&features, &style, &template)?;
     let total_secs = started.elapsed().as_secs_f64();
-    write_output(&args, &template, &animation)?;
+    write_output(&args, &out, &template, &animation, true)?;
     eprintln!(
         "{} frames ({:.2} s at {} fps, {} vertices) in {:.3} s (front-end {:.3} s) -> {}",
         animation.num_frames(),
@@ -164,7 +194,7 @@ pub fn run(args: AnimateArgs) -> Result<()> {
         animation.num_vertices(),
         total_secs,
         front_end_secs,
-        args.out.display()
+        out.display()
     );
     Ok(())
 }

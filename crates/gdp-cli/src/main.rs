@@ -1,6 +1,7 @@
 //! `gdp`: animate speech clips with GDPnet, export meshes, and benchmark the engine.
 
 mod animate;
+mod animate_many;
 mod bench;
 mod bench_front_end;
 mod bench_solve;

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import time
 import tomllib
 from pathlib import Path
@@ -23,7 +24,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from . import losses
+from . import distributed, losses
 from .device import pick_device
 from .metrics import vertex_distances
 from .data import Corpus, FrameData
@@ -114,10 +115,12 @@ def train(corpus_dir: Path, cfg: dict, out: Path, log: Path | None = None) -> di
     if gcfg.constraint != "none" and constraint is None:
         raise ValueError(f"[model] constraint = {gcfg.constraint!r}: use none, huber or hsic")
     codes = mesh_codes(Path(m["mgcn"]), train_data.targets) if constraint else None
-    device = pick_device(t.get("device", "auto"))
+    dist = distributed.setup(pick_device(t.get("device", "auto")))
+    device = dist.device(pick_device(t.get("device", "auto")))
     model = GdpNet(gcfg)
     pca_init(model, train_data.targets, t["pca_components"], seed=t["seed"])
     model.to(device)
+    net = dist.wrap(model)
     codes = codes.to(device) if codes is not None else None
     lambda_lip = t.get("lambda_lip", 0.0)
     lip_upper, lip_lower = (torch.from_numpy(np.asarray(a)).to(device) for a in corpus.lip_pairs())
@@ -126,8 +129,9 @@ def train(corpus_dir: Path, cfg: dict, out: Path, log: Path | None = None) -> di
     history, best, best_state, started = [], float("inf"), None, time.time()
     for epoch in range(t["epochs"]):
         losses_epoch = []
-        for idx in train_data.pair_batches(t["batch_pairs"], g):
-            pred, r = model.forward_with_latent(train_data.windows[idx].to(device), train_data.one_hot(idx).to(device))
+        for batch in train_data.pair_batches(t["batch_pairs"], g):
+            idx, share = dist.shard(batch)
+            pred, r = net(train_data.windows[idx].to(device), train_data.one_hot(idx).to(device))
             target = train_data.targets[idx].to(device)
             loss = losses.reconstruction(pred, target) + t["lambda_v"] * losses.velocity(pred, target)
             if lambda_lip:
@@ -135,7 +139,7 @@ def train(corpus_dir: Path, cfg: dict, out: Path, log: Path | None = None) -> di
             if constraint:
                 loss = loss + t["lambda_c"] * constraint(r, codes[idx.to(device)])
             opt.zero_grad()
-            loss.backward()
+            (loss * share).backward()
             opt.step()
             losses_epoch.append(float(loss.detach()))
         val = best_style_error_mm(model, val_data)
@@ -146,16 +150,20 @@ def train(corpus_dir: Path, cfg: dict, out: Path, log: Path | None = None) -> di
         history.append({"epoch": epoch + 1, "loss": float(np.mean(losses_epoch)), "val_mm": val,
                         "val_mm_as_s00": val_error_as_s00_mm(model, val_data), "secs": round(elapsed, 1)})
         eta = elapsed / (epoch + 1) * (t["epochs"] - epoch - 1)
-        print(f"epoch {epoch + 1}/{t['epochs']}: loss {np.mean(losses_epoch):.3f}, val {val:.4f} mm (best {best:.4f}), {elapsed:.0f} s, ~{eta:.0f} s left", flush=True)
+        if dist.is_main:
+            print(f"epoch {epoch + 1}/{t['epochs']}: loss {np.mean(losses_epoch):.3f}, val {val:.4f} mm (best {best:.4f}), {elapsed:.0f} s, ~{eta:.0f} s left", flush=True)
     model.cpu().load_state_dict(best_state)
     model.eval()
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_suffix(".tmp")
-    save_gdpnet(model, str(tmp))
-    tmp.replace(out)
-    report = {"best_val_mm": best, "secs_to_best": round(best_time, 1), "train_frames": len(train_data), "val_frames": len(val_data), "history": history}
-    if log:
-        log.write_text(json.dumps(report, indent=1))
+    report = {"best_val_mm": best, "secs_to_best": round(best_time, 1), "train_frames": len(train_data), "val_frames": len(val_data),
+              "processes": dist.world, "history": history}
+    if dist.is_main:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        tmp = out.with_suffix(".tmp")
+        save_gdpnet(model, str(tmp))
+        tmp.replace(out)
+        if log:
+            log.write_text(json.dumps(report, indent=1))
+    dist.close()
     return report
 
 
@@ -165,13 +173,14 @@ def main() -> None:
     ap.add_argument("--config", type=Path, default=Path(__file__).resolve().parents[1] / "configs/default.toml")
     ap.add_argument("--out", type=Path, required=True)
     ap.add_argument("--epochs", type=int, help="override [train] epochs")
-    ap.add_argument("--log", type=Path, help="write the per-epoch history as JSON")
+    ap.add_argument("--report", type=Path, help="write the per-epoch history as JSON")
     args = ap.parse_args()
     cfg = tomllib.loads(args.config.read_text())
     if args.epochs is not None:
         cfg["train"]["epochs"] = args.epochs
-    report = train(args.corpus, cfg, args.out, args.log)
-    print(f"best val {report['best_val_mm']:.4f} mm after {report['secs_to_best']} s -> {args.out}")
+    report = train(args.corpus, cfg, args.out, args.report)
+    if int(os.environ.get("RANK", "0")) == 0:
+        print(f"best val {report['best_val_mm']:.4f} mm after {report['secs_to_best']} s -> {args.out}")
 
 
 if __name__ == "__main__":

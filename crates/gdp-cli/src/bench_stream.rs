@@ -47,7 +47,7 @@ pub fn run(args: BenchStreamArgs) -> Result<()> {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
         let rig = Shipped::FaceRig.or_default(None).ok();
         let mut streamer = Streamer::load(
-            &Shipped::Model.or_default(None)?,
+            &Shipped::StreamModel.or_default(None)?,
             &Shipped::Whisper.or_default(None)?,
             &Shipped::Template.or_default(None)?,
             rig.as_deref(),

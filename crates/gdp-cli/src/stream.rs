@@ -57,6 +57,7 @@ pub struct StreamArgs {
     /// Speaking style: a subject name, its index, or a blend.
     #[arg(long, default_value = "0")]
     pub style: String,
+    /// Model weights. Default: the shipped streaming model (trained on streamed features).
     #[arg(long)]
     pub model: Option<PathBuf>,
     #[arg(long)]
@@ -97,7 +98,7 @@ pub fn run(args: StreamArgs) -> Result<()> {
     let template_path = Shipped::Template.or_default(args.template.clone())?;
     let rig = Shipped::FaceRig.or_default(None).ok();
     let mut streamer = Streamer::load(
-        &Shipped::Model.or_default(args.model.clone())?,
+        &Shipped::StreamModel.or_default(args.model.clone())?,
         &Shipped::Whisper.or_default(args.whisper.clone())?,
         &template_path,
         rig.as_deref(),

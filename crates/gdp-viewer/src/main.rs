@@ -100,7 +100,8 @@ fn run_live(args: &Args) -> Result<()> {
     use gdp_viewer::live::{Live, LiveSource};
     let template_path = args.input.template_path()?;
     let rig = Shipped::FaceRig.or_default(None).ok();
-    let streamer = gdp_core::stream::Streamer::load(&args.input.model_path()?, &args.input.whisper_path()?, &template_path, rig.as_deref(), &args.style, args.window.config()?)?;
+    let model = Shipped::StreamModel.or_default(args.input.model.clone())?;
+    let streamer = gdp_core::stream::Streamer::load(&model, &args.input.whisper_path()?, &template_path, rig.as_deref(), &args.style, args.window.config()?)?;
     let template = streamer.template().clone();
     let (source, audio) = match &args.stream {
         Some(path) => {

@@ -1,5 +1,6 @@
 //! The streaming path (`gdp_core::stream`): the same frames whatever the chunking, as many frames
-//! as the offline path, bounded memory, and how far it is from the offline animation.
+//! as the offline path, bounded memory, and — for the shipped streaming model, trained on streamed
+//! features — the same animation as `gdp animate` with that model.
 
 #![allow(clippy::unwrap_used)]
 
@@ -14,18 +15,29 @@ fn checkout() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
-fn streamer(config: StreamConfig) -> Streamer {
-    let net = GdpNet::load(checkout().join("assets/models/gdpnet-default.safetensors")).unwrap();
+const STREAM_MODEL: &str = "assets/models/gdpnet-stream.safetensors";
+const DEFAULT_MODEL: &str = "assets/models/gdpnet-default.safetensors";
+
+/// A stream of `model` (relative to the checkout) with the shipped face's rig.
+fn streamer_of(model: &str, config: StreamConfig) -> Streamer {
+    let net = GdpNet::load(checkout().join(model)).unwrap();
     let whisper = WhisperEncoder::load(checkout().join("assets/models/whisper-tiny.en-encoder.safetensors")).unwrap();
     let template = Template::load(checkout().join("assets/face/mediapipe_face.obj")).unwrap();
     let rig = Rig::load(checkout().join("assets/face/mediapipe_face.glb")).unwrap().in_millimetres();
     let solver = BlendshapeSolver::new(&rig, SolverConfig::default()).unwrap();
     let style = net.style("0").unwrap();
-    Streamer::new(net, StreamFrontEnd::Whisper(whisper), template, style, Some(solver), config).unwrap()
+    Streamer::new(net, StreamFrontEnd::Whisper(std::sync::Arc::new(whisper)), template, style, Some(solver), config).unwrap()
+}
+
+fn streamer(config: StreamConfig) -> Streamer {
+    streamer_of(STREAM_MODEL, config)
 }
 
 fn run(samples: &[f32], chunk: usize, config: StreamConfig) -> (Vec<StreamFrame>, usize) {
-    let mut s = streamer(config);
+    run_with(streamer(config), samples, chunk)
+}
+
+fn run_with(mut s: Streamer, samples: &[f32], chunk: usize) -> (Vec<StreamFrame>, usize) {
     let mut frames = Vec::new();
     let mut most_buffered = 0;
     for c in samples.chunks(chunk) {
@@ -67,24 +79,24 @@ fn chunking_does_not_change_the_frames_and_memory_stays_bounded() {
 }
 
 #[test]
-fn the_stream_stays_near_the_offline_animation() {
+fn the_streaming_model_streams_what_it_animates_offline() {
     let clip = AudioClip::load(checkout().join("tests/data/speech/espeak_fox_16k.wav")).unwrap();
-    let net = GdpNet::load(checkout().join("assets/models/gdpnet-default.safetensors")).unwrap();
+    let net = GdpNet::load(checkout().join(STREAM_MODEL)).unwrap();
+    assert_eq!(net.config().front_end, gdp_core::stream::StreamingWhisper::NAME, "the streaming model reads streamed features");
     let whisper = WhisperEncoder::load(checkout().join("assets/models/whisper-tiny.en-encoder.safetensors")).unwrap();
+    let front_end = gdp_core::stream::StreamingWhisper::new(whisper, StreamConfig::DEFAULT);
     let template = Template::load(checkout().join("assets/face/mediapipe_face.obj")).unwrap();
-    let offline = net.animate_template(&whisper.features(&clip).unwrap(), &net.style("0").unwrap(), &template).unwrap();
+    let offline = net.animate_template(&front_end.features(&clip).unwrap(), &net.style("0").unwrap(), &template).unwrap();
     let (frames, _) = run(clip.samples(), 4_000, StreamConfig::DEFAULT);
     assert_eq!(frames.len(), offline.num_frames());
-    let (mut sum, mut n) = (0.0f64, 0usize);
+    let mut largest = 0.0f32;
     for (f, o) in frames.iter().zip(offline.frames.outer_iter()) {
         for (p, q) in f.vertices.iter().zip(o.outer_iter()) {
-            sum += (((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)) as f64).sqrt();
-            n += 1;
+            largest = (0..3).map(|c| (p[c] - q[c]).abs()).fold(largest, f32::max);
         }
     }
-    let mean_mm = sum / n as f64;
-    eprintln!("stream vs offline on the fox clip: mean vertex distance {mean_mm:.4} mm");
-    assert!(mean_mm < 0.2, "{mean_mm} mm");
+    eprintln!("streaming model, stream vs offline on the fox clip: largest coordinate difference {largest:e} mm");
+    assert!(largest < 1e-3, "{largest} mm");
 }
 
 /// Not a test: the measurement behind `StreamConfig::DEFAULT` (run with `--ignored --nocapture`).
@@ -92,14 +104,14 @@ fn the_stream_stays_near_the_offline_animation() {
 #[ignore]
 fn measure_stream_windows() {
     let clip = AudioClip::load(std::env::var("GDP_STREAM_CLIP").map(PathBuf::from).unwrap_or_else(|_| checkout().join("tests/data/speech/espeak_fox_16k.wav"))).unwrap();
-    let net = GdpNet::load(checkout().join("assets/models/gdpnet-default.safetensors")).unwrap();
+    let net = GdpNet::load(checkout().join(DEFAULT_MODEL)).unwrap();
     let whisper = WhisperEncoder::load(checkout().join("assets/models/whisper-tiny.en-encoder.safetensors")).unwrap();
     let template = Template::load(checkout().join("assets/face/mediapipe_face.obj")).unwrap();
     let offline = net.animate_template(&whisper.features(&clip).unwrap(), &net.style("0").unwrap(), &template).unwrap();
     for (context, hop, right) in [(50, 3, 0), (75, 3, 0), (50, 2, 1), (75, 2, 1), (50, 5, 5), (50, 10, 25)] {
         let config = StreamConfig { context_frames: context, hop_frames: hop, right_frames: right };
         let started = std::time::Instant::now();
-        let (frames, _) = run(clip.samples(), 4_000, config);
+        let (frames, _) = run_with(streamer_of(DEFAULT_MODEL, config), clip.samples(), 4_000);
         let secs = started.elapsed().as_secs_f64();
         let (mut sum, mut n) = (0.0f64, 0usize);
         for (f, o) in frames.iter().zip(offline.frames.outer_iter()) {

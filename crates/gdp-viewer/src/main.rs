@@ -120,12 +120,16 @@ fn run_live(args: &Args) -> Result<()> {
     };
     eprintln!("{}; look-ahead {:.0} ms", live.note, live.lookahead_ms);
     let scene = scene(args, &template)?;
-    let options = window_options();
+    open_window("GDPnet live", "run under xvfb-run", |cc| gdp_viewer::live_app::LiveApp::new(cc, live, scene, template, audio))
+}
+
+/// Runs `make`'s app in a window; a failure to start it or to open the window is an error (with `hint`).
+fn open_window<A: eframe::App + 'static>(title: &str, hint: &str, make: impl FnOnce(&eframe::CreationContext<'_>) -> Result<A>) -> Result<()> {
     let mut setup_error = None;
     let result = eframe::run_native(
-        "GDPnet live",
-        options,
-        Box::new(|cc| match gdp_viewer::live_app::LiveApp::new(cc, live, scene, template, audio) {
+        title,
+        window_options(),
+        Box::new(|cc| match make(cc) {
             Ok(app) => Ok(Box::new(app)),
             Err(e) => {
                 setup_error = Some(e.to_string());
@@ -136,7 +140,7 @@ fn run_live(args: &Args) -> Result<()> {
     if let Some(e) = setup_error {
         bail!("could not start the viewer: {e}");
     }
-    result.map_err(|e| anyhow::anyhow!("could not open a window: {e} (no display? run under xvfb-run)"))
+    result.map_err(|e| anyhow::anyhow!("could not open a window: {e} (no display? {hint})"))
 }
 
 fn main() -> Result<()> {
@@ -193,23 +197,9 @@ fn run_window(
     measure_fps: Option<usize>,
 ) -> Result<()> {
     let first = pipeline.animate(&style, Noise::None)?;
-    let options = window_options();
-    let mut setup_error = None;
-    let result = eframe::run_native(
-        "GDPnet viewer",
-        options,
-        Box::new(|cc| match app::ViewerApp::new(cc, pipeline, style, first, paused_at, character).map(|a| a.measuring_fps(measure_fps)) {
-            Ok(app) => Ok(Box::new(app)),
-            Err(e) => {
-                setup_error = Some(e.to_string());
-                Err(e.into())
-            }
-        }),
-    );
-    if let Some(e) = setup_error {
-        bail!("could not start the viewer: {e}");
-    }
-    result.map_err(|e| anyhow::anyhow!("could not open a window: {e} (no display? run under xvfb-run, or use --render-frames DIR)"))
+    open_window("GDPnet viewer", "run under xvfb-run, or use --render-frames DIR", |cc| {
+        app::ViewerApp::new(cc, pipeline, style, first, paused_at, character).map(|a| a.measuring_fps(measure_fps))
+    })
 }
 
 /// The window both apps open: lavapipe when there is no GPU, no vsync, a depth buffer.

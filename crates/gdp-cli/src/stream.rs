@@ -68,6 +68,9 @@ pub struct StreamArgs {
     pub window: StreamWindowArgs,
 }
 
+/// Appends the next piece of mono samples; `false` once the input has ended.
+type PcmSource = Box<dyn FnMut(&mut Vec<f32>) -> Result<bool>>;
+
 /// Writes frames as JSON lines and keeps them for `--out`.
 struct Sink<W: Write> {
     out: W,
@@ -106,7 +109,7 @@ pub fn run(args: StreamArgs) -> Result<()> {
         args.window.config()?,
     )?;
     let names: Vec<String> = streamer.weight_names().iter().map(|n| arkit_name(n).map_or_else(|| n.clone(), str::to_string)).collect();
-    let (rate, mut source): (u32, Box<dyn FnMut(&mut Vec<f32>) -> Result<bool>>) = match &args.realtime {
+    let (rate, mut source): (u32, PcmSource) = match &args.realtime {
         Some(path) => (AudioClip::SAMPLE_RATE_HZ, paced_clip(AudioClip::load(path)?)),
         None => (args.rate, stdin_pcm(args.format, args.channels)),
     };
@@ -150,7 +153,7 @@ pub fn run(args: StreamArgs) -> Result<()> {
 
 /// Reads stdin in pieces of up to 10 ms at 48 kHz; `false` at the end of input. A trailing partial
 /// sample is an error (the stream was cut mid-sample).
-fn stdin_pcm(format: PcmFormat, channels: usize) -> Box<dyn FnMut(&mut Vec<f32>) -> Result<bool>> {
+fn stdin_pcm(format: PcmFormat, channels: usize) -> PcmSource {
     let frame_bytes = format.bytes() * channels;
     let mut pending: Vec<u8> = Vec::new();
     let mut stdin = std::io::stdin();
@@ -172,7 +175,7 @@ fn stdin_pcm(format: PcmFormat, channels: usize) -> Box<dyn FnMut(&mut Vec<f32>)
 }
 
 /// A clip handed out 10 ms at a time, each piece when the wall clock reaches it.
-fn paced_clip(clip: AudioClip) -> Box<dyn FnMut(&mut Vec<f32>) -> Result<bool>> {
+fn paced_clip(clip: AudioClip) -> PcmSource {
     let started = Instant::now();
     let piece = AudioClip::SAMPLE_RATE_HZ as usize / 100;
     let mut at = 0usize;

@@ -135,7 +135,7 @@ fn open_microphone(tx: Sender<Vec<f32>>) -> Result<(rodio::cpal::Stream, u32, St
     };
     let stream = device
         .build_input_stream_raw(
-            config.clone(),
+            config,
             format,
             move |data: &rodio::cpal::Data, _: &rodio::cpal::InputCallbackInfo| {
                 if let Some(piece) = mono(data) {

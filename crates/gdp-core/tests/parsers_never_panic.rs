@@ -211,6 +211,14 @@ fn headers_claiming_huge_sizes_are_errors_not_allocations() {
         let e = Rig::load(&p).unwrap_err().to_string();
         assert!(e.contains("huge.glb"), "{to}: {e}");
     }
+    // glTF: a POSITION accessor index past the accessors (gltf-json's own validation indexes it
+    // unchecked; found by the property test above).
+    let bad = text.replacen("\"POSITION\":0", "\"POSITION\":999", 1);
+    assert_ne!(bad, text);
+    let p = scratch("bad-index.gltf");
+    std::fs::write(&p, &bad).unwrap();
+    let e = Rig::load(&p).unwrap_err().to_string();
+    assert!(e.contains("bad-index.gltf"), "{e}");
     // safetensors: a header length of 2^63.
     let mut st = std::fs::read(root().join("tests/data/gdpnet/voca_io.safetensors")).unwrap();
     st[..8].copy_from_slice(&(1u64 << 63).to_le_bytes());

@@ -6,7 +6,7 @@ use std::path::Path;
 use serde_json::{json, Map, Value};
 
 use crate::error::{GdpError, Result};
-use crate::rig::gltf_file::{gltf_error, read_uri};
+use crate::rig::gltf_file::{gltf_error, parse_gltf, read_uri};
 
 const GLB_MAGIC: &[u8; 4] = b"glTF";
 const CHUNK_JSON: u32 = 0x4E4F_534A;
@@ -41,7 +41,7 @@ impl GlbBuilder {
             (bytes, None)
         };
         // Validate with the gltf crate first: everything below may then index without checks failing.
-        gltf::Gltf::from_slice(&json_bytes).map_err(|e| gltf_error(path, e))?;
+        parse_gltf(path, &json_bytes)?;
         let json: Map<String, Value> = serde_json::from_slice(&json_bytes).map_err(|e| gltf_error(path, e))?;
         let mut builder = Self { json, bin: Vec::new() };
         builder.merge_buffers(path, blob)?;

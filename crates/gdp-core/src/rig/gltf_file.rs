@@ -39,6 +39,15 @@ pub struct MeshGeometry {
     pub colors: Option<Vec<[f32; 3]>>,
 }
 
+/// `gltf::Gltf::from_slice`, whose validation indexes without checking in places (gltf-json 1.4.1
+/// panics on a POSITION accessor index past the accessors): such a panic becomes an error about the file.
+pub(crate) fn parse_gltf(path: &Path, bytes: &[u8]) -> Result<gltf::Gltf> {
+    match std::panic::catch_unwind(|| gltf::Gltf::from_slice(bytes)) {
+        Ok(parsed) => parsed.map_err(|e| gltf_error(path, e)),
+        Err(_) => Err(gltf_error(path, "malformed glTF: an index points past the array it indexes")),
+    }
+}
+
 pub(crate) fn gltf_error(path: &Path, msg: impl std::fmt::Display) -> GdpError {
     GdpError::Gltf { path: path.to_path_buf(), msg: msg.to_string() }
 }
@@ -47,7 +56,7 @@ impl GltfFile {
     pub fn read(path: impl AsRef<Path>) -> Result<Self> {
         let path = path.as_ref();
         let bytes = std::fs::read(path).map_err(|e| GdpError::io(path, e))?;
-        let gltf = gltf::Gltf::from_slice(&bytes).map_err(|e| gltf_error(path, e))?;
+        let gltf = parse_gltf(path, &bytes)?;
         let mut buffers = Vec::new();
         for buffer in gltf.document.buffers() {
             let data = match buffer.source() {

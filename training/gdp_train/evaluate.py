@@ -55,13 +55,13 @@ def still_errors(seqs, lips: np.ndarray) -> tuple[float, float]:
 
 
 def evaluate(model_path: Path, corpus_dir: Path, splits=("val", "test"), noise: str = "none",
-             region: str = "mouth") -> list[dict]:
+             region: str = "mouth", encoder_window: tuple[float, float] | None = None) -> list[dict]:
     """Per unseen subject: errors conditioned on training subject 0 (as VOCA evaluates) and under the
     training style that fits the subject best; `noise` degrades the audio first (gdp --noise);
     `region` picks the vertices of a weights-only (ICT) corpus and must match the model's."""
     model = load_gdpnet(str(model_path))
     cfg = model.cfg
-    corpus = Corpus(corpus_dir, cfg.front_end, cfg.feature_fps, region=region, noise=noise)
+    corpus = Corpus(corpus_dir, cfg.front_end, cfg.feature_fps, region=region, noise=noise, encoder_window=encoder_window)
     lips = corpus.lip_vertices()
     rows = []
     for split in splits:
@@ -149,7 +149,8 @@ def main() -> None:
         if args.json:
             args.json.write_text(json.dumps(rows, indent=1))
         return
-    rows = [r for noise in args.noise.split(",") for r in evaluate(args.model, args.corpus, splits, noise=noise, region=args.region)]
+    rows = [r for noise in args.noise.split(",") for r in evaluate(args.model, args.corpus, splits, noise=noise, region=args.region,
+                                                          encoder_window=args.encoder_window)]
     print("| split | subject | noise | frames | as S00: mean / lip (mm) | best style | best style: mean / lip (mm) | still face: mean / lip (mm) |")
     print("|---|---|---|---|---|---|---|---|")
     for r in rows:

@@ -57,7 +57,8 @@ def run_variant(corpus: Path, base: dict, variant: str, out: Path, mgcn: Path | 
         train(corpus, cfg, model, report_path)
     report = json.loads(report_path.read_text())
     if "rows" not in report:
-        report["rows"] = evaluate(model, corpus, region=region)
+        window = base["data"].get("encoder_window")
+        report["rows"] = evaluate(model, corpus, region=region, encoder_window=tuple(window) if window else None)
         report_path.write_text(json.dumps(report, indent=1))
     return report
 
@@ -150,6 +151,8 @@ def main() -> None:
     ap.add_argument("--epochs", type=int, help="override [train] epochs")
     ap.add_argument("--threads", type=int, help="override [train] threads (1 per job when two jobs share 2 cores)")
     ap.add_argument("--front-end", choices=["whisper-tiny.en", "whisper-tiny.en-stream", "mfcc"], help="override [data] front_end")
+    ap.add_argument("--encoder-window", type=lambda t: [float(x) for x in t.split(",")],
+                    help="window_s,overlap_s of the Whisper encoder in training (sets [data] encoder_window)")
     ap.add_argument("--real-speech", type=Path, help="real-speech corpus (gdp_train.corpus.real_speech) to score the variants on")
     ap.add_argument("--noise", default="", help="comma-separated gdp --noise specs for Table 2's noise rows")
     args = ap.parse_args()
@@ -160,6 +163,8 @@ def main() -> None:
         base["train"]["threads"] = args.threads
     if args.front_end is not None:
         base["data"]["front_end"] = args.front_end
+    if args.encoder_window is not None:
+        base["data"]["encoder_window"] = args.encoder_window
     args.out.mkdir(parents=True, exist_ok=True)
     variants = [v.strip() for v in args.variants.split(",") if v.strip()]
     unknown = [v for v in variants if v not in VARIANTS]

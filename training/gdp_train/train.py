@@ -93,7 +93,11 @@ def train(corpus_dir: Path, cfg: dict, out: Path, log: Path | None = None) -> di
     t, m = cfg["train"], cfg["model"]
     torch.manual_seed(t["seed"])
     torch.set_num_threads(t.get("threads", 2))
-    corpus = Corpus(corpus_dir, cfg["data"]["front_end"], cfg["data"]["feature_fps"], region=cfg["data"].get("region", "mouth"))
+    # [data] encoder_window = [window_s, overlap_s] overrides the Whisper encoder's default 5 s windows
+    # (long joined training clips are encoded whole with [30, 1]); evaluate with the same --encoder-window.
+    encoder_window = tuple(cfg["data"]["encoder_window"]) if "encoder_window" in cfg["data"] else None
+    corpus = Corpus(corpus_dir, cfg["data"]["front_end"], cfg["data"]["feature_fps"], region=cfg["data"].get("region", "mouth"),
+                    encoder_window=encoder_window)
     window = cfg["model"]["window_frames"]
     train_seqs, val_seqs = corpus.sequences("train"), corpus.sequences("val")
     subjects = corpus.train_subjects

@@ -28,6 +28,9 @@ def pocketsphinx_align(audio: Path, text: str) -> list[tuple[str, float, float]]
         if w.getframerate() != 16000:
             raise ValueError(f"{audio}: pocketsphinx's model wants 16 kHz")
         raw = w.readframes(w.getnframes())
+    if re.search(r"[0-9]", text):
+        # The character filter below would drop them and leave their speech aligned as a pause.
+        raise ValueError(f"{audio}: transcript {text!r} has digits; pocketsphinx aligns words, so spell them out (a .lab beside the clip)")
     words = re.sub(r"[^a-z' ]", " ", text.lower()).split()
     d = Decoder(samprate=16000, bestpath=False, loglevel="FATAL")
     d.set_align_text(" ".join(words))

@@ -3,18 +3,23 @@
 use std::path::PathBuf;
 
 use anyhow::{bail, Context, Result};
-use gdp_core::features::front_end_by_name;
 use gdp_core::audio::{Noise, NoiseInjector};
 use gdp_core::cli::{EncoderWindowArgs, InputArgs, SpeechInput};
-use gdp_core::shipped::Shipped;
 use gdp_core::export::{pca, principal_component_rig, write_rig_glb, ArkitCurves, RetargetPlan};
-use gdp_core::rig::{BlendshapeSolver, SolvedWeights, SolverConfig, MILLIMETRES_PER_METRE};
+use gdp_core::features::front_end_by_name;
+use gdp_core::rig::{BlendshapeSolver, SolverConfig, MILLIMETRES_PER_METRE};
+use gdp_core::shipped::Shipped;
 use gdp_core::{Animation, AudioClip, GdpNet, Rig, SpeechFeatures, Template};
 
 /// The speech features for a model trained with the `front_end` front-end.
 fn speech_features(input: &InputArgs, front_end: &str) -> Result<SpeechFeatures> {
     Ok(match input.speech_input()? {
-        SpeechInput::Clip(clip) => front_end_by_name(front_end, &input.whisper_path()?, input.encoder_window.window()?)?.features(&clip)?,
+        SpeechInput::Clip(clip) => front_end_by_name(
+            front_end,
+            &input.whisper_path()?,
+            input.encoder_window.window()?,
+        )?
+        .features(&clip)?,
         SpeechInput::Features { features, .. } => features,
     })
 }
@@ -29,7 +34,12 @@ pub struct AnimateArgs {
     /// Output, by extension: `.npy` ([T, N, 3] float32 positions); `.glb` (the rig's morph targets and a
     /// weights animation at 60 fps; with --character, that character animated); `.csv` (Live Link
     /// Face's columns); `.json` (ARKit curves); anything else is a folder for an OBJ sequence.
-    #[arg(long, short, required_unless_present = "out_dir", conflicts_with = "out_dir")]
+    #[arg(
+        long,
+        short,
+        required_unless_present = "out_dir",
+        conflicts_with = "out_dir"
+    )]
     pub out: Option<PathBuf>,
     /// More clips, after the first: with --out-dir, all animated in one process.
     #[arg(requires = "out_dir")]
@@ -56,8 +66,13 @@ pub struct AnimateArgs {
 }
 
 fn parse_shard(s: &str) -> Result<(usize, usize), String> {
-    let (i, n) = s.split_once('/').ok_or_else(|| format!("`{s}` is not I/N"))?;
-    let (i, n) = (i.parse::<usize>().map_err(|e| format!("`{i}`: {e}"))?, n.parse::<usize>().map_err(|e| format!("`{n}`: {e}"))?);
+    let (i, n) = s
+        .split_once('/')
+        .ok_or_else(|| format!("`{s}` is not I/N"))?;
+    let (i, n) = (
+        i.parse::<usize>().map_err(|e| format!("`{i}`: {e}"))?,
+        n.parse::<usize>().map_err(|e| format!("`{n}`: {e}"))?,
+    );
     if n == 0 || i >= n {
         return Err(format!("shard {i}/{n}: need 0 <= I < N"));
     }
@@ -76,7 +91,12 @@ enum OutputKind {
 
 impl OutputKind {
     fn of(path: &std::path::Path) -> Self {
-        match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
+        match path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase)
+            .as_deref()
+        {
             Some("npy") => Self::Npy,
             Some("glb") => Self::Glb,
             Some("csv") => Self::LiveLinkCsv,
@@ -105,38 +125,94 @@ fn template_rig(args: &AnimateArgs, template: &Template) -> Result<Option<Rig>> 
     }
 }
 
-/// Solves `animation` onto `rig` and says how close the rig comes.
-fn solve(rig: &Rig, animation: &Animation, verbose: bool) -> Result<SolvedWeights> {
-    let started = std::time::Instant::now();
-    let solved = BlendshapeSolver::new(rig, SolverConfig::default())?.solve(animation.frames.view(), animation.fps)?;
-    if !verbose {
-        return Ok(solved);
-    }
-    eprintln!(
-        "blendshape solve: {} targets, {} frames in {:.1} ms; residual {:.3} mm rms, {:.3} mm max",
-        solved.names.len(),
-        solved.weights.nrows(),
-        started.elapsed().as_secs_f64() * 1e3,
-        solved.residual_rms,
-        solved.residual_max
-    );
-    Ok(solved)
+/// Everything writing an animation needs that does not depend on the clip — the rig, its solver
+/// (BᵀB once), the retarget plan and the character's document — made once, used for every clip.
+pub(crate) struct OutputWriter {
+    kind: OutputKind,
+    /// The template's rig and its solver, for .glb/.csv/.json; `None` for .npy and OBJ, or a .glb of
+    /// a template without a rig (principal components then).
+    solver: Option<(Rig, BlendshapeSolver)>,
+    /// Where a .glb's weights go: the user's --character, else the rig's own file.
+    plan: Option<RetargetPlan>,
 }
 
-pub(crate) fn write_output(args: &AnimateArgs, out: &std::path::Path, template: &Template, animation: &Animation, verbose: bool) -> Result<()> {
-    let kind = OutputKind::of(out);
-    if args.character.is_some() && kind != OutputKind::Glb {
-        bail!("--character writes the animated character as glTF: give --out NAME.glb");
-    }
-    match kind {
-        OutputKind::Npy => animation.write_npy(out)?,
-        OutputKind::ObjSequence => {
-            animation.write_obj_sequence(out).with_context(|| format!("writing OBJ frames to {}", out.display()))?;
+impl OutputWriter {
+    /// The writer for outputs like `out` (by extension).
+    pub(crate) fn new(
+        args: &AnimateArgs,
+        template: &Template,
+        out: &std::path::Path,
+    ) -> Result<Self> {
+        let kind = OutputKind::of(out);
+        if args.character.is_some() && kind != OutputKind::Glb {
+            bail!("--character writes the animated character as glTF: give --out NAME.glb");
         }
-        OutputKind::Glb | OutputKind::LiveLinkCsv | OutputKind::CurvesJson => {
-            let rig = template_rig(args, template)?;
-            if kind == OutputKind::Glb && rig.is_none() {
-                let (pcs, solved) = principal_component_rig(template, animation.frames.view(), animation.fps, pca::MAX_COMPONENTS)?;
+        if matches!(kind, OutputKind::Npy | OutputKind::ObjSequence) {
+            return Ok(Self {
+                kind,
+                solver: None,
+                plan: None,
+            });
+        }
+        let rig = match template_rig(args, template)? {
+            Some(rig) => rig,
+            None if kind == OutputKind::Glb => return Ok(Self { kind, solver: None, plan: None }),
+            None => bail!("{} has no ARKit rig to solve for; pass --rig RIG.glb (its neutral must be the template)", template.path.display()),
+        };
+        let solver = BlendshapeSolver::new(&rig, SolverConfig::default())?;
+        let plan = match (kind, &args.character) {
+            (OutputKind::Glb, Some(character)) => {
+                let plan = RetargetPlan::new(character, solver.names())?;
+                for (node, mesh, drives) in &plan.nodes {
+                    eprintln!(
+                        "{}: node {node} (mesh `{mesh}`): {} of {} morph targets driven",
+                        character.display(),
+                        drives.iter().flatten().count(),
+                        drives.len()
+                    );
+                }
+                if !plan.missing.is_empty() {
+                    eprintln!(
+                        "warning: {} lacks shapes the model drives, so they will not show: {}",
+                        character.display(),
+                        plan.missing.join(", ")
+                    );
+                }
+                Some(plan)
+            }
+            // The rig's own file, animated: its eyes, teeth and materials come along.
+            (OutputKind::Glb, None) => Some(RetargetPlan::new(&rig.path, solver.names())?),
+            _ => None,
+        };
+        Ok(Self {
+            kind,
+            solver: Some((rig, solver)),
+            plan,
+        })
+    }
+
+    /// Writes one clip's animation to `out`; `verbose` says how close the rig comes.
+    pub(crate) fn write(
+        &self,
+        out: &std::path::Path,
+        template: &Template,
+        animation: &Animation,
+        verbose: bool,
+    ) -> Result<()> {
+        match (self.kind, &self.solver) {
+            (OutputKind::Npy, _) => animation.write_npy(out)?,
+            (OutputKind::ObjSequence, _) => {
+                animation
+                    .write_obj_sequence(out)
+                    .with_context(|| format!("writing OBJ frames to {}", out.display()))?;
+            }
+            (_, None) => {
+                let (pcs, solved) = principal_component_rig(
+                    template,
+                    animation.frames.view(),
+                    animation.fps,
+                    pca::MAX_COMPONENTS,
+                )?;
                 eprintln!(
                     "no rig for {}: morph targets are the animation's {} principal components; replay error {:.5} mm rms, {:.5} mm max",
                     template.path.display(),
@@ -144,32 +220,36 @@ pub(crate) fn write_output(args: &AnimateArgs, out: &std::path::Path, template: 
                     solved.residual_rms,
                     solved.residual_max
                 );
-                write_rig_glb(&pcs.scaled(1.0 / MILLIMETRES_PER_METRE), Some((solved.fps, &solved.weights)), out)?;
-                return Ok(());
+                write_rig_glb(
+                    &pcs.scaled(1.0 / MILLIMETRES_PER_METRE),
+                    Some((solved.fps, &solved.weights)),
+                    out,
+                )?;
             }
-            let rig = rig.with_context(|| {
-                format!("{} has no ARKit rig to solve for; pass --rig RIG.glb (its neutral must be the template)", template.path.display())
-            })?;
-            let solved = solve(&rig, animation, verbose)?;
-            match (kind, &args.character) {
-                (OutputKind::Glb, Some(character)) => {
-                    let plan = RetargetPlan::new(character, &solved.names)?;
-                    for (node, mesh, drives) in &plan.nodes {
-                        eprintln!("{}: node {node} (mesh `{mesh}`): {} of {} morph targets driven", character.display(), drives.iter().flatten().count(), drives.len());
-                    }
-                    if !plan.missing.is_empty() {
-                        eprintln!("warning: {} lacks shapes the model drives, so they will not show: {}", character.display(), plan.missing.join(", "));
-                    }
-                    plan.write_glb(&solved, out)?;
+            (kind, Some((_, solver))) => {
+                let started = std::time::Instant::now();
+                let solved = solver.solve(animation.frames.view(), animation.fps)?;
+                if verbose {
+                    eprintln!(
+                        "blendshape solve: {} targets, {} frames in {:.1} ms; residual {:.3} mm rms, {:.3} mm max",
+                        solved.names.len(),
+                        solved.weights.nrows(),
+                        started.elapsed().as_secs_f64() * 1e3,
+                        solved.residual_rms,
+                        solved.residual_max
+                    );
                 }
-                // The rig's own file, animated: its eyes, teeth and materials come along.
-                (OutputKind::Glb, None) => RetargetPlan::new(&rig.path, &solved.names)?.write_glb(&solved, out)?,
-                (OutputKind::LiveLinkCsv, _) => ArkitCurves::from_solved(&solved).write_live_link_csv(out)?,
-                _ => ArkitCurves::from_solved(&solved).write_json(out)?,
+                match (kind, &self.plan) {
+                    (OutputKind::Glb, Some(plan)) => plan.write_glb(&solved, out)?,
+                    (OutputKind::LiveLinkCsv, _) => {
+                        ArkitCurves::from_solved(&solved).write_live_link_csv(out)?
+                    }
+                    _ => ArkitCurves::from_solved(&solved).write_json(out)?,
+                }
             }
         }
+        Ok(())
     }
-    Ok(())
 }
 
 pub fn run(args: AnimateArgs) -> Result<()> {
@@ -185,7 +265,7 @@ pub fn run(args: AnimateArgs) -> Result<()> {
     let front_end_secs = started.elapsed().as_secs_f64();
     let animation = net.animate_template(&features, &style, &template)?;
     let total_secs = started.elapsed().as_secs_f64();
-    write_output(&args, &out, &template, &animation, true)?;
+    OutputWriter::new(&args, &template, &out)?.write(&out, &template, &animation, true)?;
     eprintln!(
         "{} frames ({:.2} s at {} fps, {} vertices) in {:.3} s (front-end {:.3} s) -> {}",
         animation.num_frames(),
@@ -228,7 +308,11 @@ pub struct FeaturesArgs {
 
 /// `gdp features`: the speech features of clips, as the trainer caches them.
 pub fn features(args: FeaturesArgs) -> Result<()> {
-    let whisper = if args.front_end == "mfcc" { PathBuf::new() } else { Shipped::Whisper.or_default(args.whisper)? };
+    let whisper = if args.front_end == "mfcc" {
+        PathBuf::new()
+    } else {
+        Shipped::Whisper.or_default(args.whisper)?
+    };
     let front_end = front_end_by_name(&args.front_end, &whisper, args.encoder_window.window()?)?;
     let jobs: Vec<(PathBuf, PathBuf)> = match (&args.list, args.audio, args.out) {
         (Some(list), _, _) => std::fs::read_to_string(list)
@@ -236,7 +320,9 @@ pub fn features(args: FeaturesArgs) -> Result<()> {
             .lines()
             .filter(|l| !l.trim().is_empty())
             .map(|l| {
-                let (a, o) = l.split_once('\t').with_context(|| format!("{}: `{l}` is not INPUT<TAB>OUTPUT", list.display()))?;
+                let (a, o) = l.split_once('\t').with_context(|| {
+                    format!("{}: `{l}` is not INPUT<TAB>OUTPUT", list.display())
+                })?;
                 Ok((PathBuf::from(a), PathBuf::from(o)))
             })
             .collect::<Result<_>>()?,
@@ -250,7 +336,15 @@ pub fn features(args: FeaturesArgs) -> Result<()> {
     for (i, (audio, out)) in jobs.iter().enumerate() {
         let feats = front_end.features(&injector.apply(&AudioClip::load(audio)?)?)?;
         gdp_core::features::npy::write_matrix_npy(out, &feats.frames)?;
-        eprintln!("[{}/{}] {} frames × {} at {} fps -> {}", i + 1, jobs.len(), feats.num_frames(), feats.dim(), feats.fps, out.display());
+        eprintln!(
+            "[{}/{}] {} frames × {} at {} fps -> {}",
+            i + 1,
+            jobs.len(),
+            feats.num_frames(),
+            feats.dim(),
+            feats.fps,
+            out.display()
+        );
     }
     Ok(())
 }

@@ -11,11 +11,17 @@ use anyhow::{bail, Context, Result};
 use gdp_core::features::front_end_by_name;
 use gdp_core::{AudioClip, GdpNet, Template};
 
-use crate::animate::{write_output, AnimateArgs};
+use crate::animate::{AnimateArgs, OutputWriter};
 
 /// The clips this shard animates, each with its output path; an error when two would write the same file.
 fn jobs(args: &AnimateArgs, dir: &Path) -> Result<Vec<(PathBuf, PathBuf)>> {
-    let clips: Vec<PathBuf> = args.input.clip.iter().chain(&args.more_clips).cloned().collect();
+    let clips: Vec<PathBuf> = args
+        .input
+        .clip
+        .iter()
+        .chain(&args.more_clips)
+        .cloned()
+        .collect();
     if clips.is_empty() {
         bail!("--out-dir needs clips: gdp animate a.wav b.wav … --out-dir D");
     }
@@ -23,10 +29,18 @@ fn jobs(args: &AnimateArgs, dir: &Path) -> Result<Vec<(PathBuf, PathBuf)>> {
     let mut seen = std::collections::HashMap::new();
     let mut out = Vec::new();
     for (i, clip) in clips.into_iter().enumerate() {
-        let stem = clip.file_stem().with_context(|| format!("{}: no file name", clip.display()))?.to_owned();
+        let stem = clip
+            .file_stem()
+            .with_context(|| format!("{}: no file name", clip.display()))?
+            .to_owned();
         let target = dir.join(Path::new(&stem).with_extension(&args.format));
         if let Some(other) = seen.insert(target.clone(), clip.clone()) {
-            bail!("{} and {} would both write {}; rename one", other.display(), clip.display(), target.display());
+            bail!(
+                "{} and {} would both write {}; rename one",
+                other.display(),
+                clip.display(),
+                target.display()
+            );
         }
         if i % shards == shard {
             out.push((clip, target));
@@ -45,13 +59,24 @@ pub fn run(args: &AnimateArgs, dir: &Path) -> Result<()> {
     let net = GdpNet::load(args.input.model_path()?)?;
     let template = Template::load(args.input.template_path()?)?;
     let style = net.style(&args.style)?;
-    let front_end = front_end_by_name(&net.config().front_end, &args.input.whisper_path()?, args.input.encoder_window.window()?)?;
+    let front_end = front_end_by_name(
+        &net.config().front_end,
+        &args.input.whisper_path()?,
+        args.input.encoder_window.window()?,
+    )?;
     let todo: Vec<&(PathBuf, PathBuf)> = jobs.iter().filter(|(_, out)| !out.exists()).collect();
+    let writer = match todo.first() {
+        Some((_, out)) => Some(OutputWriter::new(args, &template, out)?),
+        None => None,
+    };
     let skipped = jobs.len() - todo.len();
     let bar = std::io::stderr().is_terminal().then(|| {
         let bar = indicatif::ProgressBar::new(todo.len() as u64);
         bar.set_style(
-            indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} clips, {elapsed} elapsed, ETA {eta}  {msg}").unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+            indicatif::ProgressStyle::with_template(
+                "{bar:30} {pos}/{len} clips, {elapsed} elapsed, ETA {eta}  {msg}",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
         );
         bar
     });
@@ -60,9 +85,20 @@ pub fn run(args: &AnimateArgs, dir: &Path) -> Result<()> {
         let t0 = Instant::now();
         let audio = AudioClip::load(clip)?;
         let animation = net.animate_template(&front_end.features(&audio)?, &style, &template)?;
-        write_output(args, out, &template, &animation, false).with_context(|| format!("writing {}", out.display()))?;
+        let writer = writer
+            .as_ref()
+            .context("a writer exists while clips remain")?;
+        writer
+            .write(out, &template, &animation, false)
+            .with_context(|| format!("writing {}", out.display()))?;
         audio_secs += audio.duration_secs();
-        let line = format!("{} ({:.1} s) -> {} in {:.3} s", clip.display(), audio.duration_secs(), out.display(), t0.elapsed().as_secs_f64());
+        let line = format!(
+            "{} ({:.1} s) -> {} in {:.3} s",
+            clip.display(),
+            audio.duration_secs(),
+            out.display(),
+            t0.elapsed().as_secs_f64()
+        );
         match &bar {
             Some(bar) => {
                 bar.set_message(line);

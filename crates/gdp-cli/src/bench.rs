@@ -54,18 +54,36 @@ pub fn run(args: BenchArgs) -> Result<()> {
         return memory_probe(&args, frames);
     }
     let training = gdp_core::shipped::workspace_dir().join("training");
-    let list = |v: &[usize]| v.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(",");
-    eprintln!("running the PyTorch peer with {} ...", args.python.display());
+    let list = |v: &[usize]| {
+        v.iter()
+            .map(|x| x.to_string())
+            .collect::<Vec<_>>()
+            .join(",")
+    };
+    eprintln!(
+        "running the PyTorch peer with {} ...",
+        args.python.display()
+    );
     let out = Command::new(&args.python)
         .current_dir(&training)
         .args(["-m", "gdp_train.bench_peer", "--dir"])
         .arg(std::path::absolute(&args.dir)?)
-        .args(["--vertices", &list(&args.vertices), "--frames", &list(&args.frames), "--threads", &list(&args.threads)])
+        .args([
+            "--vertices",
+            &list(&args.vertices),
+            "--frames",
+            &list(&args.frames),
+            "--threads",
+            &list(&args.threads),
+        ])
         .args(["--batch", &args.batch.to_string()])
         .output()
         .with_context(|| format!("starting {}", args.python.display()))?;
     if !out.status.success() {
-        bail!("PyTorch peer failed:\n{}", String::from_utf8_lossy(&out.stderr));
+        bail!(
+            "PyTorch peer failed:\n{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
     }
     let peers: Vec<PeerTiming> = String::from_utf8_lossy(&out.stdout)
         .lines()
@@ -74,12 +92,20 @@ pub fn run(args: BenchArgs) -> Result<()> {
         .context("parsing the PyTorch peer's output")?;
 
     println!("GdpNet forward (dense + attention, D=384, S=8, W=16), best of 5; frames/s");
-    println!("{:>6} {:>6} {:>6} {:>7} {:>12} {:>12} {:>8}", "N", "frames", "batch", "threads", "rust", "pytorch", "ratio");
+    println!(
+        "{:>6} {:>6} {:>6} {:>7} {:>12} {:>12} {:>8}",
+        "N", "frames", "batch", "threads", "rust", "pytorch", "ratio"
+    );
     for p in &peers {
         let net = GdpNet::load(args.dir.join(format!("model_{}.safetensors", p.vertices)))?;
-        let feats = read_features_npy(&args.dir.join(format!("features_{}.npy", p.frames)), net.config().fps)?;
+        let feats = read_features_npy(
+            &args.dir.join(format!("features_{}.npy", p.frames)),
+            net.config().fps,
+        )?;
         let style = net.style("0")?;
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(p.threads).build()?;
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(p.threads)
+            .build()?;
         let secs = pool.install(|| -> Result<f64> {
             let mut best = f64::INFINITY;
             net.animate_blocks(&feats, &style, p.batch, |_, _| {})?; // warm-up
@@ -95,13 +121,26 @@ pub fn run(args: BenchArgs) -> Result<()> {
         let (rust_fps, torch_fps) = (p.frames as f64 / secs, p.frames as f64 / p.secs);
         println!(
             "{:>6} {:>6} {:>6} {:>7} {:>12.0} {:>12.0} {:>7.2}x",
-            p.vertices, p.frames, p.batch, p.threads, rust_fps, torch_fps, rust_fps / torch_fps
+            p.vertices,
+            p.frames,
+            p.batch,
+            p.threads,
+            rust_fps,
+            torch_fps,
+            rust_fps / torch_fps
         );
     }
     if args.memory {
         let exe = std::env::current_exe()?;
         let status = Command::new(exe)
-            .args(["bench", "--memory-probe", "36000", "--vertices", &args.vertices[0].to_string(), "--dir"])
+            .args([
+                "bench",
+                "--memory-probe",
+                "36000",
+                "--vertices",
+                &args.vertices[0].to_string(),
+                "--dir",
+            ])
             .arg(&args.dir)
             .status()?;
         if !status.success() {
@@ -115,7 +154,11 @@ pub fn run(args: BenchArgs) -> Result<()> {
 fn peak_rss_bytes() -> Option<u64> {
     let status = std::fs::read_to_string("/proc/self/status").ok()?;
     let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
-    line.split_whitespace().nth(1)?.parse::<u64>().ok().map(|kb| kb * 1024)
+    line.split_whitespace()
+        .nth(1)?
+        .parse::<u64>()
+        .ok()
+        .map(|kb| kb * 1024)
 }
 
 fn memory_probe(args: &BenchArgs, frames: usize) -> Result<()> {
@@ -125,7 +168,9 @@ fn memory_probe(args: &BenchArgs, frames: usize) -> Result<()> {
     // 50 fps features for `frames` animation frames at 60 fps.
     let feature_frames = frames * 5 / 6;
     let feats = gdp_core::SpeechFeatures::new(
-        ndarray::Array2::from_shape_fn((feature_frames, dim), |(t, c)| ((t * 31 + c * 7) % 97) as f32 / 97.0 - 0.5),
+        ndarray::Array2::from_shape_fn((feature_frames, dim), |(t, c)| {
+            ((t * 31 + c * 7) % 97) as f32 / 97.0 - 0.5
+        }),
         50.0,
         "synthetic",
     )?;

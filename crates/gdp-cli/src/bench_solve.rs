@@ -22,10 +22,13 @@ pub struct BenchSolveArgs {
 }
 
 pub fn run(args: BenchSolveArgs) -> Result<()> {
-    let clip = args.clip.unwrap_or_else(|| gdp_core::shipped::workspace_dir().join("tests/data/speech/espeak_fox_16k.wav"));
+    let clip = args.clip.unwrap_or_else(|| {
+        gdp_core::shipped::workspace_dir().join("tests/data/speech/espeak_fox_16k.wav")
+    });
     let net = GdpNet::load(Shipped::Model.or_default(None)?)?;
     let template = Template::load(Shipped::Template.or_default(None)?)?;
-    let features = WhisperEncoder::load(Shipped::Whisper.or_default(None)?)?.features(&AudioClip::load(&clip)?)?;
+    let features = WhisperEncoder::load(Shipped::Whisper.or_default(None)?)?
+        .features(&AudioClip::load(&clip)?)?;
     let animation = net.animate_template(&features, &net.style("0")?, &template)?;
     let rig = Rig::load(Shipped::FaceRig.or_default(None)?)?.in_millimetres();
     let solver = BlendshapeSolver::new(&rig, SolverConfig::default())?;

@@ -27,7 +27,10 @@ pub struct BenchStreamArgs {
 /// User + system CPU seconds of this process so far (Linux `/proc/self/stat`).
 fn cpu_secs() -> Result<f64> {
     let stat = std::fs::read_to_string("/proc/self/stat").context("reading /proc/self/stat")?;
-    let after = stat.rsplit_once(") ").map(|(_, s)| s).context("parsing /proc/self/stat")?;
+    let after = stat
+        .rsplit_once(") ")
+        .map(|(_, s)| s)
+        .context("parsing /proc/self/stat")?;
     let fields: Vec<&str> = after.split_whitespace().collect();
     let ticks: f64 = fields[11].parse::<f64>()? + fields[12].parse::<f64>()?;
     Ok(ticks / 100.0)
@@ -38,13 +41,17 @@ fn percentile(sorted: &[f64], p: f64) -> f64 {
 }
 
 pub fn run(args: BenchStreamArgs) -> Result<()> {
-    let clip_path = args.clip.unwrap_or_else(|| gdp_core::shipped::workspace_dir().join("tests/data/speech/espeak_fox_16k.wav"));
+    let clip_path = args.clip.unwrap_or_else(|| {
+        gdp_core::shipped::workspace_dir().join("tests/data/speech/espeak_fox_16k.wav")
+    });
     let clip = AudioClip::load(&clip_path)?;
     let piece = AudioClip::SAMPLE_RATE_HZ as usize / 100;
     println!("| threads | look-ahead | latency p50 | latency p99 | CPU per second of speech |");
     println!("|---|---|---|---|---|");
     for &threads in &args.threads {
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()?;
         let rig = Shipped::FaceRig.or_default(None).ok();
         let mut streamer = Streamer::load(
             &Shipped::StreamModel.or_default(None)?,
@@ -63,7 +70,9 @@ pub fn run(args: BenchStreamArgs) -> Result<()> {
                 latencies.extend(frames.iter().map(|f| now - f.time_secs));
             };
             for (k, chunk) in clip.samples().chunks(piece).enumerate() {
-                let due = Duration::from_secs_f64(((k + 1) * piece) as f64 / AudioClip::SAMPLE_RATE_HZ as f64);
+                let due = Duration::from_secs_f64(
+                    ((k + 1) * piece) as f64 / AudioClip::SAMPLE_RATE_HZ as f64,
+                );
                 if let Some(wait) = due.checked_sub(started.elapsed()) {
                     std::thread::sleep(wait);
                 }
@@ -82,6 +91,10 @@ pub fn run(args: BenchStreamArgs) -> Result<()> {
             cpu * 100.0
         );
     }
-    println!("({:.1} s of {}, fed at real time in 10 ms pieces)", clip.duration_secs(), clip_path.display());
+    println!(
+        "({:.1} s of {}, fed at real time in 10 ms pieces)",
+        clip.duration_secs(),
+        clip_path.display()
+    );
     Ok(())
 }

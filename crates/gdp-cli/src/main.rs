@@ -11,7 +11,11 @@ mod stream;
 use clap::{Parser, Subcommand};
 
 #[derive(Parser)]
-#[command(name = "gdp", version, about = "GDPnet speech-driven 3D facial animation on the CPU")]
+#[command(
+    name = "gdp",
+    version,
+    about = "GDPnet speech-driven 3D facial animation on the CPU"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,

@@ -81,8 +81,17 @@ struct Sink<W: Write> {
 impl<W: Write> Sink<W> {
     fn write(&mut self, frames: Vec<StreamFrame>) -> Result<()> {
         for f in frames {
-            let weights: serde_json::Map<String, serde_json::Value> =
-                self.names.iter().zip(&f.weights).map(|(n, w)| (n.clone(), serde_json::json!((f64::from(*w) * 1e5).round() / 1e5))).collect();
+            let weights: serde_json::Map<String, serde_json::Value> = self
+                .names
+                .iter()
+                .zip(&f.weights)
+                .map(|(n, w)| {
+                    (
+                        n.clone(),
+                        serde_json::json!((f64::from(*w) * 1e5).round() / 1e5),
+                    )
+                })
+                .collect();
             let line = serde_json::json!({"frame": f.index, "time": (f.time_secs * 1e4).round() / 1e4, "weights": weights});
             writeln!(self.out, "{line}")?;
             self.out.flush()?;
@@ -108,9 +117,16 @@ pub fn run(args: StreamArgs) -> Result<()> {
         &args.style,
         args.window.config()?,
     )?;
-    let names: Vec<String> = streamer.weight_names().iter().map(|n| arkit_name(n).map_or_else(|| n.clone(), str::to_string)).collect();
+    let names: Vec<String> = streamer
+        .weight_names()
+        .iter()
+        .map(|n| arkit_name(n).map_or_else(|| n.clone(), str::to_string))
+        .collect();
     let (rate, mut source): (u32, PcmSource) = match &args.realtime {
-        Some(path) => (AudioClip::SAMPLE_RATE_HZ, paced_clip(AudioClip::load(path)?)),
+        Some(path) => (
+            AudioClip::SAMPLE_RATE_HZ,
+            paced_clip(AudioClip::load(path)?),
+        ),
         None => (args.rate, stdin_pcm(args.format, args.channels)),
     };
     let mut resampler = StreamResampler::new(rate, AudioClip::SAMPLE_RATE_HZ);
@@ -126,7 +142,11 @@ pub fn run(args: StreamArgs) -> Result<()> {
         if input_lookahead_ms > 0.0 { format!(", of which {input_lookahead_ms:.1} ms for resampling {rate} Hz") } else { String::new() }
     );
     let stdout = std::io::stdout();
-    let mut sink = Sink { out: BufWriter::new(stdout.lock()), names, kept: args.out.as_ref().map(|_| Vec::new()) };
+    let mut sink = Sink {
+        out: BufWriter::new(stdout.lock()),
+        names,
+        kept: args.out.as_ref().map(|_| Vec::new()),
+    };
     let mut chunk = Vec::new();
     loop {
         chunk.clear();
@@ -143,8 +163,13 @@ pub fn run(args: StreamArgs) -> Result<()> {
     if let (Some(path), Some(kept)) = (&args.out, sink.kept.take()) {
         let n = streamer.template().num_vertices();
         let flat: Vec<f32> = kept.iter().flatten().flatten().copied().collect();
-        let frames = ndarray::Array3::from_shape_vec((kept.len(), n, 3), flat).context("frames of one size")?;
-        let animation = Animation { frames, fps: streamer.fps() as f32, triangles: streamer.template().triangles.clone() };
+        let frames = ndarray::Array3::from_shape_vec((kept.len(), n, 3), flat)
+            .context("frames of one size")?;
+        let animation = Animation {
+            frames,
+            fps: streamer.fps() as f32,
+            triangles: streamer.template().triangles.clone(),
+        };
         animation.write_npy(path)?;
         eprintln!("{} frames -> {}", animation.num_frames(), path.display());
     }
@@ -163,12 +188,18 @@ fn stdin_pcm(format: PcmFormat, channels: usize) -> PcmSource {
         pending.extend_from_slice(&buf[..n]);
         let whole = pending.len() / frame_bytes * frame_bytes;
         for frame in pending[..whole].chunks_exact(frame_bytes) {
-            let sum: f32 = frame.chunks_exact(format.bytes()).map(|b| format.decode(b)).sum();
+            let sum: f32 = frame
+                .chunks_exact(format.bytes())
+                .map(|b| format.decode(b))
+                .sum();
             out.push(sum / channels as f32);
         }
         pending.drain(..whole);
         if n == 0 && !pending.is_empty() {
-            bail!("stdin ended inside a sample: {} stray bytes (is --format or --channels right?)", pending.len());
+            bail!(
+                "stdin ended inside a sample: {} stray bytes (is --format or --channels right?)",
+                pending.len()
+            );
         }
         Ok(n > 0)
     })

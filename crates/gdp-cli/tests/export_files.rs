@@ -25,9 +25,20 @@ fn temp(name: &str) -> PathBuf {
 
 fn animate(args: &[&str], out: &Path) -> String {
     let clip = checkout().join("tests/data/speech/espeak_fox_16k.wav");
-    let output = Command::new(env!("CARGO_BIN_EXE_gdp")).arg("animate").arg(clip).args(args).arg("--out").arg(out).output().unwrap();
+    let output = Command::new(env!("CARGO_BIN_EXE_gdp"))
+        .arg("animate")
+        .arg(clip)
+        .args(args)
+        .arg("--out")
+        .arg(out)
+        .output()
+        .unwrap();
     let stderr = String::from_utf8_lossy(&output.stderr).to_string();
-    assert!(output.status.success(), "gdp animate {args:?} --out {}: {stderr}", out.display());
+    assert!(
+        output.status.success(),
+        "gdp animate {args:?} --out {}: {stderr}",
+        out.display()
+    );
     stderr
 }
 
@@ -41,22 +52,61 @@ fn glb_json(path: &Path) -> Value {
 fn the_default_face_as_glb_csv_and_json() {
     let dir = temp("default");
     let stderr = animate(&[], &dir.join("fox.glb"));
-    assert!(stderr.contains("blendshape solve: 19 targets, 306 frames"), "{stderr}");
+    assert!(
+        stderr.contains("blendshape solve: 19 targets, 306 frames"),
+        "{stderr}"
+    );
     assert_valid_gltf(&dir.join("fox.glb"));
     let doc = glb_json(&dir.join("fox.glb"));
-    assert_eq!(doc["animations"][0]["channels"][0]["target"]["path"], "weights");
-    assert_eq!(doc["accessors"][doc["animations"][0]["samplers"][0]["input"].as_u64().unwrap() as usize]["count"], FRAMES);
+    assert_eq!(
+        doc["animations"][0]["channels"][0]["target"]["path"],
+        "weights"
+    );
+    assert_eq!(
+        doc["accessors"][doc["animations"][0]["samplers"][0]["input"]
+            .as_u64()
+            .unwrap() as usize]["count"],
+        FRAMES
+    );
     if let Some(blender) = blender_import(&dir.join("fox.glb")) {
         let meshes = blender["meshes"].as_array().unwrap();
-        let names: Vec<&str> = meshes.iter().map(|m| m["object"].as_str().unwrap()).collect();
-        assert!(["face", "eye_R", "eye_L", "teeth_upper", "teeth_lower", "tongue"].iter().all(|n| names.contains(n)), "{names:?}");
+        let names: Vec<&str> = meshes
+            .iter()
+            .map(|m| m["object"].as_str().unwrap())
+            .collect();
+        assert!(
+            [
+                "face",
+                "eye_R",
+                "eye_L",
+                "teeth_upper",
+                "teeth_lower",
+                "tongue"
+            ]
+            .iter()
+            .all(|n| names.contains(n)),
+            "{names:?}"
+        );
         let face = meshes.iter().find(|m| m["object"] == "face").unwrap();
         let tongue = meshes.iter().find(|m| m["object"] == "tongue").unwrap();
-        assert_eq!(tongue["curves"]["jawOpen"]["keys"], FRAMES, "the tongue follows the jaw: {blender}");
-        assert_eq!(face["shape_keys"].as_array().unwrap().len(), 19, "{blender}");
-        assert!(face["shape_keys"].as_array().unwrap().contains(&json!("mouthPressLeft")));
+        assert_eq!(
+            tongue["curves"]["jawOpen"]["keys"], FRAMES,
+            "the tongue follows the jaw: {blender}"
+        );
+        assert_eq!(
+            face["shape_keys"].as_array().unwrap().len(),
+            19,
+            "{blender}"
+        );
+        assert!(face["shape_keys"]
+            .as_array()
+            .unwrap()
+            .contains(&json!("mouthPressLeft")));
         assert_eq!(face["curves"]["jawOpen"]["keys"], FRAMES, "{blender}");
-        assert!(face["curves"]["jawOpen"]["max"].as_f64().unwrap() > 0.1, "the jaw opens: {blender}");
+        assert!(
+            face["curves"]["jawOpen"]["max"].as_f64().unwrap() > 0.1,
+            "the jaw opens: {blender}"
+        );
     }
 
     animate(&[], &dir.join("fox.csv"));
@@ -67,13 +117,21 @@ fn the_default_face_as_glb_csv_and_json() {
     assert!(rows.iter().all(|r| r.len() == rows[0].len()));
     let jaw = rows[0].iter().position(|c| *c == "JawOpen").unwrap();
     let cheek = rows[0].iter().position(|c| *c == "CheekPuff").unwrap();
-    assert!(rows[1..].iter().any(|r| r[jaw].parse::<f32>().unwrap() > 0.1));
-    assert!(rows[1..].iter().all(|r| r[cheek] == "0.000000"), "the rig has no cheekPuff: 0");
+    assert!(rows[1..]
+        .iter()
+        .any(|r| r[jaw].parse::<f32>().unwrap() > 0.1));
+    assert!(
+        rows[1..].iter().all(|r| r[cheek] == "0.000000"),
+        "the rig has no cheekPuff: 0"
+    );
 
     animate(&["--style", "S03"], &dir.join("fox.json"));
     let doc: Value = serde_json::from_slice(&std::fs::read(dir.join("fox.json")).unwrap()).unwrap();
     assert_eq!(doc["fps"], 60.0);
-    assert_eq!(doc["curves"]["mouthClose"].as_array().unwrap().len(), FRAMES);
+    assert_eq!(
+        doc["curves"]["mouthClose"].as_array().unwrap().len(),
+        FRAMES
+    );
     assert_eq!(doc["curves"].as_object().unwrap().len(), 52);
 }
 
@@ -81,8 +139,14 @@ fn the_default_face_as_glb_csv_and_json() {
 fn a_template_without_a_rig_gets_its_principal_components() {
     let dir = temp("pca");
     let template = checkout().join("assets/face/mediapipe_canonical.obj");
-    let stderr = animate(&["--template", template.to_str().unwrap()], &dir.join("pca.glb"));
-    assert!(stderr.contains("50 principal components; replay error"), "{stderr}");
+    let stderr = animate(
+        &["--template", template.to_str().unwrap()],
+        &dir.join("pca.glb"),
+    );
+    assert!(
+        stderr.contains("50 principal components; replay error"),
+        "{stderr}"
+    );
     assert_valid_gltf(&dir.join("pca.glb"));
     let rig = Rig::load(dir.join("pca.glb")).unwrap();
     assert_eq!(rig.targets.len(), 50);
@@ -93,7 +157,11 @@ fn a_template_without_a_rig_gets_its_principal_components() {
         .arg(dir.join("a.csv"))
         .output()
         .unwrap();
-    assert!(!e.status.success() && String::from_utf8_lossy(&e.stderr).contains("has no ARKit rig to solve for; pass --rig"));
+    assert!(
+        !e.status.success()
+            && String::from_utf8_lossy(&e.stderr)
+                .contains("has no ARKit rig to solve for; pass --rig")
+    );
 }
 
 /// A small head with ARKit shapes under real files' spellings, a second mesh (teeth) under a parent
@@ -101,35 +169,83 @@ fn a_template_without_a_rig_gets_its_principal_components() {
 fn synthetic_character(path: &Path) {
     let mut b = GlbBuilder::new();
     let (rows, cols) = (8usize, 10usize);
-    let positions: Vec<[f32; 3]> = (0..rows * cols).map(|i| [(i % cols) as f32 * 0.01 - 0.045, (i / cols) as f32 * 0.012, 0.0]).collect();
-    let triangles: Vec<[u32; 3]> = (0..rows - 1)
-        .flat_map(|r| (0..cols - 1).flat_map(move |c| {
-            let i = (r * cols + c) as u32;
-            [[i, i + 1, i + cols as u32], [i + 1, i + 1 + cols as u32, i + cols as u32]]
-        }))
+    let positions: Vec<[f32; 3]> = (0..rows * cols)
+        .map(|i| {
+            [
+                (i % cols) as f32 * 0.01 - 0.045,
+                (i / cols) as f32 * 0.012,
+                0.0,
+            ]
+        })
         .collect();
-    let uv_bytes: Vec<u8> = positions.iter().flat_map(|p| [p[0] * 10.0 + 0.5, p[1] * 10.0]).flat_map(|x| x.to_le_bytes()).collect();
+    let triangles: Vec<[u32; 3]> = (0..rows - 1)
+        .flat_map(|r| {
+            (0..cols - 1).flat_map(move |c| {
+                let i = (r * cols + c) as u32;
+                [
+                    [i, i + 1, i + cols as u32],
+                    [i + 1, i + 1 + cols as u32, i + cols as u32],
+                ]
+            })
+        })
+        .collect();
+    let uv_bytes: Vec<u8> = positions
+        .iter()
+        .flat_map(|p| [p[0] * 10.0 + 0.5, p[1] * 10.0])
+        .flat_map(|x| x.to_le_bytes())
+        .collect();
     let uv_view = b.push_view(&uv_bytes, Some(ARRAY_BUFFER));
     let uv = b.push("accessors", json!({"bufferView": uv_view, "componentType": 5126, "count": positions.len(), "type": "VEC2"}));
-    let names = ["blendShape1.JawOpen", "eyeBlink_L", "EyeBlinkRight", "mouthPressLeft", "browInnerUp_R", "Key 1"];
-    let target = |k: usize| -> Vec<[f32; 3]> { (0..positions.len()).map(|v| [0.0, -0.001 * ((v + k) % 5) as f32, 0.0005 * k as f32]).collect() };
+    let names = [
+        "blendShape1.JawOpen",
+        "eyeBlink_L",
+        "EyeBlinkRight",
+        "mouthPressLeft",
+        "browInnerUp_R",
+        "Key 1",
+    ];
+    let target = |k: usize| -> Vec<[f32; 3]> {
+        (0..positions.len())
+            .map(|v| [0.0, -0.001 * ((v + k) % 5) as f32, 0.0005 * k as f32])
+            .collect()
+    };
     // Skinned to one joint (the Armature node): JOINTS_0 / WEIGHTS_0 and identity inverse binds.
     let joints_view = b.push_view(&vec![0u8; positions.len() * 4], Some(ARRAY_BUFFER));
     let joints = b.push("accessors", json!({"bufferView": joints_view, "componentType": 5121, "count": positions.len(), "type": "VEC4"}));
-    let weight_bytes: Vec<u8> = positions.iter().flat_map(|_| [1.0f32, 0.0, 0.0, 0.0]).flat_map(|x| x.to_le_bytes()).collect();
+    let weight_bytes: Vec<u8> = positions
+        .iter()
+        .flat_map(|_| [1.0f32, 0.0, 0.0, 0.0])
+        .flat_map(|x| x.to_le_bytes())
+        .collect();
     let weights_view = b.push_view(&weight_bytes, Some(ARRAY_BUFFER));
     let skin_weights = b.push("accessors", json!({"bufferView": weights_view, "componentType": 5126, "count": positions.len(), "type": "VEC4"}));
-    let identity: Vec<u8> = [1.0f32, 0., 0., 0., 0., 1., 0., 0., 0., 0., 1., 0., 0., 0., 0., 1.].iter().flat_map(|x| x.to_le_bytes()).collect();
+    let identity: Vec<u8> = [
+        1.0f32, 0., 0., 0., 0., 1., 0., 0., 0., 0., 1., 0., 0., 0., 0., 1.,
+    ]
+    .iter()
+    .flat_map(|x| x.to_le_bytes())
+    .collect();
     let bind_view = b.push_view(&identity, None);
-    let binds = b.push("accessors", json!({"bufferView": bind_view, "componentType": 5126, "count": 1, "type": "MAT4"}));
-    b.push("skins", json!({"name": "rig", "joints": [0], "inverseBindMatrices": binds}));
+    let binds = b.push(
+        "accessors",
+        json!({"bufferView": bind_view, "componentType": 5126, "count": 1, "type": "MAT4"}),
+    );
+    b.push(
+        "skins",
+        json!({"name": "rig", "joints": [0], "inverseBindMatrices": binds}),
+    );
     let pos = b.push_vec3(&positions, Some(ARRAY_BUFFER));
     let idx = b.push_indices(&triangles);
-    let targets: Vec<Value> = (0..names.len()).map(|k| json!({"POSITION": b.push_vec3(&target(k), Some(ARRAY_BUFFER))})).collect();
+    let targets: Vec<Value> = (0..names.len())
+        .map(|k| json!({"POSITION": b.push_vec3(&target(k), Some(ARRAY_BUFFER))}))
+        .collect();
     let teeth_target = b.push_vec3(&target(0), Some(ARRAY_BUFFER));
     let png = std::fs::read(checkout().join("docs/viewer_closed_lips_m.png")).unwrap();
     let image_view = b.push_view(&png, None);
-    b.push("images", json!({"bufferView": image_view, "mimeType": "image/png", "name": "skin"}));
+    b.push(
+        "images",
+        json!({"bufferView": image_view, "mimeType": "image/png", "name": "skin"}),
+    );
     b.push("samplers", json!({"magFilter": 9729, "minFilter": 9729}));
     b.push("textures", json!({"sampler": 0, "source": 0}));
     b.push("materials", json!({"name": "skin", "pbrMetallicRoughness": {"baseColorTexture": {"index": 0}, "metallicFactor": 0.0}}));
@@ -138,9 +254,15 @@ fn synthetic_character(path: &Path) {
         "weights": vec![0.0; names.len()], "extras": {"targetNames": names}}));
     b.push("meshes", json!({"name": "teeth", "primitives": [{"attributes": {"POSITION": pos}, "indices": idx, "material": 1, "targets": [{"POSITION": teeth_target}]}],
         "extras": {"targetNames": ["jawOpen"]}}));
-    b.push("nodes", json!({"name": "Armature", "children": [1, 2], "translation": [0.0, 1.6, 0.0]}));
+    b.push(
+        "nodes",
+        json!({"name": "Armature", "children": [1, 2], "translation": [0.0, 1.6, 0.0]}),
+    );
     b.push("nodes", json!({"name": "Head", "mesh": 0, "skin": 0}));
-    b.push("nodes", json!({"name": "Teeth", "mesh": 1, "translation": [0.0, -0.01, -0.005]}));
+    b.push(
+        "nodes",
+        json!({"name": "Teeth", "mesh": 1, "translation": [0.0, -0.01, -0.005]}),
+    );
     b.push("scenes", json!({"name": "avatar", "nodes": [0]}));
     b.json.insert("scene".into(), json!(0));
     std::fs::write(path, b.to_bytes().unwrap()).unwrap();
@@ -154,47 +276,112 @@ fn a_users_character_keeps_everything_and_gains_the_animation() {
     assert_valid_gltf(&character);
     let out = dir.join("avatar_talking.glb");
     let stderr = animate(&["--character", character.to_str().unwrap()], &out);
-    assert!(stderr.contains("node 1 (mesh `head`): 5 of 6 morph targets driven"), "{stderr}");
+    assert!(
+        stderr.contains("node 1 (mesh `head`): 5 of 6 morph targets driven"),
+        "{stderr}"
+    );
     assert!(stderr.contains("node 2 (mesh `teeth`): 1 of 1"), "{stderr}");
-    assert!(stderr.contains("lacks shapes the model drives") && stderr.contains("mouthClose") && !stderr.contains(" jawOpen"), "{stderr}");
+    assert!(
+        stderr.contains("lacks shapes the model drives")
+            && stderr.contains("mouthClose")
+            && !stderr.contains(" jawOpen"),
+        "{stderr}"
+    );
     assert_valid_gltf(&out);
 
     let (before, after) = (glb_json(&character), glb_json(&out));
-    for key in ["nodes", "meshes", "materials", "textures", "images", "samplers", "skins", "scenes", "scene"] {
+    for key in [
+        "nodes",
+        "meshes",
+        "materials",
+        "textures",
+        "images",
+        "samplers",
+        "skins",
+        "scenes",
+        "scene",
+    ] {
         assert_eq!(before[key], after[key], "{key} is kept as it was");
     }
     for key in ["accessors", "bufferViews"] {
-        let (b, a) = (before[key].as_array().unwrap(), after[key].as_array().unwrap());
-        assert_eq!(&a[..b.len()], &b[..], "the character's {key} are kept, ours appended");
+        let (b, a) = (
+            before[key].as_array().unwrap(),
+            after[key].as_array().unwrap(),
+        );
+        assert_eq!(
+            &a[..b.len()],
+            &b[..],
+            "the character's {key} are kept, ours appended"
+        );
     }
-    let bin_before = gltf::binary::Glb::from_slice(&std::fs::read(&character).unwrap()).unwrap().bin.unwrap().into_owned();
-    let bin_after = gltf::binary::Glb::from_slice(&std::fs::read(&out).unwrap()).unwrap().bin.unwrap().into_owned();
-    assert_eq!(&bin_after[..bin_before.len()], &bin_before[..], "the character's binary data is untouched");
+    let bin_before = gltf::binary::Glb::from_slice(&std::fs::read(&character).unwrap())
+        .unwrap()
+        .bin
+        .unwrap()
+        .into_owned();
+    let bin_after = gltf::binary::Glb::from_slice(&std::fs::read(&out).unwrap())
+        .unwrap()
+        .bin
+        .unwrap()
+        .into_owned();
+    assert_eq!(
+        &bin_after[..bin_before.len()],
+        &bin_before[..],
+        "the character's binary data is untouched"
+    );
 
     let animation = &after["animations"][0];
-    let nodes: Vec<u64> = animation["channels"].as_array().unwrap().iter().map(|c| c["target"]["node"].as_u64().unwrap()).collect();
+    let nodes: Vec<u64> = animation["channels"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["target"]["node"].as_u64().unwrap())
+        .collect();
     assert_eq!(nodes, vec![1, 2]);
     let file = gdp_core::rig::GltfFile::read(&out).unwrap();
     let anim = file.document.animations().next().unwrap();
     let curves: Vec<Vec<f32>> = anim
         .channels()
-        .map(|c| match c.reader(|b| file.buffers.get(b.index()).map(Vec::as_slice)).read_outputs().unwrap() {
-            gltf::animation::util::ReadOutputs::MorphTargetWeights(w) => w.into_f32().collect(),
-            _ => panic!("not a weights channel"),
+        .map(|c| {
+            match c
+                .reader(|b| file.buffers.get(b.index()).map(Vec::as_slice))
+                .read_outputs()
+                .unwrap()
+            {
+                gltf::animation::util::ReadOutputs::MorphTargetWeights(w) => w.into_f32().collect(),
+                _ => panic!("not a weights channel"),
+            }
         })
         .collect();
-    let head_column = |k: usize| -> Vec<f32> { curves[0].iter().skip(k).step_by(6).copied().collect() };
-    assert_eq!(head_column(0), curves[1], "the head's and the teeth's jawOpen are one curve");
+    let head_column =
+        |k: usize| -> Vec<f32> { curves[0].iter().skip(k).step_by(6).copied().collect() };
+    assert_eq!(
+        head_column(0),
+        curves[1],
+        "the head's and the teeth's jawOpen are one curve"
+    );
     assert!(head_column(0).iter().any(|&w| w > 0.1), "the jaw moves");
-    assert!(head_column(5).iter().all(|&w| w == 0.0), "`Key 1` is not an ARKit shape");
+    assert!(
+        head_column(5).iter().all(|&w| w == 0.0),
+        "`Key 1` is not an ARKit shape"
+    );
 
     if let Some(blender) = blender_import(&out) {
         let meshes = blender["meshes"].as_array().unwrap();
         assert_eq!(meshes.len(), 2, "{blender}");
         assert!(meshes.iter().all(|m| m["action"].is_string()), "{blender}");
-        let head = meshes.iter().find(|m| m["shape_keys"].as_array().unwrap().len() == 6).unwrap();
-        assert_eq!(head["curves"]["blendShape1.JawOpen"]["keys"], FRAMES, "{blender}");
-        assert!(blender["images"].as_array().unwrap().len() == 1 && head["materials"][0] == "skin", "{blender}");
+        let head = meshes
+            .iter()
+            .find(|m| m["shape_keys"].as_array().unwrap().len() == 6)
+            .unwrap();
+        assert_eq!(
+            head["curves"]["blendShape1.JawOpen"]["keys"], FRAMES,
+            "{blender}"
+        );
+        assert!(
+            blender["images"].as_array().unwrap().len() == 1 && head["materials"][0] == "skin",
+            "{blender}"
+        );
     }
 }
 
@@ -204,28 +391,52 @@ fn a_gltf_character_with_files_beside_it_becomes_one_glb() {
     let glb = dir.join("avatar.glb");
     synthetic_character(&glb);
     let mut doc = glb_json(&glb);
-    let bin = gltf::binary::Glb::from_slice(&std::fs::read(&glb).unwrap()).unwrap().bin.unwrap().into_owned();
+    let bin = gltf::binary::Glb::from_slice(&std::fs::read(&glb).unwrap())
+        .unwrap()
+        .bin
+        .unwrap()
+        .into_owned();
     std::fs::write(dir.join("avatar data.bin"), &bin).unwrap();
     doc["buffers"][0]["uri"] = json!("avatar%20data.bin");
-    std::fs::copy(checkout().join("docs/viewer_closed_lips_m.png"), dir.join("skin.png")).unwrap();
+    std::fs::copy(
+        checkout().join("docs/viewer_closed_lips_m.png"),
+        dir.join("skin.png"),
+    )
+    .unwrap();
     doc["images"][0] = json!({"uri": "skin.png", "name": "skin"});
-    std::fs::write(dir.join("avatar.gltf"), serde_json::to_vec_pretty(&doc).unwrap()).unwrap();
+    std::fs::write(
+        dir.join("avatar.gltf"),
+        serde_json::to_vec_pretty(&doc).unwrap(),
+    )
+    .unwrap();
     let out = dir.join("talking.glb");
-    animate(&["--character", dir.join("avatar.gltf").to_str().unwrap()], &out);
+    animate(
+        &["--character", dir.join("avatar.gltf").to_str().unwrap()],
+        &out,
+    );
     assert_valid_gltf(&out);
     let after = glb_json(&out);
     assert_eq!(after["buffers"].as_array().unwrap().len(), 1);
-    assert!(after["buffers"][0].get("uri").is_none(), "one self-contained file");
+    assert!(
+        after["buffers"][0].get("uri").is_none(),
+        "one self-contained file"
+    );
     assert_eq!(after["images"][0]["mimeType"], "image/png");
     assert!(after["images"][0].get("uri").is_none());
-    assert_eq!(after["animations"][0]["channels"].as_array().unwrap().len(), 2);
+    assert_eq!(
+        after["animations"][0]["channels"].as_array().unwrap().len(),
+        2
+    );
 }
 
 #[test]
 fn a_character_without_arkit_shapes_is_refused_with_what_is_needed() {
     let dir = temp("plain");
     let mut b = GlbBuilder::new();
-    let pos = b.push_vec3(&[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]], Some(ARRAY_BUFFER));
+    let pos = b.push_vec3(
+        &[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
+        Some(ARRAY_BUFFER),
+    );
     let t = b.push_vec3(&[[0.0, 0.1, 0.0]; 3], Some(ARRAY_BUFFER));
     b.push("meshes", json!({"primitives": [{"attributes": {"POSITION": pos}, "targets": [{"POSITION": t}]}], "extras": {"targetNames": ["Smile"]}}));
     b.push("nodes", json!({"mesh": 0}));
@@ -240,5 +451,11 @@ fn a_character_without_arkit_shapes_is_refused_with_what_is_needed() {
         .output()
         .unwrap();
     let stderr = String::from_utf8_lossy(&e.stderr);
-    assert!(!e.status.success() && stderr.contains("plain.glb") && stderr.contains("no morph target with an ARKit name") && stderr.contains("jawOpen"), "{stderr}");
+    assert!(
+        !e.status.success()
+            && stderr.contains("plain.glb")
+            && stderr.contains("no morph target with an ARKit name")
+            && stderr.contains("jawOpen"),
+        "{stderr}"
+    );
 }

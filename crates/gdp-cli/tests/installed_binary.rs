@@ -10,7 +10,11 @@ fn checkout() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
-const ASSETS: [&str; 3] = ["models/gdpnet-default.safetensors", "face/mediapipe_face.obj", "models/whisper-tiny.en-encoder.safetensors"];
+const ASSETS: [&str; 3] = [
+    "models/gdpnet-default.safetensors",
+    "face/mediapipe_face.obj",
+    "models/whisper-tiny.en-encoder.safetensors",
+];
 
 fn copy_assets(to: &Path) {
     for rel in ASSETS {
@@ -30,7 +34,11 @@ fn install(prefix: &Path) -> PathBuf {
 fn animate(exe: &Path, cwd: &Path, assets_env: Option<&Path>) -> std::process::Output {
     let clip = checkout().join("tests/data/speech/espeak_fox_16k.wav");
     let mut cmd = Command::new(exe);
-    cmd.current_dir(cwd).args(["animate"]).arg(clip).args(["--out", "anim.npy"]).env_remove("GDP_ASSETS");
+    cmd.current_dir(cwd)
+        .args(["animate"])
+        .arg(clip)
+        .args(["--out", "anim.npy"])
+        .env_remove("GDP_ASSETS");
     if let Some(dir) = assets_env {
         cmd.env("GDP_ASSETS", dir);
     }
@@ -53,16 +61,27 @@ fn installed_binary_uses_the_installed_assets_then_gdp_assets() {
     // error shows it was the one loaded.
     let installed = prefix.join("share/gdp/assets");
     copy_assets(&installed);
-    std::fs::copy(checkout().join("tests/data/gdpnet/gdpnet.safetensors"), installed.join(ASSETS[0])).unwrap();
+    std::fs::copy(
+        checkout().join("tests/data/gdpnet/gdpnet.safetensors"),
+        installed.join(ASSETS[0]),
+    )
+    .unwrap();
     let out = animate(&exe, &work, None);
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(!out.status.success() && err.contains("cannot compute features from audio"), "the installed model was not used: {err}");
+    assert!(
+        !out.status.success() && err.contains("cannot compute features from audio"),
+        "the installed model was not used: {err}"
+    );
 
     // GDP_ASSETS names the folder; from outside the checkout the animation is written.
     let assets = root.join("assets");
     copy_assets(&assets);
     let out = animate(&exe, &work, Some(&assets));
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     assert!(work.join("anim.npy").is_file());
 
     // A GDP_ASSETS without the files is an error that says where it looked.
@@ -70,6 +89,11 @@ fn installed_binary_uses_the_installed_assets_then_gdp_assets() {
     std::fs::create_dir_all(&empty).unwrap();
     let out = animate(&exe, &work, Some(&empty));
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(!out.status.success() && err.contains(&empty.display().to_string()) && err.contains("GDP_ASSETS"), "{err}");
+    assert!(
+        !out.status.success()
+            && err.contains(&empty.display().to_string())
+            && err.contains("GDP_ASSETS"),
+        "{err}"
+    );
     std::fs::remove_dir_all(&root).unwrap();
 }

@@ -30,7 +30,11 @@ fn stream(args: &[&str], stdin: Vec<u8>) -> std::process::Output {
 #[test]
 fn stdin_pcm_becomes_json_lines_and_an_animation() {
     let clip = AudioClip::load(checkout().join("tests/data/speech/espeak_fox_16k.wav")).unwrap();
-    let s16: Vec<u8> = clip.samples().iter().flat_map(|s| ((s.clamp(-1.0, 1.0) * 32767.0) as i16).to_le_bytes()).collect();
+    let s16: Vec<u8> = clip
+        .samples()
+        .iter()
+        .flat_map(|s| ((s.clamp(-1.0, 1.0) * 32767.0) as i16).to_le_bytes())
+        .collect();
     let dir = std::env::temp_dir().join(format!("gdp-stream-cli-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let out = dir.join("stream.npy");
@@ -38,25 +42,47 @@ fn stdin_pcm_becomes_json_lines_and_an_animation() {
     let stderr = String::from_utf8_lossy(&done.stderr);
     assert!(done.status.success(), "{stderr}");
     assert!(stderr.contains("look-ahead 197 ms"), "{stderr}");
-    let lines: Vec<serde_json::Value> = String::from_utf8_lossy(&done.stdout).lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    let lines: Vec<serde_json::Value> = String::from_utf8_lossy(&done.stdout)
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
     assert_eq!(lines.len(), 306);
     assert_eq!(lines[60]["frame"], 60);
     assert_eq!(lines[60]["time"], 1.0);
     assert_eq!(lines[0]["weights"].as_object().unwrap().len(), 19);
-    assert!(lines.iter().any(|l| l["weights"]["jawOpen"].as_f64().unwrap() > 0.1), "the jaw moves");
+    assert!(
+        lines
+            .iter()
+            .any(|l| l["weights"]["jawOpen"].as_f64().unwrap() > 0.1),
+        "the jaw moves"
+    );
     let animation: ndarray::Array3<f32> = ndarray_npy::read_npy(&out).unwrap();
     assert_eq!(animation.dim(), (306, 468, 3));
 
     // Stereo f32 at 48 kHz: the same speech, resampled as it arrives.
     let stereo = gdp_core::audio::resample::resample(clip.samples(), 16_000, 48_000);
-    let f32le: Vec<u8> = stereo.iter().flat_map(|s| [s.to_le_bytes(), s.to_le_bytes()]).flatten().collect();
-    let done = stream(&["--format", "f32le", "--rate", "48000", "--channels", "2"], f32le);
-    assert!(done.status.success(), "{}", String::from_utf8_lossy(&done.stderr));
+    let f32le: Vec<u8> = stereo
+        .iter()
+        .flat_map(|s| [s.to_le_bytes(), s.to_le_bytes()])
+        .flatten()
+        .collect();
+    let done = stream(
+        &["--format", "f32le", "--rate", "48000", "--channels", "2"],
+        f32le,
+    );
+    assert!(
+        done.status.success(),
+        "{}",
+        String::from_utf8_lossy(&done.stderr)
+    );
     assert_eq!(String::from_utf8_lossy(&done.stdout).lines().count(), 306);
 
     // A stream cut inside a sample.
     let mut cut = s16;
     cut.push(7);
     let done = stream(&[], cut);
-    assert!(!done.status.success() && String::from_utf8_lossy(&done.stderr).contains("stdin ended inside a sample"));
+    assert!(
+        !done.status.success()
+            && String::from_utf8_lossy(&done.stderr).contains("stdin ended inside a sample")
+    );
 }

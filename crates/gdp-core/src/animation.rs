@@ -21,13 +21,23 @@ pub struct Animation {
 
 impl Animation {
     /// `template + displacements`, displacements `[T, 3N]` vertex-major.
-    pub fn from_displacements(template: &Template, displacements: Array2<f32>, fps: f32) -> Result<Self> {
+    pub fn from_displacements(
+        template: &Template,
+        displacements: Array2<f32>,
+        fps: f32,
+    ) -> Result<Self> {
         let n = template.num_vertices();
         let t = displacements.nrows();
         if displacements.ncols() != 3 * n {
-            return Err(GdpError::VertexCount { path: template.path.clone(), expected: displacements.ncols() / 3, got: n });
+            return Err(GdpError::VertexCount {
+                path: template.path.clone(),
+                expected: displacements.ncols() / 3,
+                got: n,
+            });
         }
-        let mut frames = displacements.into_shape_with_order((t, n, 3)).expect("row-major [T, 3N]");
+        let mut frames = displacements
+            .into_shape_with_order((t, n, 3))
+            .expect("row-major [T, 3N]");
         for mut frame in frames.outer_iter_mut() {
             for (mut v, base) in frame.outer_iter_mut().zip(&template.vertices) {
                 v[0] += base[0];
@@ -35,7 +45,11 @@ impl Animation {
                 v[2] += base[2];
             }
         }
-        Ok(Self { frames, fps, triangles: template.triangles.clone() })
+        Ok(Self {
+            frames,
+            fps,
+            triangles: template.triangles.clone(),
+        })
     }
 
     pub fn num_frames(&self) -> usize {
@@ -59,14 +73,20 @@ impl Animation {
 
     /// Writes `[T, N, 3]` float32 to a `.npy` file numpy reads directly.
     pub fn write_npy(&self, path: &Path) -> Result<()> {
-        write_atomically(path, |w| self.frames.write_npy(w).map_err(std::io::Error::other))
+        write_atomically(path, |w| {
+            self.frames.write_npy(w).map_err(std::io::Error::other)
+        })
     }
 
     /// Writes `frame_00000.obj`, `frame_00001.obj`, … into `dir` (created if needed), every file with
     /// the same faces. Returns the number of files.
     pub fn write_obj_sequence(&self, dir: &Path) -> Result<usize> {
         std::fs::create_dir_all(dir).map_err(|e| GdpError::io(dir, e))?;
-        let faces: String = self.triangles.iter().map(|[a, b, c]| format!("f {} {} {}\n", a + 1, b + 1, c + 1)).collect();
+        let faces: String = self
+            .triangles
+            .iter()
+            .map(|[a, b, c]| format!("f {} {} {}\n", a + 1, b + 1, c + 1))
+            .collect();
         for (i, frame) in self.frames.outer_iter().enumerate() {
             let path = dir.join(format!("frame_{i:05}.obj"));
             write_atomically(&path, |w| {
@@ -86,7 +106,12 @@ mod tests {
     use super::*;
 
     fn tri() -> Template {
-        Template::new(vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]], vec![[0, 1, 2]], "tri").unwrap()
+        Template::new(
+            vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
+            vec![[0, 1, 2]],
+            "tri",
+        )
+        .unwrap()
     }
 
     #[test]
@@ -108,7 +133,9 @@ mod tests {
 
     #[test]
     fn mismatched_displacements_are_rejected() {
-        let e = Animation::from_displacements(&tri(), Array2::zeros((2, 12)), 60.0).unwrap_err().to_string();
+        let e = Animation::from_displacements(&tri(), Array2::zeros((2, 12)), 60.0)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("3 vertices") && e.contains("animates 4"), "{e}");
     }
 }

@@ -56,7 +56,10 @@ pub struct InputArgs {
 /// against the clip when both are given).
 pub enum SpeechInput {
     Clip(AudioClip),
-    Features { features: SpeechFeatures, clip: Option<AudioClip> },
+    Features {
+        features: SpeechFeatures,
+        clip: Option<AudioClip>,
+    },
 }
 
 impl InputArgs {
@@ -64,10 +67,21 @@ impl InputArgs {
     pub fn speech_input(&self) -> Result<SpeechInput> {
         let clip = self.clip.as_ref().map(AudioClip::load).transpose()?;
         match (&self.features, clip) {
-            (Some(f), Some(clip)) => Ok(SpeechInput::Features { features: Precomputed::load(f, self.features_fps)?.features(&clip)?, clip: Some(clip) }),
-            (Some(f), None) => Ok(SpeechInput::Features { features: Precomputed::load(f, self.features_fps)?.features_without_audio().clone(), clip: None }),
+            (Some(f), Some(clip)) => Ok(SpeechInput::Features {
+                features: Precomputed::load(f, self.features_fps)?.features(&clip)?,
+                clip: Some(clip),
+            }),
+            (Some(f), None) => Ok(SpeechInput::Features {
+                features: Precomputed::load(f, self.features_fps)?
+                    .features_without_audio()
+                    .clone(),
+                clip: None,
+            }),
             (None, Some(clip)) => Ok(SpeechInput::Clip(clip)),
-            (None, None) => Err(GdpError::Features { source_name: "command line".into(), msg: "give a speech clip (WAV or FLAC) or --features F.npy".into() }),
+            (None, None) => Err(GdpError::Features {
+                source_name: "command line".into(),
+                msg: "give a speech clip (WAV or FLAC) or --features F.npy".into(),
+            }),
         }
     }
 
@@ -101,6 +115,10 @@ pub struct StreamWindowArgs {
 
 impl StreamWindowArgs {
     pub fn config(&self) -> Result<crate::stream::StreamConfig> {
-        crate::stream::StreamConfig::from_secs(self.stream_context_s, self.stream_hop_s, self.stream_right_s)
+        crate::stream::StreamConfig::from_secs(
+            self.stream_context_s,
+            self.stream_hop_s,
+            self.stream_right_s,
+        )
     }
 }

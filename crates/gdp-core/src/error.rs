@@ -6,7 +6,10 @@ use std::path::{Path, PathBuf};
 #[derive(Debug, thiserror::Error)]
 pub enum GdpError {
     #[error("{path}: {source}")]
-    Io { path: PathBuf, source: std::io::Error },
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
 
     #[error("{path}: not a usable audio file: {msg}")]
     Audio { path: PathBuf, msg: String },
@@ -15,13 +18,22 @@ pub enum GdpError {
     Weights { path: PathBuf, msg: String },
 
     #[error("{path}: tensor `{name}` has shape {got:?}, expected {expected:?}")]
-    ShapeMismatch { path: PathBuf, name: String, expected: Vec<usize>, got: Vec<usize> },
+    ShapeMismatch {
+        path: PathBuf,
+        name: String,
+        expected: Vec<usize>,
+        got: Vec<usize>,
+    },
 
     #[error("{path}: bad mesh: {msg}")]
     Mesh { path: PathBuf, msg: String },
 
     #[error("template {path} has {got} vertices but the model animates {expected}")]
-    VertexCount { path: PathBuf, expected: usize, got: usize },
+    VertexCount {
+        path: PathBuf,
+        expected: usize,
+        got: usize,
+    },
 
     #[error("bad style: {0}")]
     Style(String),
@@ -36,7 +48,12 @@ pub enum GdpError {
     Config(String),
 
     #[error("no {what} given and no shipped {relative} in {searched}; pass {flag} PATH, or set GDP_ASSETS to a folder holding the assets")]
-    MissingDefault { relative: &'static str, searched: String, what: &'static str, flag: &'static str },
+    MissingDefault {
+        relative: &'static str,
+        searched: String,
+        what: &'static str,
+        flag: &'static str,
+    },
 
     #[error("{path}: bad glTF file: {msg}")]
     Gltf { path: PathBuf, msg: String },
@@ -50,7 +67,10 @@ pub enum GdpError {
 
 impl GdpError {
     pub(crate) fn io(path: &Path, source: std::io::Error) -> Self {
-        Self::Io { path: path.to_path_buf(), source }
+        Self::Io {
+            path: path.to_path_buf(),
+            source,
+        }
     }
 }
 

@@ -45,9 +45,15 @@ impl Shipped {
     /// one would (whether or not it is there).
     pub fn path(self) -> PathBuf {
         let dirs = asset_dirs();
-        dirs.iter().map(|d| d.join(self.relative())).find(|p| p.is_file()).unwrap_or_else(|| {
-            dirs.last().map_or_else(|| PathBuf::from(self.relative()), |d| d.join(self.relative()))
-        })
+        dirs.iter()
+            .map(|d| d.join(self.relative()))
+            .find(|p| p.is_file())
+            .unwrap_or_else(|| {
+                dirs.last().map_or_else(
+                    || PathBuf::from(self.relative()),
+                    |d| d.join(self.relative()),
+                )
+            })
     }
 
     fn describe(self) -> (&'static str, &'static str) {
@@ -69,8 +75,17 @@ impl Shipped {
         let path = self.path();
         if !path.is_file() {
             let (what, flag) = self.describe();
-            let searched = asset_dirs().iter().map(|d| d.display().to_string()).collect::<Vec<_>>().join(", ");
-            return Err(GdpError::MissingDefault { relative: self.relative(), searched, what, flag });
+            let searched = asset_dirs()
+                .iter()
+                .map(|d| d.display().to_string())
+                .collect::<Vec<_>>()
+                .join(", ");
+            return Err(GdpError::MissingDefault {
+                relative: self.relative(),
+                searched,
+                what,
+                flag,
+            });
         }
         Ok(path)
     }
@@ -87,7 +102,10 @@ pub fn asset_dirs() -> Vec<PathBuf> {
         return vec![PathBuf::from(dir)];
     }
     let mut dirs = Vec::new();
-    if let Some(exe_dir) = std::env::current_exe().ok().and_then(|e| e.parent().map(Path::to_path_buf)) {
+    if let Some(exe_dir) = std::env::current_exe()
+        .ok()
+        .and_then(|e| e.parent().map(Path::to_path_buf))
+    {
         dirs.push(exe_dir.join("assets"));
         dirs.push(exe_dir.join("../share/gdp/assets"));
     }
@@ -103,8 +121,17 @@ mod tests {
     fn a_named_file_wins_and_the_shipped_ones_exist() {
         let mine = PathBuf::from("/somewhere/else.safetensors");
         assert_eq!(Shipped::Model.or_default(Some(mine.clone())).unwrap(), mine);
-        for s in [Shipped::Model, Shipped::Template, Shipped::Whisper, Shipped::Babble] {
-            assert!(s.or_default(None).unwrap().is_file(), "{} missing", s.relative());
+        for s in [
+            Shipped::Model,
+            Shipped::Template,
+            Shipped::Whisper,
+            Shipped::Babble,
+        ] {
+            assert!(
+                s.or_default(None).unwrap().is_file(),
+                "{} missing",
+                s.relative()
+            );
         }
     }
 }

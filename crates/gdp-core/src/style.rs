@@ -27,9 +27,15 @@ impl Style {
 
     /// The one-hot of the subject called `name`.
     pub fn by_name(name: &str, subject_names: &[String]) -> Result<Self> {
-        let index = subject_names.iter().position(|s| s == name).ok_or_else(|| {
-            GdpError::Style(format!("unknown subject `{name}`; the model knows: {}", subject_names.join(", ")))
-        })?;
+        let index = subject_names
+            .iter()
+            .position(|s| s == name)
+            .ok_or_else(|| {
+                GdpError::Style(format!(
+                    "unknown subject `{name}`; the model knows: {}",
+                    subject_names.join(", ")
+                ))
+            })?;
         Self::one_hot(index, subject_names.len())
     }
 
@@ -39,13 +45,19 @@ impl Style {
             return Err(GdpError::Style("a blend needs at least one weight".into()));
         }
         if let Some(w) = weights.iter().find(|w| !w.is_finite() || **w < 0.0) {
-            return Err(GdpError::Style(format!("blend weights must be finite and ≥ 0, got {w}")));
+            return Err(GdpError::Style(format!(
+                "blend weights must be finite and ≥ 0, got {w}"
+            )));
         }
         let sum: f32 = weights.iter().sum();
         if (sum - 1.0).abs() > SUM_TOLERANCE {
-            return Err(GdpError::Style(format!("blend weights must sum to 1, they sum to {sum}")));
+            return Err(GdpError::Style(format!(
+                "blend weights must sum to 1, they sum to {sum}"
+            )));
         }
-        Ok(Self { weights: weights.iter().map(|w| w / sum).collect() })
+        Ok(Self {
+            weights: weights.iter().map(|w| w / sum).collect(),
+        })
     }
 
     /// Parses a command-line style: a subject name (`F1`), an index (`3`), or a blend
@@ -66,7 +78,11 @@ impl Style {
             }
             return Self::blend(weights);
         }
-        if let Some(index) = spec.parse::<usize>().ok().filter(|_| !subject_names.iter().any(|s| s == spec)) {
+        if let Some(index) = spec
+            .parse::<usize>()
+            .ok()
+            .filter(|_| !subject_names.iter().any(|s| s == spec))
+        {
             return Self::one_hot(index, subject_names.len());
         }
         Self::by_name(spec, subject_names)
@@ -90,7 +106,10 @@ impl Style {
 
     /// The subject with the largest weight.
     pub fn dominant_subject(&self) -> usize {
-        self.weights.iter().enumerate().fold(0, |best, (i, &w)| if w > self.weights[best] { i } else { best })
+        self.weights.iter().enumerate().fold(
+            0,
+            |best, (i, &w)| if w > self.weights[best] { i } else { best },
+        )
     }
 }
 
@@ -104,9 +123,20 @@ mod tests {
 
     #[test]
     fn parses_names_indices_and_blends() {
-        assert_eq!(Style::parse("M1", &names()).unwrap().weights(), &[0.0, 1.0, 0.0]);
-        assert_eq!(Style::parse("2", &names()).unwrap().weights(), &[0.0, 0.0, 1.0]);
-        assert_eq!(Style::parse("F1=0.25, F2=0.75", &names()).unwrap().weights(), &[0.25, 0.0, 0.75]);
+        assert_eq!(
+            Style::parse("M1", &names()).unwrap().weights(),
+            &[0.0, 1.0, 0.0]
+        );
+        assert_eq!(
+            Style::parse("2", &names()).unwrap().weights(),
+            &[0.0, 0.0, 1.0]
+        );
+        assert_eq!(
+            Style::parse("F1=0.25, F2=0.75", &names())
+                .unwrap()
+                .weights(),
+            &[0.25, 0.0, 0.75]
+        );
     }
 
     #[test]
@@ -117,6 +147,11 @@ mod tests {
         assert!(err("F1=0.5,M1=0.6").contains("sum to 1"));
         assert!(err("F1=1.5,M1=-0.5").contains("≥ 0"));
         assert!(err("F1=abc").contains("not a number"));
-        assert!(Style::blend(vec![0.5, 0.5]).unwrap().check_len(3).unwrap_err().to_string().contains("2 weights"));
+        assert!(Style::blend(vec![0.5, 0.5])
+            .unwrap()
+            .check_len(3)
+            .unwrap_err()
+            .to_string()
+            .contains("2 weights"));
     }
 }

@@ -22,7 +22,10 @@ pub struct Weights {
 
 impl std::fmt::Debug for Weights {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Weights").field("path", &self.path).field("tensors", &self.header.tensors().len()).finish()
+        f.debug_struct("Weights")
+            .field("path", &self.path)
+            .field("tensors", &self.header.tensors().len())
+            .finish()
     }
 }
 
@@ -37,10 +40,21 @@ impl Weights {
     pub fn from_bytes(path: impl AsRef<Path>, bytes: Vec<u8>) -> Result<Self> {
         let path = path.as_ref().to_path_buf();
         // `deserialize` checks the header, every offset and that the data section has the right length.
-        SafeTensors::deserialize(&bytes).map_err(|e| GdpError::Weights { path: path.clone(), msg: e.to_string() })?;
-        let (header_len, header) = SafeTensors::read_metadata(&bytes)
-            .map_err(|e| GdpError::Weights { path: path.clone(), msg: e.to_string() })?;
-        Ok(Self { path, bytes, data_start: 8 + header_len, header })
+        SafeTensors::deserialize(&bytes).map_err(|e| GdpError::Weights {
+            path: path.clone(),
+            msg: e.to_string(),
+        })?;
+        let (header_len, header) =
+            SafeTensors::read_metadata(&bytes).map_err(|e| GdpError::Weights {
+                path: path.clone(),
+                msg: e.to_string(),
+            })?;
+        Ok(Self {
+            path,
+            bytes,
+            data_start: 8 + header_len,
+            header,
+        })
     }
 
     pub fn path(&self) -> &Path {
@@ -60,11 +74,17 @@ impl Weights {
 
     /// The shape stored for `name`.
     pub fn shape(&self, name: &str) -> Result<Vec<usize>> {
-        self.header.info(name).map(|i| i.shape.clone()).ok_or_else(|| self.missing(name))
+        self.header
+            .info(name)
+            .map(|i| i.shape.clone())
+            .ok_or_else(|| self.missing(name))
     }
 
     fn missing(&self, name: &str) -> GdpError {
-        GdpError::Weights { path: self.path.clone(), msg: format!("tensor `{name}` is missing") }
+        GdpError::Weights {
+            path: self.path.clone(),
+            msg: format!("tensor `{name}` is missing"),
+        }
     }
 
     /// Tensor `name` as f32 (f32, f16 and bf16 are accepted), checked against `expected` shape.
@@ -80,36 +100,57 @@ impl Weights {
         }
         let (start, end) = info.data_offsets;
         let raw = &self.bytes[self.data_start + start..self.data_start + end];
-        let values: Vec<f32> = match info.dtype {
-            Dtype::F32 => raw.chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect(),
-            Dtype::F16 => raw.chunks_exact(2).map(|b| half::f16::from_le_bytes([b[0], b[1]]).to_f32()).collect(),
-            Dtype::BF16 => raw.chunks_exact(2).map(|b| half::bf16::from_le_bytes([b[0], b[1]]).to_f32()).collect(),
-            other => {
-                return Err(GdpError::Weights {
+        let values: Vec<f32> =
+            match info.dtype {
+                Dtype::F32 => raw
+                    .chunks_exact(4)
+                    .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+                    .collect(),
+                Dtype::F16 => raw
+                    .chunks_exact(2)
+                    .map(|b| half::f16::from_le_bytes([b[0], b[1]]).to_f32())
+                    .collect(),
+                Dtype::BF16 => raw
+                    .chunks_exact(2)
+                    .map(|b| half::bf16::from_le_bytes([b[0], b[1]]).to_f32())
+                    .collect(),
+                other => return Err(GdpError::Weights {
                     path: self.path.clone(),
-                    msg: format!("tensor `{name}` has dtype {other:?}; only F32, F16 and BF16 are supported"),
-                })
-            }
-        };
+                    msg: format!(
+                        "tensor `{name}` has dtype {other:?}; only F32, F16 and BF16 are supported"
+                    ),
+                }),
+            };
         if let Some(bad) = values.iter().position(|v| !v.is_finite()) {
             return Err(GdpError::Weights {
                 path: self.path.clone(),
                 msg: format!("tensor `{name}` holds a non-finite value at flat index {bad}"),
             });
         }
-        ArrayD::from_shape_vec(IxDyn(expected), values)
-            .map_err(|e| GdpError::Weights { path: self.path.clone(), msg: format!("tensor `{name}`: {e}") })
+        ArrayD::from_shape_vec(IxDyn(expected), values).map_err(|e| GdpError::Weights {
+            path: self.path.clone(),
+            msg: format!("tensor `{name}`: {e}"),
+        })
     }
 
     pub fn vector(&self, name: &str, len: usize) -> Result<Array1<f32>> {
-        Ok(self.tensor(name, &[len])?.into_dimensionality().expect("shape was checked"))
+        Ok(self
+            .tensor(name, &[len])?
+            .into_dimensionality()
+            .expect("shape was checked"))
     }
 
     pub fn matrix(&self, name: &str, rows: usize, cols: usize) -> Result<Array2<f32>> {
-        Ok(self.tensor(name, &[rows, cols])?.into_dimensionality().expect("shape was checked"))
+        Ok(self
+            .tensor(name, &[rows, cols])?
+            .into_dimensionality()
+            .expect("shape was checked"))
     }
 
     pub fn tensor3(&self, name: &str, dims: [usize; 3]) -> Result<Array3<f32>> {
-        Ok(self.tensor(name, &dims)?.into_dimensionality().expect("shape was checked"))
+        Ok(self
+            .tensor(name, &dims)?
+            .into_dimensionality()
+            .expect("shape was checked"))
     }
 }

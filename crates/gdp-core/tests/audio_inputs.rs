@@ -14,7 +14,9 @@ fn tmp(name: &str) -> PathBuf {
 
 /// A 440 Hz tone, 0.5 amplitude, 0.5 s.
 fn tone(rate: u32) -> Vec<f64> {
-    (0..rate / 2).map(|i| 0.5 * (2.0 * std::f64::consts::PI * 440.0 * i as f64 / rate as f64).sin()).collect()
+    (0..rate / 2)
+        .map(|i| 0.5 * (2.0 * std::f64::consts::PI * 440.0 * i as f64 / rate as f64).sin())
+        .collect()
 }
 
 fn write_wav(name: &str, rate: u32, channels: u16, bits: u16, float: bool) -> PathBuf {
@@ -23,7 +25,11 @@ fn write_wav(name: &str, rate: u32, channels: u16, bits: u16, float: bool) -> Pa
         channels,
         sample_rate: rate,
         bits_per_sample: bits,
-        sample_format: if float { hound::SampleFormat::Float } else { hound::SampleFormat::Int },
+        sample_format: if float {
+            hound::SampleFormat::Float
+        } else {
+            hound::SampleFormat::Int
+        },
     };
     let mut w = hound::WavWriter::create(&path, spec).unwrap();
     for v in tone(rate) {
@@ -44,16 +50,35 @@ fn write_wav(name: &str, rate: u32, channels: u16, bits: u16, float: bool) -> Pa
 }
 
 fn peak(clip: &AudioClip) -> f32 {
-    clip.samples()[1000..7000].iter().fold(0.0f32, |a, &b| a.max(b.abs()))
+    clip.samples()[1000..7000]
+        .iter()
+        .fold(0.0f32, |a, &b| a.max(b.abs()))
 }
 
 #[test]
 fn every_pcm_flavour_decodes_to_the_same_16_khz_tone() {
-    for (bits, float) in [(8, false), (16, false), (24, false), (32, false), (32, true)] {
+    for (bits, float) in [
+        (8, false),
+        (16, false),
+        (24, false),
+        (32, false),
+        (32, true),
+    ] {
         for rate in [8_000, 16_000, 44_100, 96_000] {
-            let clip = AudioClip::load(write_wav(&format!("t{bits}{float}{rate}.wav"), rate, 1, bits, float)).unwrap();
+            let clip = AudioClip::load(write_wav(
+                &format!("t{bits}{float}{rate}.wav"),
+                rate,
+                1,
+                bits,
+                float,
+            ))
+            .unwrap();
             assert_eq!(clip.samples().len(), 8_000, "{bits}-bit {rate} Hz");
-            assert!((peak(&clip) - 0.5).abs() < 0.01, "{bits}-bit float={float} {rate} Hz: peak {}", peak(&clip));
+            assert!(
+                (peak(&clip) - 0.5).abs() < 0.01,
+                "{bits}-bit float={float} {rate} Hz: peak {}",
+                peak(&clip)
+            );
         }
     }
 }
@@ -61,7 +86,11 @@ fn every_pcm_flavour_decodes_to_the_same_16_khz_tone() {
 #[test]
 fn channels_are_averaged() {
     let clip = AudioClip::load(write_wav("stereo.wav", 16_000, 2, 16, false)).unwrap();
-    assert!((peak(&clip) - 0.375).abs() < 0.01, "(0.5 + 0.25) / 2, got {}", peak(&clip));
+    assert!(
+        (peak(&clip) - 0.375).abs() < 0.01,
+        "(0.5 + 0.25) / 2, got {}",
+        peak(&clip)
+    );
     let clip = AudioClip::load(write_wav("six.wav", 48_000, 6, 16, false)).unwrap();
     assert!((peak(&clip) - (0.5 + 5.0 * 0.25) / 6.0).abs() < 0.01);
 }
@@ -70,7 +99,10 @@ fn error_for(name: &str, bytes: &[u8]) -> String {
     let p = tmp(name);
     std::fs::write(&p, bytes).unwrap();
     let e = AudioClip::load(&p).unwrap_err().to_string();
-    assert!(e.contains(&p.display().to_string()), "error does not name the file: {e}");
+    assert!(
+        e.contains(&p.display().to_string()),
+        "error does not name the file: {e}"
+    );
     e
 }
 
@@ -81,33 +113,54 @@ fn bad_files_give_clear_errors() {
     let good = std::fs::read(write_wav("good.wav", 16_000, 1, 16, false)).unwrap();
     assert!(error_for("truncated.wav", &good[..good.len() / 2]).contains("truncated"));
     assert!(error_for("header.wav", &good[..30]).contains("bad WAV header"));
-    let e = AudioClip::load("/nonexistent/clip.wav").unwrap_err().to_string();
-    assert!(e.contains("/nonexistent/clip.wav") && e.contains("No such file"), "{e}");
+    let e = AudioClip::load("/nonexistent/clip.wav")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("/nonexistent/clip.wav") && e.contains("No such file"),
+        "{e}"
+    );
 }
 
 #[test]
 fn nan_short_and_out_of_range_inputs_are_rejected() {
     let path = tmp("nan.wav");
-    let spec = hound::WavSpec { channels: 1, sample_rate: 16_000, bits_per_sample: 32, sample_format: hound::SampleFormat::Float };
+    let spec = hound::WavSpec {
+        channels: 1,
+        sample_rate: 16_000,
+        bits_per_sample: 32,
+        sample_format: hound::SampleFormat::Float,
+    };
     let mut w = hound::WavWriter::create(&path, spec).unwrap();
     for i in 0..16_000 {
-        w.write_sample(if i == 8_000 { f32::NAN } else { 0.1 }).unwrap();
+        w.write_sample(if i == 8_000 { f32::NAN } else { 0.1 })
+            .unwrap();
     }
     w.finalize().unwrap();
     let e = AudioClip::load(&path).unwrap_err().to_string();
     assert!(e.contains("sample 8000 (at 0.500 s) is NaN"), "{e}");
 
-    let e = AudioClip::from_samples(vec![0.0; 100], 16_000, "short.wav").unwrap_err().to_string();
+    let e = AudioClip::from_samples(vec![0.0; 100], 16_000, "short.wav")
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("6.2 ms long; at least 25 ms"), "{e}");
 
     let path = tmp("slow.wav");
-    let spec = hound::WavSpec { channels: 1, sample_rate: 4_000, bits_per_sample: 16, sample_format: hound::SampleFormat::Int };
+    let spec = hound::WavSpec {
+        channels: 1,
+        sample_rate: 4_000,
+        bits_per_sample: 16,
+        sample_format: hound::SampleFormat::Int,
+    };
     let mut w = hound::WavWriter::create(&path, spec).unwrap();
     for _ in 0..4_000 {
         w.write_sample(0i16).unwrap();
     }
     w.finalize().unwrap();
-    assert!(AudioClip::load(&path).unwrap_err().to_string().contains("4000 Hz is outside the supported 8000–192000 Hz"));
+    assert!(AudioClip::load(&path)
+        .unwrap_err()
+        .to_string()
+        .contains("4000 Hz is outside the supported 8000–192000 Hz"));
 }
 
 #[test]
@@ -117,7 +170,12 @@ fn flac_fixture_decodes_to_the_same_samples_as_its_wav() {
     let flac = AudioClip::load(dir.join("espeak_fox_16k.flac")).unwrap();
     let wav = AudioClip::load(dir.join("espeak_fox_16k.wav")).unwrap();
     assert_eq!(flac.samples().len(), wav.samples().len());
-    let err = flac.samples().iter().zip(wav.samples()).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
+    let err = flac
+        .samples()
+        .iter()
+        .zip(wav.samples())
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0f32, f32::max);
     assert!(err < 1e-6, "FLAC and WAV differ by {err}");
     let mut bad = std::fs::read(dir.join("espeak_fox_16k.flac")).unwrap();
     bad.truncate(bad.len() / 2);
@@ -126,14 +184,19 @@ fn flac_fixture_decodes_to_the_same_samples_as_its_wav() {
 
 #[test]
 fn flac_decodes_when_the_shared_recording_is_present() {
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/real_speech/mfa_michael.flac");
+    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../../shared/data/real_speech/mfa_michael.flac");
     if !p.exists() {
-        eprintln!("skipping: {} is absent (../shared is not beside the checkout)", p.display());
+        eprintln!(
+            "skipping: {} is absent (../shared is not beside the checkout)",
+            p.display()
+        );
         return;
     }
     let clip = AudioClip::load(&p).unwrap();
     assert!(clip.duration_secs() > 1.0);
-    let rms = (clip.samples().iter().map(|v| v * v).sum::<f32>() / clip.samples().len() as f32).sqrt();
+    let rms =
+        (clip.samples().iter().map(|v| v * v).sum::<f32>() / clip.samples().len() as f32).sqrt();
     assert!(rms > 1e-3, "real speech has energy, got rms {rms}");
     let mut bad = std::fs::read(&p).unwrap();
     bad.truncate(bad.len() / 2);

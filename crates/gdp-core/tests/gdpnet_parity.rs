@@ -18,15 +18,24 @@ fn every_variant_matches_pytorch_within_1e_4() {
     for variant in ["voca", "dense", "attention", "gdpnet"] {
         let net = GdpNet::load(data_dir().join(format!("{variant}.safetensors"))).unwrap();
         let io = Weights::open(data_dir().join(format!("{variant}_io.safetensors"))).unwrap();
-        let [b, w, d] = io.shape("windows").unwrap()[..] else { panic!("windows rank") };
+        let [b, w, d] = io.shape("windows").unwrap()[..] else {
+            panic!("windows rank")
+        };
         let windows: Array3<f32> = io.tensor3("windows", [b, w, d]).unwrap();
         let s = io.shape("style").unwrap()[0];
         let style = Style::blend(io.vector("style", s).unwrap().to_vec()).unwrap();
-        let expected: Array2<f32> = io.matrix("expected", b, 3 * net.config().num_vertices).unwrap();
+        let expected: Array2<f32> = io
+            .matrix("expected", b, 3 * net.config().num_vertices)
+            .unwrap();
         let got = net.forward_windows(windows.view(), &style).unwrap();
-        let err = (&got - &expected).mapv(f32::abs).fold(0.0f32, |a, &v| a.max(v));
+        let err = (&got - &expected)
+            .mapv(f32::abs)
+            .fold(0.0f32, |a, &v| a.max(v));
         assert!(err <= 1e-4, "{variant}: max abs error {err}");
-        assert!(expected.iter().any(|v| v.abs() > 1e-2), "{variant}: golden output is trivially small");
+        assert!(
+            expected.iter().any(|v| v.abs() > 1e-2),
+            "{variant}: golden output is trivially small"
+        );
     }
 }
 
@@ -39,12 +48,25 @@ fn variant_switches_change_the_architecture() {
 }
 
 /// Rewrites a golden model with one tensor replaced (or the metadata dropped).
-fn rewrite(variant: &str, edit: impl Fn(&mut HashMap<String, (Vec<usize>, Vec<f32>)>), keep_metadata: bool) -> PathBuf {
+fn rewrite(
+    variant: &str,
+    edit: impl Fn(&mut HashMap<String, (Vec<usize>, Vec<f32>)>),
+    keep_metadata: bool,
+) -> PathBuf {
     let src = Weights::open(data_dir().join(format!("{variant}.safetensors"))).unwrap();
     let mut tensors = HashMap::new();
     for name in src.names() {
         let shape = src.shape(&name).unwrap();
-        tensors.insert(name.clone(), (shape.clone(), src.tensor(&name, &shape).unwrap().into_raw_vec_and_offset().0));
+        tensors.insert(
+            name.clone(),
+            (
+                shape.clone(),
+                src.tensor(&name, &shape)
+                    .unwrap()
+                    .into_raw_vec_and_offset()
+                    .0,
+            ),
+        );
     }
     edit(&mut tensors);
     let bytes: HashMap<String, (Vec<usize>, Vec<u8>)> = tensors
@@ -53,10 +75,20 @@ fn rewrite(variant: &str, edit: impl Fn(&mut HashMap<String, (Vec<usize>, Vec<f3
         .collect();
     let views: Vec<(String, safetensors::tensor::TensorView)> = bytes
         .iter()
-        .map(|(k, (shape, b))| (k.clone(), safetensors::tensor::TensorView::new(safetensors::Dtype::F32, shape.clone(), b).unwrap()))
+        .map(|(k, (shape, b))| {
+            (
+                k.clone(),
+                safetensors::tensor::TensorView::new(safetensors::Dtype::F32, shape.clone(), b)
+                    .unwrap(),
+            )
+        })
         .collect();
     let metadata = keep_metadata.then(|| src.metadata());
-    let out = std::env::temp_dir().join(format!("gdp-bad-{variant}-{}-{}.safetensors", std::process::id(), rand_suffix()));
+    let out = std::env::temp_dir().join(format!(
+        "gdp-bad-{variant}-{}-{}.safetensors",
+        std::process::id(),
+        rand_suffix()
+    ));
     std::fs::write(&out, safetensors::serialize(views, metadata).unwrap()).unwrap();
     out
 }
@@ -69,19 +101,41 @@ fn rand_suffix() -> u64 {
 
 #[test]
 fn wrong_shapes_name_the_tensor() {
-    let p = rewrite("gdpnet", |t| {
-        t.insert("decoder.layers.1.gate.squeeze.weight".into(), (vec![24, 50], vec![0.0; 24 * 50]));
-    }, true);
+    let p = rewrite(
+        "gdpnet",
+        |t| {
+            t.insert(
+                "decoder.layers.1.gate.squeeze.weight".into(),
+                (vec![24, 50], vec![0.0; 24 * 50]),
+            );
+        },
+        true,
+    );
     let e = GdpNet::load(&p).unwrap_err().to_string();
-    assert!(e.contains("decoder.layers.1.gate.squeeze.weight") && e.contains("[24, 50]") && e.contains("[25, 50]"), "{e}");
+    assert!(
+        e.contains("decoder.layers.1.gate.squeeze.weight")
+            && e.contains("[24, 50]")
+            && e.contains("[25, 50]"),
+        "{e}"
+    );
 
-    let p = rewrite("voca", |t| {
-        t.remove("output.bias");
-    }, true);
-    assert!(GdpNet::load(&p).unwrap_err().to_string().contains("tensor `output.bias` is missing"));
+    let p = rewrite(
+        "voca",
+        |t| {
+            t.remove("output.bias");
+        },
+        true,
+    );
+    assert!(GdpNet::load(&p)
+        .unwrap_err()
+        .to_string()
+        .contains("tensor `output.bias` is missing"));
 
     let p = rewrite("voca", |_| {}, false);
-    assert!(GdpNet::load(&p).unwrap_err().to_string().contains("not a GDPnet model"));
+    assert!(GdpNet::load(&p)
+        .unwrap_err()
+        .to_string()
+        .contains("not a GDPnet model"));
 }
 
 #[test]
@@ -97,27 +151,46 @@ fn truncated_and_corrupt_files_are_errors_not_panics() {
         let p = dir.join(format!("gdp-{name}-{}.safetensors", std::process::id()));
         std::fs::write(&p, bytes).unwrap();
         let e = GdpNet::load(&p).unwrap_err().to_string();
-        assert!(e.contains(&p.display().to_string()) && e.contains("bad weights file"), "{name}: {e}");
+        assert!(
+            e.contains(&p.display().to_string()) && e.contains("bad weights file"),
+            "{name}: {e}"
+        );
     }
     let mut nan = good.clone();
     let n = nan.len();
     nan[n - 4..].copy_from_slice(&f32::NAN.to_le_bytes());
     let p = dir.join(format!("gdp-nan-{}.safetensors", std::process::id()));
     std::fs::write(&p, nan).unwrap();
-    assert!(GdpNet::load(&p).unwrap_err().to_string().contains("non-finite"));
+    assert!(GdpNet::load(&p)
+        .unwrap_err()
+        .to_string()
+        .contains("non-finite"));
 }
 
 #[test]
 fn bad_styles_and_feature_dims_are_clear_errors() {
     let net = GdpNet::load(data_dir().join("gdpnet.safetensors")).unwrap();
     let e = net.style("nobody").unwrap_err().to_string();
-    assert!(e.contains("unknown subject `nobody`; the model knows: F1, M1, F2"), "{e}");
+    assert!(
+        e.contains("unknown subject `nobody`; the model knows: F1, M1, F2"),
+        "{e}"
+    );
     let windows = Array3::<f32>::zeros((2, 16, 24));
-    let e = net.forward_windows(windows.view(), &Style::one_hot(0, 2).unwrap()).unwrap_err().to_string();
+    let e = net
+        .forward_windows(windows.view(), &Style::one_hot(0, 2).unwrap())
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("2 weights") && e.contains("3 subjects"), "{e}");
-    let feats = gdp_core::SpeechFeatures::new(Array2::zeros((50, 29)), 50.0, "deepspeech.npy").unwrap();
-    let e = net.animate(&feats, &net.style("F1").unwrap()).unwrap_err().to_string();
-    assert!(e.contains("deepspeech.npy") && e.contains("29 channels") && e.contains("trained on 24"), "{e}");
+    let feats =
+        gdp_core::SpeechFeatures::new(Array2::zeros((50, 29)), 50.0, "deepspeech.npy").unwrap();
+    let e = net
+        .animate(&feats, &net.style("F1").unwrap())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("deepspeech.npy") && e.contains("29 channels") && e.contains("trained on 24"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -135,10 +208,14 @@ fn whole_clip_animation_equals_frame_by_frame_and_is_batch_independent() {
     let frames = net.animation_features(&feats).unwrap();
     let mut by_seven = Array2::zeros(all.dim());
     net.animate_blocks(&frames, &style, 7, |first, block| {
-        by_seven.slice_mut(ndarray::s![first..first + block.nrows(), ..]).assign(block);
+        by_seven
+            .slice_mut(ndarray::s![first..first + block.nrows(), ..])
+            .assign(block);
     })
     .unwrap();
-    let err = (&all - &by_seven).mapv(f32::abs).fold(0.0f32, |a, &v| a.max(v));
+    let err = (&all - &by_seven)
+        .mapv(f32::abs)
+        .fold(0.0f32, |a, &v| a.max(v));
     assert!(err < 1e-5, "batching changed the output by {err}");
 }
 
@@ -146,12 +223,20 @@ fn whole_clip_animation_equals_frame_by_frame_and_is_batch_independent() {
 fn sliding_clip_path_equals_explicit_windows() {
     for variant in ["voca", "gdpnet"] {
         let net = GdpNet::load(data_dir().join(format!("{variant}.safetensors"))).unwrap();
-        let frames = Array2::from_shape_fn((90, 24), |(t, c)| ((t * 7 + c * 3) % 11) as f32 / 5.0 - 1.0);
+        let frames =
+            Array2::from_shape_fn((90, 24), |(t, c)| ((t * 7 + c * 3) % 11) as f32 / 5.0 - 1.0);
         let feats = gdp_core::SpeechFeatures::new(frames.clone(), 60.0, "ramp").unwrap();
         let style = net.style("F2").unwrap();
         let sliding = net.animate(&feats, &style).unwrap();
-        let windowed = net.forward_windows(gdp_core::model::windows::windows(frames.view(), 0, 90, 16).view(), &style).unwrap();
-        let err = (&sliding - &windowed).mapv(f32::abs).fold(0.0f32, |a, &v| a.max(v));
+        let windowed = net
+            .forward_windows(
+                gdp_core::model::windows::windows(frames.view(), 0, 90, 16).view(),
+                &style,
+            )
+            .unwrap();
+        let err = (&sliding - &windowed)
+            .mapv(f32::abs)
+            .fold(0.0f32, |a, &v| a.max(v));
         assert!(err < 1e-5, "{variant}: {err}");
     }
 }

@@ -7,9 +7,9 @@
 
 use std::path::{Path, PathBuf};
 
-use gdp_core::features::npy::{read_matrix_npy, write_matrix_npy};
 use gdp_core::export::glb_builder::GlbBuilder;
 use gdp_core::export::{write_rig_glb, RetargetPlan};
+use gdp_core::features::npy::{read_matrix_npy, write_matrix_npy};
 use gdp_core::rig::{Character, MorphTarget};
 use gdp_core::{AudioClip, Rig, Template, Weights};
 use proptest::prelude::*;
@@ -26,7 +26,12 @@ fn scratch(name: &str) -> PathBuf {
 
 fn small_wav() -> Vec<u8> {
     let path = scratch("seed.wav");
-    let spec = hound::WavSpec { channels: 2, sample_rate: 22_050, bits_per_sample: 16, sample_format: hound::SampleFormat::Int };
+    let spec = hound::WavSpec {
+        channels: 2,
+        sample_rate: 22_050,
+        bits_per_sample: 16,
+        sample_format: hound::SampleFormat::Int,
+    };
     let mut w = hound::WavWriter::create(&path, spec).unwrap();
     for i in 0..2_000i32 {
         w.write_sample(((i * 37) % 2000 - 1000) as i16).unwrap();
@@ -37,26 +42,44 @@ fn small_wav() -> Vec<u8> {
 
 fn small_npy() -> Vec<u8> {
     let path = scratch("seed.npy");
-    write_matrix_npy(&path, &ndarray::Array2::from_shape_fn((6, 4), |(i, j)| (i * 4 + j) as f32)).unwrap();
+    write_matrix_npy(
+        &path,
+        &ndarray::Array2::from_shape_fn((6, 4), |(i, j)| (i * 4 + j) as f32),
+    )
+    .unwrap();
     std::fs::read(path).unwrap()
 }
 
 /// A two-target rig with an animation, as `gdp animate` writes one.
 fn small_glb(name: &str) -> Vec<u8> {
     let path = scratch(name);
-    let target = |name: &str, dy: f32| MorphTarget { name: name.into(), deltas: vec![[0.0, dy, 0.0]; 4] };
+    let target = |name: &str, dy: f32| MorphTarget {
+        name: name.into(),
+        deltas: vec![[0.0, dy, 0.0]; 4],
+    };
     let rig = Rig {
         name: "quad".into(),
-        neutral: vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]],
+        neutral: vec![
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [1.0, 1.0, 0.0],
+            [0.0, 1.0, 0.0],
+        ],
         triangles: vec![[0, 1, 2], [0, 2, 3]],
         targets: vec![target("jawOpen", -0.1), target("eyeBlink_L", 0.05)],
         path: path.clone(),
     };
-    write_rig_glb(&rig, Some((60.0, &ndarray::arr2(&[[0.0, 1.0], [0.5, 0.5], [1.0, 0.0]]))), &path).unwrap();
+    write_rig_glb(
+        &rig,
+        Some((60.0, &ndarray::arr2(&[[0.0, 1.0], [0.5, 0.5], [1.0, 0.0]]))),
+        &path,
+    )
+    .unwrap();
     std::fs::read(path).unwrap()
 }
 
-const OBJ: &[u8] = b"# a quad\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nf 1/1 2/1 3/1\nf 1 3 4\n";
+const OBJ: &[u8] =
+    b"# a quad\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nf 1/1 2/1 3/1\nf 1 3 4\n";
 const PLY: &[u8] = b"ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n";
 
 #[derive(Debug, Clone)]
@@ -185,13 +208,20 @@ fn headers_claiming_huge_sizes_are_errors_not_allocations() {
     let p = scratch("huge.wav");
     std::fs::write(&p, &wav).unwrap();
     if let Ok(clip) = AudioClip::load(&p) {
-        assert!(clip.samples().len() < 10_000_000, "read {} samples from a few KB", clip.samples().len());
+        assert!(
+            clip.samples().len() < 10_000_000,
+            "read {} samples from a few KB",
+            clip.samples().len()
+        );
     }
     // glTF: an accessor that claims a billion vertices, and a buffer view past its buffer.
     let glb = small_glb("seed-huge.glb");
     let json_len = u32::from_le_bytes(glb[12..16].try_into().unwrap()) as usize;
     let text = String::from_utf8_lossy(&glb[20..20 + json_len]).into_owned();
-    for (from, to) in [("\"count\":4,", "\"count\":1000000000,"), ("\"byteLength\":48", "\"byteLength\":4800000")] {
+    for (from, to) in [
+        ("\"count\":4,", "\"count\":1000000000,"),
+        ("\"byteLength\":48", "\"byteLength\":4800000"),
+    ] {
         assert!(text.contains(from), "{from} in {text}");
         let mut json = text.replacen(from, to, 1).into_bytes();
         while json.len() % 4 != 0 {

@@ -15,27 +15,66 @@ fn checkout() -> PathBuf {
 
 /// The rig npz's shape order (the teacher's columns), as in `tests/data/rig/teacher_weights.npy`.
 const TEACHER_COLUMNS: [&str; 19] = [
-    "jawOpen", "mouthClose", "mouthFunnel", "mouthPucker", "mouthPress_L", "mouthStretch_L", "mouthSmile_L", "mouthUpperUp_L",
-    "mouthLowerDown_L", "eyeBlink_L", "mouthPress_R", "mouthStretch_R", "mouthSmile_R", "mouthUpperUp_R", "mouthLowerDown_R",
-    "eyeBlink_R", "browInnerUp", "mouthRollLower", "mouthRollUpper",
+    "jawOpen",
+    "mouthClose",
+    "mouthFunnel",
+    "mouthPucker",
+    "mouthPress_L",
+    "mouthStretch_L",
+    "mouthSmile_L",
+    "mouthUpperUp_L",
+    "mouthLowerDown_L",
+    "eyeBlink_L",
+    "mouthPress_R",
+    "mouthStretch_R",
+    "mouthSmile_R",
+    "mouthUpperUp_R",
+    "mouthLowerDown_R",
+    "eyeBlink_R",
+    "browInnerUp",
+    "mouthRollLower",
+    "mouthRollUpper",
 ];
 
 #[test]
 fn the_shipped_glb_is_the_template_with_arkit_names() {
-    let rig = Rig::load(checkout().join("assets/face/mediapipe_face.glb")).unwrap().in_millimetres();
+    let rig = Rig::load(checkout().join("assets/face/mediapipe_face.glb"))
+        .unwrap()
+        .in_millimetres();
     let template = Template::load(checkout().join("assets/face/mediapipe_face.obj")).unwrap();
-    assert!(rig.fits(&template, 1e-3), "the glb's neutral is the OBJ template");
+    assert!(
+        rig.fits(&template, 1e-3),
+        "the glb's neutral is the OBJ template"
+    );
     assert_eq!(rig.targets.len(), 19);
-    assert!(rig.names().iter().all(|n| arkit_name(n) == Some(*n)), "ARKit spellings: {:?}", rig.names());
+    assert!(
+        rig.names().iter().all(|n| arkit_name(n) == Some(*n)),
+        "ARKit spellings: {:?}",
+        rig.names()
+    );
 }
 
 #[test]
 fn teacher_weights_come_back_through_the_rig() {
-    let rig = Rig::load(checkout().join("assets/face/mediapipe_face.glb")).unwrap().in_millimetres();
-    let teacher: Array2<f32> = ndarray_npy::read_npy(checkout().join("tests/data/rig/teacher_weights.npy")).unwrap();
+    let rig = Rig::load(checkout().join("assets/face/mediapipe_face.glb"))
+        .unwrap()
+        .in_millimetres();
+    let teacher: Array2<f32> =
+        ndarray_npy::read_npy(checkout().join("tests/data/rig/teacher_weights.npy")).unwrap();
     // Teacher columns → the rig's target order, by ARKit name.
-    let order: Vec<usize> = rig.names().iter().map(|n| TEACHER_COLUMNS.iter().position(|c| arkit_name(c) == Some(*n)).unwrap()).collect();
-    let expected = Array2::from_shape_fn((teacher.nrows(), order.len()), |(t, k)| teacher[[t, order[k]]]);
+    let order: Vec<usize> = rig
+        .names()
+        .iter()
+        .map(|n| {
+            TEACHER_COLUMNS
+                .iter()
+                .position(|c| arkit_name(c) == Some(*n))
+                .unwrap()
+        })
+        .collect();
+    let expected = Array2::from_shape_fn((teacher.nrows(), order.len()), |(t, k)| {
+        teacher[[t, order[k]]]
+    });
     let n = rig.num_vertices();
     let mut frames = Array3::zeros((expected.nrows(), n, 3));
     for (t, w) in expected.outer_iter().enumerate() {
@@ -54,7 +93,15 @@ fn teacher_weights_come_back_through_the_rig() {
         .names()
         .iter()
         .enumerate()
-        .map(|(k, name)| ((&solved.weights.column(k) - &expected.column(k)).mapv(f32::abs).mean().unwrap(), *name))
+        .map(|(k, name)| {
+            (
+                (&solved.weights.column(k) - &expected.column(k))
+                    .mapv(f32::abs)
+                    .mean()
+                    .unwrap(),
+                *name,
+            )
+        })
         .fold((0.0, ""), |a, b| if b.0 > a.0 { b } else { a });
     eprintln!(
         "round trip over {} frames: mean |Δw| {mean_abs:.4} (worst shape {} {:.4}), residual {:.4} mm rms, {:.4} mm max; {:.0} frames/s here (debug build, 1 thread)",
@@ -66,5 +113,9 @@ fn teacher_weights_come_back_through_the_rig() {
         expected.nrows() as f64 / secs
     );
     assert!(mean_abs <= 0.02, "mean |Δw| {mean_abs}");
-    assert!(solved.residual_rms < 0.05, "the rig reproduces its own poses: {} mm", solved.residual_rms);
+    assert!(
+        solved.residual_rms < 0.05,
+        "the rig reproduces its own poses: {} mm",
+        solved.residual_rms
+    );
 }

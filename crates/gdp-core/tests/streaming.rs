@@ -21,12 +21,24 @@ const DEFAULT_MODEL: &str = "assets/models/gdpnet-default.safetensors";
 /// A stream of `model` (relative to the checkout) with the shipped face's rig.
 fn streamer_of(model: &str, config: StreamConfig) -> Streamer {
     let net = GdpNet::load(checkout().join(model)).unwrap();
-    let whisper = WhisperEncoder::load(checkout().join("assets/models/whisper-tiny.en-encoder.safetensors")).unwrap();
+    let whisper =
+        WhisperEncoder::load(checkout().join("assets/models/whisper-tiny.en-encoder.safetensors"))
+            .unwrap();
     let template = Template::load(checkout().join("assets/face/mediapipe_face.obj")).unwrap();
-    let rig = Rig::load(checkout().join("assets/face/mediapipe_face.glb")).unwrap().in_millimetres();
+    let rig = Rig::load(checkout().join("assets/face/mediapipe_face.glb"))
+        .unwrap()
+        .in_millimetres();
     let solver = BlendshapeSolver::new(&rig, SolverConfig::default()).unwrap();
     let style = net.style("0").unwrap();
-    Streamer::new(net, StreamFrontEnd::Whisper(std::sync::Arc::new(whisper)), template, style, Some(solver), config).unwrap()
+    Streamer::new(
+        net,
+        StreamFrontEnd::Whisper(std::sync::Arc::new(whisper)),
+        template,
+        style,
+        Some(solver),
+        config,
+    )
+    .unwrap()
 }
 
 fn streamer(config: StreamConfig) -> Streamer {
@@ -53,7 +65,12 @@ fn largest_difference(a: &[StreamFrame], b: &[StreamFrame]) -> f32 {
         .zip(b)
         .flat_map(|(x, y)| {
             assert_eq!(x.index, y.index);
-            x.vertices.iter().flatten().zip(y.vertices.iter().flatten()).map(|(p, q)| (p - q).abs()).chain(x.weights.iter().zip(&y.weights).map(|(p, q)| (p - q).abs()))
+            x.vertices
+                .iter()
+                .flatten()
+                .zip(y.vertices.iter().flatten())
+                .map(|(p, q)| (p - q).abs())
+                .chain(x.weights.iter().zip(&y.weights).map(|(p, q)| (p - q).abs()))
         })
         .fold(0.0, f32::max)
 }
@@ -65,15 +82,28 @@ fn chunking_does_not_change_the_frames_and_memory_stays_bounded() {
     let config = StreamConfig::DEFAULT;
     let (reference, _) = run(samples, 48_000, config);
     let offline_frames = ((samples.len() / 160).div_ceil(2) as f64 * 60.0 / 50.0).round() as usize;
-    assert_eq!(reference.len(), offline_frames, "as many frames as `gdp animate`");
-    assert!(reference.iter().enumerate().all(|(i, f)| f.index == i && f.weights.len() == 19));
+    assert_eq!(
+        reference.len(),
+        offline_frames,
+        "as many frames as `gdp animate`"
+    );
+    assert!(reference
+        .iter()
+        .enumerate()
+        .all(|(i, f)| f.index == i && f.weights.len() == 19));
     let window = (config.context_frames + config.hop_frames + config.right_frames) * 320;
     for chunk in [1usize, 17, 1_000, 7_919] {
         let (frames, most_buffered) = run(samples, chunk, config);
         assert_eq!(frames.len(), reference.len(), "chunks of {chunk}");
         let diff = largest_difference(&frames, &reference);
-        assert!(diff <= 1e-5, "chunks of {chunk} samples: frames differ by up to {diff}");
-        assert!(most_buffered <= window + chunk, "chunks of {chunk}: {most_buffered} samples held, the window is {window}");
+        assert!(
+            diff <= 1e-5,
+            "chunks of {chunk} samples: frames differ by up to {diff}"
+        );
+        assert!(
+            most_buffered <= window + chunk,
+            "chunks of {chunk}: {most_buffered} samples held, the window is {window}"
+        );
         eprintln!("chunks of {chunk} samples: largest difference from 3 s chunks {diff:e}; at most {most_buffered} samples held");
     }
 }
@@ -82,11 +112,23 @@ fn chunking_does_not_change_the_frames_and_memory_stays_bounded() {
 fn the_streaming_model_streams_what_it_animates_offline() {
     let clip = AudioClip::load(checkout().join("tests/data/speech/espeak_fox_16k.wav")).unwrap();
     let net = GdpNet::load(checkout().join(STREAM_MODEL)).unwrap();
-    assert_eq!(net.config().front_end, gdp_core::stream::StreamingWhisper::NAME, "the streaming model reads streamed features");
-    let whisper = WhisperEncoder::load(checkout().join("assets/models/whisper-tiny.en-encoder.safetensors")).unwrap();
+    assert_eq!(
+        net.config().front_end,
+        gdp_core::stream::StreamingWhisper::NAME,
+        "the streaming model reads streamed features"
+    );
+    let whisper =
+        WhisperEncoder::load(checkout().join("assets/models/whisper-tiny.en-encoder.safetensors"))
+            .unwrap();
     let front_end = gdp_core::stream::StreamingWhisper::new(whisper, StreamConfig::DEFAULT);
     let template = Template::load(checkout().join("assets/face/mediapipe_face.obj")).unwrap();
-    let offline = net.animate_template(&front_end.features(&clip).unwrap(), &net.style("0").unwrap(), &template).unwrap();
+    let offline = net
+        .animate_template(
+            &front_end.features(&clip).unwrap(),
+            &net.style("0").unwrap(),
+            &template,
+        )
+        .unwrap();
     let (frames, _) = run(clip.samples(), 4_000, StreamConfig::DEFAULT);
     assert_eq!(frames.len(), offline.num_frames());
     let mut largest = 0.0f32;
@@ -103,20 +145,46 @@ fn the_streaming_model_streams_what_it_animates_offline() {
 #[test]
 #[ignore]
 fn measure_stream_windows() {
-    let clip = AudioClip::load(std::env::var("GDP_STREAM_CLIP").map(PathBuf::from).unwrap_or_else(|_| checkout().join("tests/data/speech/espeak_fox_16k.wav"))).unwrap();
+    let clip = AudioClip::load(
+        std::env::var("GDP_STREAM_CLIP")
+            .map(PathBuf::from)
+            .unwrap_or_else(|_| checkout().join("tests/data/speech/espeak_fox_16k.wav")),
+    )
+    .unwrap();
     let net = GdpNet::load(checkout().join(DEFAULT_MODEL)).unwrap();
-    let whisper = WhisperEncoder::load(checkout().join("assets/models/whisper-tiny.en-encoder.safetensors")).unwrap();
+    let whisper =
+        WhisperEncoder::load(checkout().join("assets/models/whisper-tiny.en-encoder.safetensors"))
+            .unwrap();
     let template = Template::load(checkout().join("assets/face/mediapipe_face.obj")).unwrap();
-    let offline = net.animate_template(&whisper.features(&clip).unwrap(), &net.style("0").unwrap(), &template).unwrap();
-    for (context, hop, right) in [(50, 3, 0), (75, 3, 0), (50, 2, 1), (75, 2, 1), (50, 5, 5), (50, 10, 25)] {
-        let config = StreamConfig { context_frames: context, hop_frames: hop, right_frames: right };
+    let offline = net
+        .animate_template(
+            &whisper.features(&clip).unwrap(),
+            &net.style("0").unwrap(),
+            &template,
+        )
+        .unwrap();
+    for (context, hop, right) in [
+        (50, 3, 0),
+        (75, 3, 0),
+        (50, 2, 1),
+        (75, 2, 1),
+        (50, 5, 5),
+        (50, 10, 25),
+    ] {
+        let config = StreamConfig {
+            context_frames: context,
+            hop_frames: hop,
+            right_frames: right,
+        };
         let started = std::time::Instant::now();
         let (frames, _) = run_with(streamer_of(DEFAULT_MODEL, config), clip.samples(), 4_000);
         let secs = started.elapsed().as_secs_f64();
         let (mut sum, mut n) = (0.0f64, 0usize);
         for (f, o) in frames.iter().zip(offline.frames.outer_iter()) {
             for (p, q) in f.vertices.iter().zip(o.outer_iter()) {
-                sum += (((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)) as f64).sqrt();
+                sum += (((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2))
+                    as f64)
+                    .sqrt();
                 n += 1;
             }
         }

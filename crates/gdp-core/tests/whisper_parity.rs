@@ -25,9 +25,18 @@ fn encoder_30s() -> WhisperEncoder {
 
 fn golden() -> (Array2<f32>, Array2<f32>) {
     let g = Weights::open(root().join("tests/data/whisper/espeak_fox_golden.safetensors")).unwrap();
-    let [bands, frames] = g.shape("mel").unwrap()[..] else { panic!() };
-    let mel = g.matrix("mel", bands, frames).unwrap().reversed_axes().as_standard_layout().into_owned();
-    let [t, d] = g.shape("features").unwrap()[..] else { panic!() };
+    let [bands, frames] = g.shape("mel").unwrap()[..] else {
+        panic!()
+    };
+    let mel = g
+        .matrix("mel", bands, frames)
+        .unwrap()
+        .reversed_axes()
+        .as_standard_layout()
+        .into_owned();
+    let [t, d] = g.shape("features").unwrap()[..] else {
+        panic!()
+    };
     (mel, g.matrix("features", t, d).unwrap())
 }
 
@@ -46,7 +55,9 @@ fn log_mel_matches_whisper() {
     let (mel_ref, _) = golden();
     let mel = encoder().log_mel(&clip);
     assert_eq!(mel.dim(), mel_ref.dim());
-    let err = (&mel - &mel_ref).mapv(f32::abs).fold(0.0f32, |a, &v| a.max(v));
+    let err = (&mel - &mel_ref)
+        .mapv(f32::abs)
+        .fold(0.0f32, |a, &v| a.max(v));
     eprintln!("log-mel max abs error {err:.2e}");
     assert!(err < 2e-4, "log-mel max abs error {err}");
 }
@@ -57,11 +68,16 @@ fn encoder_matches_ctranslate2() {
     let enc = encoder();
     let feats = enc.encode_mel(mel_ref.view()).unwrap();
     let cos = min_cosine(feats.view(), feats_ref.view());
-    let err = (&feats - &feats_ref).mapv(f32::abs).fold(0.0f32, |a, &v| a.max(v));
+    let err = (&feats - &feats_ref)
+        .mapv(f32::abs)
+        .fold(0.0f32, |a, &v| a.max(v));
     eprintln!("encoder vs ctranslate2 on the same mel: min per-frame cosine {cos:.6}, max abs error {err:.2e}");
     assert!(cos >= 0.9999, "min per-frame cosine {cos}");
     // Features reach ±11; the two sum in different orders (1.3e-4 measured on an AVX2 and an AVX-512 CPU).
-    assert!(err < 1e-3, "encoder max abs error {err} against ctranslate2");
+    assert!(
+        err < 1e-3,
+        "encoder max abs error {err} against ctranslate2"
+    );
 }
 
 #[test]
@@ -80,7 +96,9 @@ fn long_clips_are_chunked_and_match_per_chunk_features_away_from_the_seams() {
     let clip = AudioClip::load(root().join("tests/data/speech/espeak_fox_16k.wav")).unwrap();
     // 13 copies of a 5.1 s clip: 66 s, three 30 s chunks. (Equal loudness, so the log-mel's
     // clip-wide "max − 8" floor is the same for the whole clip and for one chunk cut from it.)
-    let samples: Vec<f32> = (0..13).flat_map(|_| clip.samples().iter().copied()).collect();
+    let samples: Vec<f32> = (0..13)
+        .flat_map(|_| clip.samples().iter().copied())
+        .collect();
     let long = AudioClip::from_samples(samples, 16_000, "long").unwrap();
     let enc = encoder_30s();
     let feats = enc.features(&long).unwrap();
@@ -90,9 +108,17 @@ fn long_clips_are_chunked_and_match_per_chunk_features_away_from_the_seams() {
     // context) the features are the chunk's own.
     let chunk = long.slice_secs(25.0, 55.0).unwrap();
     let own = enc.features(&chunk).unwrap();
-    assert_eq!(EncoderWindow::from_secs(30.0, 5.0).unwrap().starts(enc.log_mel(&long).nrows()), vec![0, 2500, 3634]);
+    assert_eq!(
+        EncoderWindow::from_secs(30.0, 5.0)
+            .unwrap()
+            .starts(enc.log_mel(&long).nrows()),
+        vec![0, 2500, 3634]
+    );
     let (a, b) = (1525, 36 * 50);
-    let cos = min_cosine(feats.frames.slice(s![a..b, ..]), own.frames.slice(s![a - 1250..b - 1250, ..]));
+    let cos = min_cosine(
+        feats.frames.slice(s![a..b, ..]),
+        own.frames.slice(s![a - 1250..b - 1250, ..]),
+    );
     eprintln!("long clip vs its own chunk away from the seams: min cosine {cos:.6}");
     assert!(cos >= 0.999, "{cos}");
     // Across the seams the output is the cross-fade of the two chunks' own encodings.
@@ -102,7 +128,9 @@ fn long_clips_are_chunked_and_match_per_chunk_features_away_from_the_seams() {
     for j in [1250usize, 1300, 1499] {
         let w = (j - 1250) as f32 / 250.0 + 0.5 / 250.0;
         let want = &first.row(j) * (1.0 - w) + &second.row(j - 1250) * w;
-        let err = (&feats.frames.row(j) - &want).mapv(f32::abs).fold(0.0f32, |a, &v| a.max(v));
+        let err = (&feats.frames.row(j) - &want)
+            .mapv(f32::abs)
+            .fold(0.0f32, |a, &v| a.max(v));
         assert!(err < 1e-4, "frame {j}: cross-fade off by {err}");
     }
 }
@@ -111,19 +139,33 @@ fn long_clips_are_chunked_and_match_per_chunk_features_away_from_the_seams() {
 fn default_window_cuts_clips_into_5s_windows_cross_faded() {
     let clip = AudioClip::load(root().join("tests/data/speech/espeak_fox_16k.wav")).unwrap();
     // 12.0 s: windows at 0, 4 and 7 s (the last moved back to end at the clip's end).
-    let samples: Vec<f32> = (0..3).flat_map(|_| clip.samples().iter().copied()).take(12 * 16_000).collect();
+    let samples: Vec<f32> = (0..3)
+        .flat_map(|_| clip.samples().iter().copied())
+        .take(12 * 16_000)
+        .collect();
     let long = AudioClip::from_samples(samples, 16_000, "long").unwrap();
     let enc = encoder();
     assert_eq!(enc.window(), EncoderWindow::DEFAULT);
     let mel = enc.log_mel(&long);
-    assert_eq!(EncoderWindow::DEFAULT.starts(mel.nrows()), vec![0, 400, 700]);
+    assert_eq!(
+        EncoderWindow::DEFAULT.starts(mel.nrows()),
+        vec![0, 400, 700]
+    );
     let feats = enc.features(&long).unwrap();
-    let windows: Vec<_> = [0usize, 400, 700].iter().map(|&s| enc.encode_mel(mel.slice(s![s..s + 500, ..])).unwrap()).collect();
-    let max_err = |a: ndarray::ArrayView1<f32>, b: &ndarray::Array1<f32>| (&a - b).mapv(f32::abs).fold(0.0f32, |m, &v| m.max(v));
+    let windows: Vec<_> = [0usize, 400, 700]
+        .iter()
+        .map(|&s| enc.encode_mel(mel.slice(s![s..s + 500, ..])).unwrap())
+        .collect();
+    let max_err = |a: ndarray::ArrayView1<f32>, b: &ndarray::Array1<f32>| {
+        (&a - b).mapv(f32::abs).fold(0.0f32, |m, &v| m.max(v))
+    };
     // Inside a window's own span (no overlap) the features are that window's.
     for (j, w, first) in [(100usize, 0usize, 0usize), (300, 1, 200), (560, 2, 350)] {
         let err = max_err(feats.frames.row(j), &windows[w].row(j - first).to_owned());
-        assert!(err < 1e-5, "frame {j}: {err} from window {w}'s own encoding");
+        assert!(
+            err < 1e-5,
+            "frame {j}: {err} from window {w}'s own encoding"
+        );
     }
     // In an overlap, the linear cross-fade of the two.
     for j in [200usize, 225, 249] {

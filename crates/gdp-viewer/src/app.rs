@@ -2,6 +2,7 @@
 //! Style and noise changes re-run the front-end and the network on a worker thread; the new
 //! animation is swapped in when ready, so the UI never freezes.
 
+use std::borrow::Cow;
 use std::sync::mpsc::{channel, Receiver};
 use std::sync::Arc;
 use std::time::Instant;
@@ -63,15 +64,24 @@ impl ViewerApp {
         paused_at: Option<f64>,
         mut character: Option<CharacterView>,
     ) -> anyhow::Result<Self> {
-        let rs = cc.wgpu_render_state.as_ref().ok_or_else(|| anyhow::anyhow!("eframe started without wgpu"))?;
+        let rs = cc
+            .wgpu_render_state
+            .as_ref()
+            .ok_or_else(|| anyhow::anyhow!("eframe started without wgpu"))?;
         let (geometry, (lo, hi)) = match &mut character {
             Some(c) => {
                 c.retarget(&first.animation)?;
                 (c.geometry(), c.bounds())
             }
-            None => (FaceGeometry::new(&first.animation.triangles, first.animation.num_vertices()), bounds(&first.animation)),
+            None => (
+                FaceGeometry::new(&first.animation.triangles, first.animation.num_vertices()),
+                bounds(&first.animation),
+            ),
         };
-        rs.renderer.write().callback_resources.insert(MeshRenderer::new(&rs.device, rs.target_format, &geometry));
+        rs.renderer
+            .write()
+            .callback_resources
+            .insert(MeshRenderer::new(&rs.device, rs.target_format, &geometry));
         let info = rs.adapter.get_info();
         let (audio, audio_note) = match &pipeline.clip {
             Some(clip) => match AudioOut::open(clip) {
@@ -84,7 +94,11 @@ impl ViewerApp {
             None => (None, "audio: none (precomputed features)".to_string()),
         };
         let animation = Arc::new(first.animation);
-        let last_inference = format!("front-end {:.0} ms, network {:.0} ms", first.front_end_secs * 1e3, first.network_secs * 1e3);
+        let last_inference = format!(
+            "front-end {:.0} ms, network {:.0} ms",
+            first.front_end_secs * 1e3,
+            first.network_secs * 1e3
+        );
         let mut playback = Playback::new(animation.duration_secs(), audio);
         match paused_at {
             Some(secs) => playback.seek(secs),
@@ -131,7 +145,9 @@ impl ViewerApp {
 
     /// Counts one shown frame; closes the window after the last.
     fn count_frame(&mut self, ctx: &egui::Context, now: Instant) {
-        let Some((total, shown, started)) = &mut self.measure else { return };
+        let Some((total, shown, started)) = &mut self.measure else {
+            return;
+        };
         // The first frames include start-up (shader compilation); count from the second.
         let Some(t0) = *started else {
             *started = Some(now);
@@ -161,21 +177,32 @@ impl ViewerApp {
         let job_style = self.state.style_weights.clone();
         std::thread::spawn(move || {
             let result = pipeline.animate(&style, noise).and_then(|noisy| {
-                let clean = if need_clean { Some(pipeline.animate(&style, Noise::None)?.animation) } else { None };
+                let clean = if need_clean {
+                    Some(pipeline.animate(&style, Noise::None)?.animation)
+                } else {
+                    None
+                };
                 Ok((noisy, clean))
             });
             // The receiver is gone only when a newer job replaced this one or the window closed:
             // then nobody wants this result, and dropping it is right.
             tx.send(result).ok();
         });
-        self.job = Some(Job { result: rx, started: Instant::now(), style: job_style, noise });
+        self.job = Some(Job {
+            result: rx,
+            started: Instant::now(),
+            style: job_style,
+            noise,
+        });
         self.state.needs_update = false;
         self.status = "computing…".into();
     }
 
     fn poll_job(&mut self) {
         let Some(job) = &self.job else { return };
-        let Ok(result) = job.result.try_recv() else { return };
+        let Ok(result) = job.result.try_recv() else {
+            return;
+        };
         let wall = job.started.elapsed().as_secs_f64();
         let (style, noise) = (job.style.clone(), job.noise);
         self.job = None;
@@ -202,7 +229,8 @@ impl ViewerApp {
                     self.clean_style = style;
                 }
                 let position = self.state.playback.position_secs();
-                if let (Some(audio), Some(clip)) = (&mut self.state.playback.audio, &animated.clip) {
+                if let (Some(audio), Some(clip)) = (&mut self.state.playback.audio, &animated.clip)
+                {
                     audio.replace(clip, position);
                 }
                 self.status.clear();
@@ -216,13 +244,20 @@ impl ViewerApp {
         if !self.state.compare {
             return None;
         }
-        let a = self.animation.frames.index_axis(ndarray::Axis(0), frame.min(self.animation.num_frames() - 1));
-        let b = self.clean.frames.index_axis(ndarray::Axis(0), frame.min(self.clean.num_frames() - 1));
+        let a = self
+            .animation
+            .frames
+            .index_axis(ndarray::Axis(0), frame.min(self.animation.num_frames() - 1));
+        let b = self
+            .clean
+            .frames
+            .index_axis(ndarray::Axis(0), frame.min(self.clean.num_frames() - 1));
         Some(
             a.outer_iter()
                 .zip(b.outer_iter())
                 .map(|(p, q)| {
-                    let d = ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt();
+                    let d = ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2))
+                        .sqrt();
                     colormap(d / COMPARE_MAX_MM)
                 })
                 .collect(),
@@ -230,7 +265,8 @@ impl ViewerApp {
     }
 
     fn view_ui(&mut self, ui: &mut egui::Ui) {
-        let (rect, response) = ui.allocate_exact_size(ui.available_size(), egui::Sense::click_and_drag());
+        let (rect, response) =
+            ui.allocate_exact_size(ui.available_size(), egui::Sense::click_and_drag());
         if response.dragged() {
             let d = response.drag_delta();
             self.state.camera.drag(d.x, d.y);
@@ -247,17 +283,34 @@ impl ViewerApp {
         let t = self.state.playback.position_secs();
         let frame = ((t * self.animation.fps as f64) as usize).min(self.animation.num_frames() - 1);
         let (positions, colors) = match &self.character {
-            Some(c) => (c.frame(frame, &self.animation), Some(c.colors_with(self.compare_colors(frame)))),
-            None => (frame_points(&self.animation, frame), self.compare_colors(frame)),
+            Some(c) => (
+                c.frame(frame, &self.animation),
+                Some(c.colors_with(self.compare_colors(frame))),
+            ),
+            None => (
+                frame_points(&self.animation, frame),
+                self.compare_colors(frame).map(Cow::Owned),
+            ),
         };
         let vertices = Arc::new(self.geometry.vertices(&positions, colors.as_deref()));
         let eye = self.state.camera.eye();
         let uniforms = Uniforms {
-            view_proj: self.state.camera.view_proj(rect.width() / rect.height().max(1.0)).to_cols_array_2d(),
+            view_proj: self
+                .state
+                .camera
+                .view_proj(rect.width() / rect.height().max(1.0))
+                .to_cols_array_2d(),
             eye: [eye.x, eye.y, eye.z, 1.0],
             params: [if self.gamma_in_shader { 1.0 } else { 0.0 }, 0.35, 0.0, 0.0],
         };
-        ui.painter().add(egui_wgpu::Callback::new_paint_callback(rect, FaceCallback { vertices, uniforms, wireframe: self.state.wireframe }));
+        ui.painter().add(egui_wgpu::Callback::new_paint_callback(
+            rect,
+            FaceCallback {
+                vertices,
+                uniforms,
+                wireframe: self.state.wireframe,
+            },
+        ));
     }
 
     fn keys_ui(&mut self, ctx: &egui::Context) {
@@ -278,7 +331,13 @@ impl ViewerApp {
             if i.key_pressed(egui::Key::L) {
                 self.state.playback.looping = !self.state.playback.looping;
             }
-            let step = if i.key_pressed(egui::Key::ArrowRight) { 1.0 } else if i.key_pressed(egui::Key::ArrowLeft) { -1.0 } else { 0.0 };
+            let step = if i.key_pressed(egui::Key::ArrowRight) {
+                1.0
+            } else if i.key_pressed(egui::Key::ArrowLeft) {
+                -1.0
+            } else {
+                0.0
+            };
             if step != 0.0 {
                 let t = self.state.playback.position_secs() + step;
                 self.state.playback.seek(t);
@@ -309,7 +368,12 @@ impl egui_wgpu::CallbackTrait for FaceCallback {
         Vec::new()
     }
 
-    fn paint(&self, _info: egui::PaintCallbackInfo, pass: &mut wgpu::RenderPass<'static>, resources: &egui_wgpu::CallbackResources) {
+    fn paint(
+        &self,
+        _info: egui::PaintCallbackInfo,
+        pass: &mut wgpu::RenderPass<'static>,
+        resources: &egui_wgpu::CallbackResources,
+    ) {
         if let Some(r) = resources.get::<MeshRenderer>() {
             r.draw(pass, self.wireframe);
         }
@@ -340,8 +404,13 @@ impl eframe::App for ViewerApp {
             status: &self.status,
         };
         let state = &mut self.state;
-        egui::Panel::left("controls").resizable(false).exact_size(300.0).show(ui, |ui| panel::controls_ui(state, &info, ui));
-        egui::CentralPanel::default().frame(egui::Frame::NONE.fill(egui::Color32::from_rgb(40, 43, 51))).show(ui, |ui| self.view_ui(ui));
+        egui::Panel::left("controls")
+            .resizable(false)
+            .exact_size(300.0)
+            .show(ui, |ui| panel::controls_ui(state, &info, ui));
+        egui::CentralPanel::default()
+            .frame(egui::Frame::NONE.fill(egui::Color32::from_rgb(40, 43, 51)))
+            .show(ui, |ui| self.view_ui(ui));
         let measuring = self.measure.is_some();
         self.count_frame(&ctx, now);
         if self.state.playback.playing || self.job.is_some() || measuring {

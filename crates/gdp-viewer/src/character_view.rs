@@ -7,14 +7,15 @@
 //! and the default face itself, from the shipped glb with its eyes, teeth and tongue — there the
 //! face part shows the network's vertices exactly, not their solve.
 
+use std::borrow::Cow;
 use std::path::Path;
 
 use anyhow::{Context, Result};
 use gdp_core::rig::{BlendshapeSolver, Character, GltfFile, SolverConfig, MILLIMETRES_PER_METRE};
 use gdp_core::shipped::Shipped;
 use gdp_core::{Animation, Rig, Template};
-use std::ops::Range;
 use ndarray::Array2;
+use std::ops::Range;
 
 use crate::render::geometry::SKIN;
 use crate::render::FaceGeometry;
@@ -47,7 +48,17 @@ fn vertex_colors(character: &Character) -> Result<Vec<[f32; 3]>> {
         let texture = match (g.base_color_texture, &g.uvs) {
             (Some(index), Some(_)) => {
                 let bytes = file.image_bytes(index)?;
-                Some(image::load_from_memory(&bytes).with_context(|| format!("{}: image {index} of mesh `{}`", character.path.display(), g.name))?.to_rgb8())
+                Some(
+                    image::load_from_memory(&bytes)
+                        .with_context(|| {
+                            format!(
+                                "{}: image {index} of mesh `{}`",
+                                character.path.display(),
+                                g.name
+                            )
+                        })?
+                        .to_rgb8(),
+                )
             }
             _ => None,
         };
@@ -63,7 +74,11 @@ fn vertex_colors(character: &Character) -> Result<Vec<[f32; 3]>> {
                 _ => [1.0; 3],
             };
             let vertex = g.colors.as_ref().map_or([1.0; 3], |c| c[i]);
-            colors.push([factor[0] * tex[0] * vertex[0], factor[1] * tex[1] * vertex[1], factor[2] * tex[2] * vertex[2]]);
+            colors.push([
+                factor[0] * tex[0] * vertex[0],
+                factor[1] * tex[1] * vertex[1],
+                factor[2] * tex[2] * vertex[2],
+            ]);
         }
     }
     Ok(colors)
@@ -76,17 +91,32 @@ impl CharacterView {
         let solver = BlendshapeSolver::new(&rig, SolverConfig::default())?;
         let mut character = Character::load(path, solver.names())?;
         if !character.missing.is_empty() {
-            eprintln!("warning: {} lacks shapes the model drives, so they will not show: {}", path.display(), character.missing.join(", "));
+            eprintln!(
+                "warning: {} lacks shapes the model drives, so they will not show: {}",
+                path.display(),
+                character.missing.join(", ")
+            );
         }
         let scale = |p: &mut [f32; 3]| p.iter_mut().for_each(|c| *c *= MILLIMETRES_PER_METRE);
         for part in &mut character.parts {
             part.geometry.positions.iter_mut().for_each(scale);
-            part.geometry.targets.iter_mut().flat_map(|t| t.deltas.iter_mut()).for_each(scale);
+            part.geometry
+                .targets
+                .iter_mut()
+                .flat_map(|t| t.deltas.iter_mut())
+                .for_each(scale);
         }
         let colors = vertex_colors(&character)?;
         let triangles = character.triangles();
         let weights = Array2::zeros((1, solver.names().len()));
-        Ok(Self { character, solver, weights, colors, triangles, face_part: None })
+        Ok(Self {
+            character,
+            solver,
+            weights,
+            colors,
+            triangles,
+            face_part: None,
+        })
     }
 
     /// The shipped face with its eyes, teeth and tongue, when `template` is that face (`None` for
@@ -99,7 +129,11 @@ impl CharacterView {
         let mut view = Self::load(&path)?;
         let face = view.character.parts.iter().position(|p| {
             p.geometry.positions.len() == template.num_vertices()
-                && p.geometry.positions.iter().zip(&template.vertices).all(|(a, b)| (0..3).all(|c| (a[c] - b[c]).abs() < 0.01))
+                && p.geometry
+                    .positions
+                    .iter()
+                    .zip(&template.vertices)
+                    .all(|(a, b)| (0..3).all(|c| (a[c] - b[c]).abs() < 0.01))
         });
         Ok(face.map(|i| {
             view.face_part = Some(i);
@@ -110,29 +144,46 @@ impl CharacterView {
     /// The vertex range of the face part, if this is the default face.
     pub fn face_range(&self) -> Option<Range<usize>> {
         let i = self.face_part?;
-        let start: usize = self.character.parts[..i].iter().map(|p| p.geometry.positions.len()).sum();
+        let start: usize = self.character.parts[..i]
+            .iter()
+            .map(|p| p.geometry.positions.len())
+            .sum();
         Some(start..start + self.character.parts[i].geometry.positions.len())
     }
 
     /// The triangles whose holes get dark caps: the default face's (mouth, eyes); none of a character's.
     pub fn capped_triangles(&self) -> Vec<[u32; 3]> {
-        let Some(range) = self.face_range() else { return Vec::new() };
+        let Some(range) = self.face_range() else {
+            return Vec::new();
+        };
         let start = range.start as u32;
-        self.character.parts[self.face_part.unwrap_or(0)].geometry.triangles.iter().map(|t| [t[0] + start, t[1] + start, t[2] + start]).collect()
+        self.character.parts[self.face_part.unwrap_or(0)]
+            .geometry
+            .triangles
+            .iter()
+            .map(|t| [t[0] + start, t[1] + start, t[2] + start])
+            .collect()
     }
 
-    /// Per-vertex colours, the face part's replaced by `face` when given (the compare colour map).
-    pub fn colors_with(&self, face: Option<Vec<[f32; 3]>>) -> Vec<[f32; 3]> {
-        let mut colors = self.colors.clone();
-        if let (Some(range), Some(face)) = (self.face_range(), face) {
-            colors[range].copy_from_slice(&face);
+    /// Per-vertex colours, the face part's replaced by `face` when given (the compare colour map);
+    /// borrowed, not copied, when nothing is replaced (every frame of a plain view).
+    pub fn colors_with(&self, face: Option<Vec<[f32; 3]>>) -> Cow<'_, [[f32; 3]]> {
+        match (self.face_range(), face) {
+            (Some(range), Some(face)) => {
+                let mut colors = self.colors.clone();
+                colors[range].copy_from_slice(&face);
+                Cow::Owned(colors)
+            }
+            _ => Cow::Borrowed(&self.colors),
         }
-        colors
     }
 
     /// Solves `animation` (the default face's) into the weights the character plays.
     pub fn retarget(&mut self, animation: &Animation) -> Result<()> {
-        self.weights = self.solver.solve(animation.frames.view(), animation.fps)?.weights;
+        self.weights = self
+            .solver
+            .solve(animation.frames.view(), animation.fps)?
+            .weights;
         Ok(())
     }
 
@@ -143,8 +194,13 @@ impl CharacterView {
     /// World positions (mm) at frame `t` of `animation` (clamped to it): the default face's part as
     /// the animation has it, every other part posed by the solved weights.
     pub fn frame(&self, t: usize, animation: &Animation) -> Vec<[f32; 3]> {
-        let row = self.weights.row(t.min(self.weights.nrows().saturating_sub(1)));
-        let frame = animation.frames.index_axis(ndarray::Axis(0), t.min(animation.num_frames().saturating_sub(1)));
+        let row = self
+            .weights
+            .row(t.min(self.weights.nrows().saturating_sub(1)));
+        let frame = animation.frames.index_axis(
+            ndarray::Axis(0),
+            t.min(animation.num_frames().saturating_sub(1)),
+        );
         let face: Vec<[f32; 3]> = frame.outer_iter().map(|v| [v[0], v[1], v[2]]).collect();
         self.compose(&face, row.as_slice().unwrap_or(&[]))
     }
@@ -160,15 +216,25 @@ impl CharacterView {
 
     /// The geometry to draw: caps over the default face's holes, none on a character.
     pub fn geometry(&self) -> FaceGeometry {
-        FaceGeometry::with_caps_from(&self.triangles, self.num_vertices(), &self.capped_triangles())
+        FaceGeometry::with_caps_from(
+            &self.triangles,
+            self.num_vertices(),
+            &self.capped_triangles(),
+        )
     }
 
     /// Bounds of the character at rest, for the camera.
     pub fn bounds(&self) -> (glam::Vec3, glam::Vec3) {
         let points = self.character.pose(&[]);
-        points.iter().fold((glam::Vec3::splat(f32::INFINITY), glam::Vec3::splat(f32::NEG_INFINITY)), |(lo, hi), p| {
-            let p = glam::Vec3::from(*p);
-            (lo.min(p), hi.max(p))
-        })
+        points.iter().fold(
+            (
+                glam::Vec3::splat(f32::INFINITY),
+                glam::Vec3::splat(f32::NEG_INFINITY),
+            ),
+            |(lo, hi), p| {
+                let p = glam::Vec3::from(*p);
+                (lo.min(p), hi.max(p))
+            },
+        )
     }
 }

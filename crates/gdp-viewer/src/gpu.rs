@@ -20,5 +20,14 @@ pub fn pick_adapter(adapters: &[wgpu::Adapter]) -> Option<wgpu::Adapter> {
 
 /// "llvmpipe (LLVM 15.0.6, 256 bits) — software, Vulkan"
 pub fn describe(info: &wgpu::AdapterInfo) -> String {
-    format!("{} — {}, {:?}", info.name, if is_software(info) { "software" } else { "hardware" }, info.backend)
+    format!(
+        "{} — {}, {:?}",
+        info.name,
+        if is_software(info) {
+            "software"
+        } else {
+            "hardware"
+        },
+        info.backend
+    )
 }

@@ -13,11 +13,20 @@ use crate::render::framing::{bounds, frame_points};
 use crate::render::{FaceGeometry, OrbitCamera};
 
 /// Renders every frame of `animation` (with `character`, that scene driven by it) as PNGs into `dir`.
-pub fn render_frames(animation: &Animation, character: Option<&mut CharacterView>, dir: &Path, size: (u32, u32), wireframe: bool) -> Result<usize> {
+pub fn render_frames(
+    animation: &Animation,
+    character: Option<&mut CharacterView>,
+    dir: &Path,
+    size: (u32, u32),
+    wireframe: bool,
+) -> Result<usize> {
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     let (geometry, (lo, hi)) = match &character {
         Some(c) => (c.geometry(), c.bounds()),
-        None => (FaceGeometry::new(&animation.triangles, animation.num_vertices()), bounds(animation)),
+        None => (
+            FaceGeometry::new(&animation.triangles, animation.num_vertices()),
+            bounds(animation),
+        ),
     };
     let character = match character {
         Some(c) => {
@@ -27,19 +36,27 @@ pub fn render_frames(animation: &Animation, character: Option<&mut CharacterView
         None => None,
     };
     let mut offscreen = Offscreen::new(geometry, size.0, size.1)?;
-    eprintln!("rendering {} frames on {}", animation.num_frames(), offscreen.adapter);
+    eprintln!(
+        "rendering {} frames on {}",
+        animation.num_frames(),
+        offscreen.adapter
+    );
     let camera = OrbitCamera::framing(lo, hi);
     let mut render_secs = 0.0;
     for t in 0..animation.num_frames() {
         let started = std::time::Instant::now();
         let image = match character {
-            Some(c) => offscreen.render(&c.frame(t, animation), Some(&c.colors), &camera, wireframe)?,
+            Some(c) => {
+                offscreen.render(&c.frame(t, animation), Some(&c.colors), &camera, wireframe)?
+            }
             None => offscreen.render(&frame_points(animation, t), None, &camera, wireframe)?,
         };
         render_secs += started.elapsed().as_secs_f64();
         let path = dir.join(format!("frame_{t:05}.png"));
         let tmp = dir.join(format!(".frame_{t:05}.png.tmp"));
-        image.save_with_format(&tmp, image::ImageFormat::Png).with_context(|| format!("writing {}", tmp.display()))?;
+        image
+            .save_with_format(&tmp, image::ImageFormat::Png)
+            .with_context(|| format!("writing {}", tmp.display()))?;
         std::fs::rename(&tmp, &path).with_context(|| format!("writing {}", path.display()))?;
     }
     eprintln!(
@@ -66,17 +83,29 @@ pub fn render_video(
     let dir = std::env::temp_dir().join(format!("gdp-video-{}", std::process::id()));
     render_frames(animation, character, &dir, size, wireframe)?;
     let mut cmd = Command::new("ffmpeg");
-    cmd.args(["-loglevel", "error", "-y", "-framerate", &animation.fps.to_string(), "-i"]).arg(dir.join("frame_%05d.png"));
+    cmd.args([
+        "-loglevel",
+        "error",
+        "-y",
+        "-framerate",
+        &animation.fps.to_string(),
+        "-i",
+    ])
+    .arg(dir.join("frame_%05d.png"));
     if let Some(clip) = clip {
         let wav = dir.join("audio.wav");
         write_wav(&wav, clip)?;
         cmd.arg("-i").arg(&wav).args(["-c:a", "aac", "-shortest"]);
     }
     let tmp = out.with_extension("tmp.mp4");
-    cmd.args(["-c:v", "libx264", "-pix_fmt", "yuv420p"]).arg(&tmp);
+    cmd.args(["-c:v", "libx264", "-pix_fmt", "yuv420p"])
+        .arg(&tmp);
     let status = cmd.status().context("running ffmpeg")?;
     if let Err(e) = std::fs::remove_dir_all(&dir) {
-        eprintln!("warning: could not remove the temporary frames in {}: {e}", dir.display());
+        eprintln!(
+            "warning: could not remove the temporary frames in {}: {e}",
+            dir.display()
+        );
     }
     if !status.success() {
         bail!("ffmpeg failed ({status}) writing {}", out.display());
@@ -86,7 +115,12 @@ pub fn render_video(
 }
 
 fn write_wav(path: &Path, clip: &AudioClip) -> Result<()> {
-    let spec = hound::WavSpec { channels: 1, sample_rate: AudioClip::SAMPLE_RATE_HZ, bits_per_sample: 16, sample_format: hound::SampleFormat::Int };
+    let spec = hound::WavSpec {
+        channels: 1,
+        sample_rate: AudioClip::SAMPLE_RATE_HZ,
+        bits_per_sample: 16,
+        sample_format: hound::SampleFormat::Int,
+    };
     let mut w = hound::WavWriter::create(path, spec)?;
     for &s in clip.samples() {
         w.write_sample((s.clamp(-1.0, 1.0) * 32767.0) as i16)?;

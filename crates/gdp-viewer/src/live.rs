@@ -35,7 +35,12 @@ pub struct Live {
 }
 
 /// Runs `streamer` over the 16 kHz pieces arriving on `audio`, sending every frame on.
-fn worker(mut streamer: Streamer, audio: Receiver<Vec<f32>>, rate_hz: u32, frames: Sender<Result<StreamFrame, String>>) {
+fn worker(
+    mut streamer: Streamer,
+    audio: Receiver<Vec<f32>>,
+    rate_hz: u32,
+    frames: Sender<Result<StreamFrame, String>>,
+) {
     let mut resampler = StreamResampler::new(rate_hz, AudioClip::SAMPLE_RATE_HZ);
     let send = |out: gdp_core::Result<Vec<StreamFrame>>| match out {
         Ok(fs) => fs.into_iter().all(|f| frames.send(Ok(f)).is_ok()),
@@ -68,7 +73,9 @@ impl Live {
                 std::thread::spawn(move || {
                     let started = Instant::now();
                     for (k, chunk) in samples.chunks(piece).enumerate() {
-                        let due = Duration::from_secs_f64(((k + 1) * piece) as f64 / AudioClip::SAMPLE_RATE_HZ as f64);
+                        let due = Duration::from_secs_f64(
+                            ((k + 1) * piece) as f64 / AudioClip::SAMPLE_RATE_HZ as f64,
+                        );
                         if let Some(wait) = due.checked_sub(started.elapsed()) {
                             std::thread::sleep(wait);
                         }
@@ -77,15 +84,33 @@ impl Live {
                         }
                     }
                 });
-                (AudioClip::SAMPLE_RATE_HZ, None, format!("live: {} fed at real time", clip.source.display()))
+                (
+                    AudioClip::SAMPLE_RATE_HZ,
+                    None,
+                    format!("live: {} fed at real time", clip.source.display()),
+                )
             }
             LiveSource::Microphone => {
                 let (stream, rate, name) = open_microphone(audio_tx)?;
-                (rate, Some(stream), format!("live: microphone {name} at {rate} Hz"))
+                (
+                    rate,
+                    Some(stream),
+                    format!("live: microphone {name} at {rate} Hz"),
+                )
             }
         };
         std::thread::spawn(move || worker(streamer, audio_rx, rate, frames_tx));
-        Ok(Self { frames: frames_rx, latest: None, lookahead_ms, note, error: None, count: 0, first_at: None, last_at: None, _input: input })
+        Ok(Self {
+            frames: frames_rx,
+            latest: None,
+            lookahead_ms,
+            note,
+            error: None,
+            count: 0,
+            first_at: None,
+            last_at: None,
+            _input: input,
+        })
     }
 
     /// Frames per second arriving, between the first and the newest.
@@ -115,10 +140,18 @@ impl Live {
 fn open_microphone(tx: Sender<Vec<f32>>) -> Result<(rodio::cpal::Stream, u32, String)> {
     let host = rodio::cpal::default_host();
     let Some(device) = host.default_input_device() else {
-        bail!("no audio input device (no microphone found by {:?})", host.id());
+        bail!(
+            "no audio input device (no microphone found by {:?})",
+            host.id()
+        );
     };
-    let name = device.description().map(|d| d.to_string()).unwrap_or_else(|_| "default".into());
-    let supported = device.default_input_config().context("the input device has no usable configuration")?;
+    let name = device
+        .description()
+        .map(|d| d.to_string())
+        .unwrap_or_else(|_| "default".into());
+    let supported = device
+        .default_input_config()
+        .context("the input device has no usable configuration")?;
     let config = supported.config();
     let channels = config.channels as usize;
     let format = supported.sample_format();
@@ -127,11 +160,24 @@ fn open_microphone(tx: Sender<Vec<f32>>) -> Result<(rodio::cpal::Stream, u32, St
         use rodio::cpal::SampleFormat;
         let interleaved: Vec<f32> = match format {
             SampleFormat::F32 => data.as_slice::<f32>()?.to_vec(),
-            SampleFormat::I16 => data.as_slice::<i16>()?.iter().map(|&s| s as f32 / 32768.0).collect(),
-            SampleFormat::I32 => data.as_slice::<i32>()?.iter().map(|&s| s as f32 / 2_147_483_648.0).collect(),
+            SampleFormat::I16 => data
+                .as_slice::<i16>()?
+                .iter()
+                .map(|&s| s as f32 / 32768.0)
+                .collect(),
+            SampleFormat::I32 => data
+                .as_slice::<i32>()?
+                .iter()
+                .map(|&s| s as f32 / 2_147_483_648.0)
+                .collect(),
             _ => return None,
         };
-        Some(interleaved.chunks_exact(channels).map(|f| f.iter().sum::<f32>() / channels as f32).collect())
+        Some(
+            interleaved
+                .chunks_exact(channels)
+                .map(|f| f.iter().sum::<f32>() / channels as f32)
+                .collect(),
+        )
     };
     let stream = device
         .build_input_stream_raw(
@@ -146,7 +192,12 @@ fn open_microphone(tx: Sender<Vec<f32>>) -> Result<(rodio::cpal::Stream, u32, St
             err,
             None,
         )
-        .with_context(|| format!("opening the microphone {name} ({format:?}, {} Hz, {channels} channels)", config.sample_rate))?;
+        .with_context(|| {
+            format!(
+                "opening the microphone {name} ({format:?}, {} Hz, {channels} channels)",
+                config.sample_rate
+            )
+        })?;
     stream.play().context("starting the microphone")?;
     Ok((stream, config.sample_rate, name))
 }

@@ -28,20 +28,43 @@ pub struct LiveApp {
 }
 
 impl LiveApp {
-    pub fn new(cc: &eframe::CreationContext<'_>, live: Live, scene: Option<CharacterView>, template: Template, audio: Option<gdp_core::AudioClip>) -> anyhow::Result<Self> {
-        let rs = cc.wgpu_render_state.as_ref().ok_or_else(|| anyhow::anyhow!("eframe started without wgpu"))?;
+    pub fn new(
+        cc: &eframe::CreationContext<'_>,
+        live: Live,
+        scene: Option<CharacterView>,
+        template: Template,
+        audio: Option<gdp_core::AudioClip>,
+    ) -> anyhow::Result<Self> {
+        let rs = cc
+            .wgpu_render_state
+            .as_ref()
+            .ok_or_else(|| anyhow::anyhow!("eframe started without wgpu"))?;
         let (geometry, (lo, hi)) = match &scene {
             Some(c) => (c.geometry(), c.bounds()),
             None => {
                 let points = template.vertices.iter().map(|p| glam::Vec3::from(*p));
-                let lo = points.clone().fold(glam::Vec3::splat(f32::INFINITY), glam::Vec3::min);
+                let lo = points
+                    .clone()
+                    .fold(glam::Vec3::splat(f32::INFINITY), glam::Vec3::min);
                 let hi = points.fold(glam::Vec3::splat(f32::NEG_INFINITY), glam::Vec3::max);
-                (FaceGeometry::new(&template.triangles, template.num_vertices()), (lo, hi))
+                (
+                    FaceGeometry::new(&template.triangles, template.num_vertices()),
+                    (lo, hi),
+                )
             }
         };
-        rs.renderer.write().callback_resources.insert(MeshRenderer::new(&rs.device, rs.target_format, &geometry));
+        rs.renderer
+            .write()
+            .callback_resources
+            .insert(MeshRenderer::new(&rs.device, rs.target_format, &geometry));
         let (delayed_audio, audio_note) = match audio.as_ref().map(AudioOut::open) {
-            Some(Ok(a)) => (Some(a), format!("audio: delayed by the look-ahead ({:.0} ms)", live.lookahead_ms)),
+            Some(Ok(a)) => (
+                Some(a),
+                format!(
+                    "audio: delayed by the look-ahead ({:.0} ms)",
+                    live.lookahead_ms
+                ),
+            ),
             Some(Err(e)) => {
                 eprintln!("no audio output ({e}); playing silently");
                 (None, "audio: no output device, silent".into())
@@ -67,7 +90,10 @@ impl LiveApp {
         ui.label(&self.live.note);
         ui.label(format!("look-ahead {:.0} ms", self.live.lookahead_ms));
         if let Some(f) = &self.live.latest {
-            ui.label(format!("frame {} at {:.2} s of speech", f.index, f.time_secs));
+            ui.label(format!(
+                "frame {} at {:.2} s of speech",
+                f.index, f.time_secs
+            ));
             if let Some(fps) = self.live.arrival_fps() {
                 ui.label(format!("{fps:.1} frames/s arriving"));
             }
@@ -84,7 +110,8 @@ impl LiveApp {
     }
 
     fn view_ui(&mut self, ui: &mut egui::Ui) {
-        let (rect, response) = ui.allocate_exact_size(ui.available_size(), egui::Sense::click_and_drag());
+        let (rect, response) =
+            ui.allocate_exact_size(ui.available_size(), egui::Sense::click_and_drag());
         if response.dragged() {
             let d = response.drag_delta();
             self.camera.drag(d.x, d.y);
@@ -98,22 +125,33 @@ impl LiveApp {
         if response.double_clicked() {
             self.camera.reset();
         }
-        let (face, weights) = match &self.live.latest {
-            Some(f) => (f.vertices.clone(), f.weights.clone()),
-            None => (self.template.vertices.clone(), Vec::new()),
+        let (face, weights): (&[[f32; 3]], &[f32]) = match &self.live.latest {
+            Some(f) => (&f.vertices, &f.weights),
+            None => (&self.template.vertices, &[]),
         };
-        let (positions, colors) = match &self.scene {
-            Some(c) => (c.compose(&face, &weights), Some(c.colors.clone())),
-            None => (face, None),
+        let geometry_vertices = match &self.scene {
+            Some(c) => self
+                .geometry
+                .vertices(&c.compose(face, weights), Some(&c.colors)),
+            None => self.geometry.vertices(face, None),
         };
-        let geometry_vertices = self.geometry.vertices(&positions, colors.as_deref());
         let eye = self.camera.eye();
         let uniforms = Uniforms {
-            view_proj: self.camera.view_proj(rect.width() / rect.height().max(1.0)).to_cols_array_2d(),
+            view_proj: self
+                .camera
+                .view_proj(rect.width() / rect.height().max(1.0))
+                .to_cols_array_2d(),
             eye: [eye.x, eye.y, eye.z, 1.0],
             params: [if self.gamma_in_shader { 1.0 } else { 0.0 }, 0.35, 0.0, 0.0],
         };
-        ui.painter().add(egui_wgpu::Callback::new_paint_callback(rect, crate::app::FaceCallback { vertices: Arc::new(geometry_vertices), uniforms, wireframe: false }));
+        ui.painter().add(egui_wgpu::Callback::new_paint_callback(
+            rect,
+            crate::app::FaceCallback {
+                vertices: Arc::new(geometry_vertices),
+                uniforms,
+                wireframe: false,
+            },
+        ));
     }
 }
 
@@ -121,12 +159,19 @@ impl eframe::App for LiveApp {
     fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
         self.live.poll();
         if let Some(audio) = &self.delayed_audio {
-            if self.started.elapsed().as_secs_f64() * 1e3 >= self.live.lookahead_ms && audio.is_paused() {
+            if self.started.elapsed().as_secs_f64() * 1e3 >= self.live.lookahead_ms
+                && audio.is_paused()
+            {
                 audio.play();
             }
         }
-        egui::Panel::left("live").resizable(false).exact_size(300.0).show(ui, |ui| self.panel_ui(ui));
-        egui::CentralPanel::default().frame(egui::Frame::NONE.fill(egui::Color32::from_rgb(40, 43, 51))).show(ui, |ui| self.view_ui(ui));
+        egui::Panel::left("live")
+            .resizable(false)
+            .exact_size(300.0)
+            .show(ui, |ui| self.panel_ui(ui));
+        egui::CentralPanel::default()
+            .frame(egui::Frame::NONE.fill(egui::Color32::from_rgb(40, 43, 51)))
+            .show(ui, |ui| self.view_ui(ui));
         ui.ctx().request_repaint();
     }
 }

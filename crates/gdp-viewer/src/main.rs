@@ -12,7 +12,11 @@ use gdp_core::audio::Noise;
 use gdp_core::cli::InputArgs;
 
 #[derive(Parser)]
-#[command(name = "gdp-viewer", version, about = "Speech-driven 3D facial animation (GDPnet): a window with the talking face, or headless rendering")]
+#[command(
+    name = "gdp-viewer",
+    version,
+    about = "Speech-driven 3D facial animation (GDPnet): a window with the talking face, or headless rendering"
+)]
 pub struct Args {
     #[command(flatten)]
     pub input: InputArgs,
@@ -61,29 +65,51 @@ pub struct Args {
 }
 
 fn parse_secs(s: &str) -> Result<f64, String> {
-    s.parse::<f64>().ok().filter(|t| t.is_finite() && *t >= 0.0).ok_or_else(|| format!("`{s}` is not a time in seconds (0 or more)"))
+    s.parse::<f64>()
+        .ok()
+        .filter(|t| t.is_finite() && *t >= 0.0)
+        .ok_or_else(|| format!("`{s}` is not a time in seconds (0 or more)"))
 }
 
 fn parse_size(s: &str) -> Result<(u32, u32), String> {
-    let (w, h) = s.split_once('x').ok_or_else(|| format!("`{s}` is not WIDTHxHEIGHT"))?;
-    let parse = |v: &str| v.parse::<u32>().ok().filter(|&v| (16..=8192).contains(&v)).ok_or_else(|| format!("`{v}` is not a size in 16..=8192"));
+    let (w, h) = s
+        .split_once('x')
+        .ok_or_else(|| format!("`{s}` is not WIDTHxHEIGHT"))?;
+    let parse = |v: &str| {
+        v.parse::<u32>()
+            .ok()
+            .filter(|&v| (16..=8192).contains(&v))
+            .ok_or_else(|| format!("`{v}` is not a size in 16..=8192"))
+    };
     Ok((parse(w)?, parse(h)?))
 }
 
 /// The animation to show when it does not come from a model (`--animation`).
 fn precomputed_animation(args: &Args) -> Result<Option<gdp_core::Animation>> {
-    let Some(path) = &args.animation else { return Ok(None) };
+    let Some(path) = &args.animation else {
+        return Ok(None);
+    };
     let template = gdp_core::Template::load(args.input.template_path()?)?;
     let frames: ndarray::Array3<f32> = ndarray_npy_read(path)?;
     if frames.dim().1 != template.num_vertices() || frames.dim().2 != 3 {
-        bail!("{}: animation is {:?} but the template has {} vertices", path.display(), frames.dim(), template.num_vertices());
+        bail!(
+            "{}: animation is {:?} but the template has {} vertices",
+            path.display(),
+            frames.dim(),
+            template.num_vertices()
+        );
     }
-    Ok(Some(gdp_core::Animation { frames, fps: args.animation_fps, triangles: template.triangles }))
+    Ok(Some(gdp_core::Animation {
+        frames,
+        fps: args.animation_fps,
+        triangles: template.triangles,
+    }))
 }
 
 fn ndarray_npy_read(path: &std::path::Path) -> Result<ndarray::Array3<f32>> {
     let bytes = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
-    <ndarray::Array3<f32> as ndarray_npy::ReadNpyExt>::read_npy(bytes.as_slice()).with_context(|| format!("{}: not a [T, N, 3] float32 .npy", path.display()))
+    <ndarray::Array3<f32> as ndarray_npy::ReadNpyExt>::read_npy(bytes.as_slice())
+        .with_context(|| format!("{}: not a [T, N, 3] float32 .npy", path.display()))
 }
 
 /// What to draw: `--character`, else the shipped face with eyes and teeth when the template is it.
@@ -101,7 +127,14 @@ fn run_live(args: &Args) -> Result<()> {
     let template_path = args.input.template_path()?;
     let rig = Shipped::FaceRig.or_default(None).ok();
     let model = Shipped::StreamModel.or_default(args.input.model.clone())?;
-    let streamer = gdp_core::stream::Streamer::load(&model, &args.input.whisper_path()?, &template_path, rig.as_deref(), &args.style, args.window.config()?)?;
+    let streamer = gdp_core::stream::Streamer::load(
+        &model,
+        &args.input.whisper_path()?,
+        &template_path,
+        rig.as_deref(),
+        &args.style,
+        args.window.config()?,
+    )?;
     let template = streamer.template().clone();
     let (source, audio) = match &args.stream {
         Some(path) => {
@@ -120,11 +153,17 @@ fn run_live(args: &Args) -> Result<()> {
     };
     eprintln!("{}; look-ahead {:.0} ms", live.note, live.lookahead_ms);
     let scene = scene(args, &template)?;
-    open_window("GDPnet live", "run under xvfb-run", |cc| gdp_viewer::live_app::LiveApp::new(cc, live, scene, template, audio))
+    open_window("GDPnet live", "run under xvfb-run", |cc| {
+        gdp_viewer::live_app::LiveApp::new(cc, live, scene, template, audio)
+    })
 }
 
 /// Runs `make`'s app in a window; a failure to start it or to open the window is an error (with `hint`).
-fn open_window<A: eframe::App + 'static>(title: &str, hint: &str, make: impl FnOnce(&eframe::CreationContext<'_>) -> Result<A>) -> Result<()> {
+fn open_window<A: eframe::App + 'static>(
+    title: &str,
+    hint: &str,
+    make: impl FnOnce(&eframe::CreationContext<'_>) -> Result<A>,
+) -> Result<()> {
     let mut setup_error = None;
     let result = eframe::run_native(
         title,
@@ -150,14 +189,35 @@ fn main() -> Result<()> {
     }
     let headless = args.render_frames.is_some() || args.video.is_some();
     if let Some(animation) = precomputed_animation(&args)? {
-        let mut character = scene(&args, &gdp_core::Template::load(args.input.template_path()?)?)?;
+        let mut character = scene(
+            &args,
+            &gdp_core::Template::load(args.input.template_path()?)?,
+        )?;
         if let Some(dir) = &args.render_frames {
-            let n = headless::render_frames(&animation, character.as_mut(), dir, args.size, args.wireframe)?;
+            let n = headless::render_frames(
+                &animation,
+                character.as_mut(),
+                dir,
+                args.size,
+                args.wireframe,
+            )?;
             eprintln!("wrote {n} frames to {}", dir.display());
         }
         if let Some(out) = &args.video {
-            let clip = args.input.clip.as_ref().map(gdp_core::AudioClip::load).transpose()?;
-            headless::render_video(&animation, character.as_mut(), clip.as_ref(), out, args.size, args.wireframe)?;
+            let clip = args
+                .input
+                .clip
+                .as_ref()
+                .map(gdp_core::AudioClip::load)
+                .transpose()?;
+            headless::render_video(
+                &animation,
+                character.as_mut(),
+                clip.as_ref(),
+                out,
+                args.size,
+                args.wireframe,
+            )?;
             eprintln!("wrote {}", out.display());
         }
         if !headless {
@@ -177,11 +237,24 @@ fn main() -> Result<()> {
             animated.network_secs
         );
         if let Some(dir) = &args.render_frames {
-            let n = headless::render_frames(&animated.animation, character.as_mut(), dir, args.size, args.wireframe)?;
+            let n = headless::render_frames(
+                &animated.animation,
+                character.as_mut(),
+                dir,
+                args.size,
+                args.wireframe,
+            )?;
             eprintln!("wrote {n} frames to {}", dir.display());
         }
         if let Some(out) = &args.video {
-            headless::render_video(&animated.animation, character.as_mut(), pipeline.clip.as_ref(), out, args.size, args.wireframe)?;
+            headless::render_video(
+                &animated.animation,
+                character.as_mut(),
+                pipeline.clip.as_ref(),
+                out,
+                args.size,
+                args.wireframe,
+            )?;
             eprintln!("wrote {}", out.display());
         }
         return Ok(());
@@ -197,9 +270,14 @@ fn run_window(
     measure_fps: Option<usize>,
 ) -> Result<()> {
     let first = pipeline.animate(&style, Noise::None)?;
-    open_window("GDPnet viewer", "run under xvfb-run, or use --render-frames DIR", |cc| {
-        app::ViewerApp::new(cc, pipeline, style, first, paused_at, character).map(|a| a.measuring_fps(measure_fps))
-    })
+    open_window(
+        "GDPnet viewer",
+        "run under xvfb-run, or use --render-frames DIR",
+        |cc| {
+            app::ViewerApp::new(cc, pipeline, style, first, paused_at, character)
+                .map(|a| a.measuring_fps(measure_fps))
+        },
+    )
 }
 
 /// The window both apps open: lavapipe when there is no GPU, no vsync, a depth buffer.
@@ -211,11 +289,15 @@ fn window_options() -> eframe::NativeOptions {
     if let egui_wgpu::WgpuSetup::CreateNew(create) = &mut wgpu_options.wgpu_setup {
         // A hardware GPU when present, else lavapipe: eframe's default would refuse a CPU adapter.
         create.native_adapter_selector = Some(std::sync::Arc::new(|adapters, _surface| {
-            gpu::pick_adapter(adapters).ok_or_else(|| "no graphics adapter (install mesa-vulkan-drivers for lavapipe)".to_string())
+            gpu::pick_adapter(adapters).ok_or_else(|| {
+                "no graphics adapter (install mesa-vulkan-drivers for lavapipe)".to_string()
+            })
         }));
     }
     eframe::NativeOptions {
-        viewport: eframe::egui::ViewportBuilder::default().with_inner_size([1280.0, 760.0]).with_title("GDPnet viewer"),
+        viewport: eframe::egui::ViewportBuilder::default()
+            .with_inner_size([1280.0, 760.0])
+            .with_title("GDPnet viewer"),
         renderer: eframe::Renderer::Wgpu,
         depth_buffer: 32,
         wgpu_options,

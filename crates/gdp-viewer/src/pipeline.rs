@@ -42,11 +42,25 @@ impl Pipeline {
         };
         let front_end = match precomputed {
             Some(_) => None,
-            None => Some(front_end_by_name(&net.config().front_end, &input.whisper_path()?, input.encoder_window.window()?)?),
+            None => Some(front_end_by_name(
+                &net.config().front_end,
+                &input.whisper_path()?,
+                input.encoder_window.window()?,
+            )?),
         };
         let babble_path = Shipped::Babble.path();
-        let babble = babble_path.exists().then(|| AudioClip::load(&babble_path)).transpose()?;
-        Ok(Self { net, template, clip, front_end, precomputed, babble })
+        let babble = babble_path
+            .exists()
+            .then(|| AudioClip::load(&babble_path))
+            .transpose()?;
+        Ok(Self {
+            net,
+            template,
+            clip,
+            front_end,
+            precomputed,
+            babble,
+        })
     }
 
     /// Whether the clip's audio can be degraded (not with precomputed features).
@@ -60,7 +74,9 @@ impl Pipeline {
 
     /// The clip after `noise` (the clean clip for `Noise::None`).
     fn noisy_clip(&self, noise: Noise, seed: u64) -> Result<Option<AudioClip>> {
-        let Some(clip) = &self.clip else { return Ok(None) };
+        let Some(clip) = &self.clip else {
+            return Ok(None);
+        };
         let mut injector = NoiseInjector::new(noise, seed);
         if let Some(b) = &self.babble {
             injector = injector.with_babble(b);
@@ -81,7 +97,14 @@ impl Pipeline {
         };
         let front_end_secs = t0.elapsed().as_secs_f64();
         let t1 = Instant::now();
-        let animation = self.net.animate_template(&features, style, &self.template)?;
-        Ok(Animated { animation, clip, front_end_secs, network_secs: t1.elapsed().as_secs_f64() })
+        let animation = self
+            .net
+            .animate_template(&features, style, &self.template)?;
+        Ok(Animated {
+            animation,
+            clip,
+            front_end_secs,
+            network_secs: t1.elapsed().as_secs_f64(),
+        })
     }
 }

@@ -17,11 +17,16 @@ pub struct AudioOut {
 impl AudioOut {
     /// Opens the default output; `Err` (with the reason) when there is none, e.g. under CI.
     pub fn open(clip: &AudioClip) -> Result<Self, String> {
-        let mut device = rodio::DeviceSinkBuilder::open_default_sink().map_err(|e| e.to_string())?;
+        let mut device =
+            rodio::DeviceSinkBuilder::open_default_sink().map_err(|e| e.to_string())?;
         device.log_on_drop(false);
         let player = rodio::Player::connect_new(device.mixer());
         player.pause();
-        let out = Self { _device: device, player, samples: clip.samples().to_vec() };
+        let out = Self {
+            _device: device,
+            player,
+            samples: clip.samples().to_vec(),
+        };
         out.queue();
         Ok(out)
     }
@@ -36,7 +41,11 @@ impl AudioOut {
 
     fn queue(&self) {
         let rate = NonZero::new(AudioClip::SAMPLE_RATE_HZ).expect("non-zero rate");
-        self.player.append(rodio::buffer::SamplesBuffer::new(NonZero::new(1).expect("one channel"), rate, self.samples.clone()));
+        self.player.append(rodio::buffer::SamplesBuffer::new(
+            NonZero::new(1).expect("one channel"),
+            rate,
+            self.samples.clone(),
+        ));
     }
 
     /// Swaps in other audio (e.g. the noisy clip) keeping the position.
@@ -66,7 +75,15 @@ pub struct Playback {
 
 impl Playback {
     pub fn new(duration_secs: f64, audio: Option<AudioOut>) -> Self {
-        Self { playing: false, looping: true, speed: 1.0, position_secs: 0.0, duration_secs, last_tick: None, audio }
+        Self {
+            playing: false,
+            looping: true,
+            speed: 1.0,
+            position_secs: 0.0,
+            duration_secs,
+            last_tick: None,
+            audio,
+        }
     }
 
     pub fn position_secs(&self) -> f64 {
@@ -95,7 +112,11 @@ impl Playback {
         self.playing = playing;
         self.last_tick = None;
         if let Some(a) = &self.audio {
-            if playing { a.player.play() } else { a.player.pause() }
+            if playing {
+                a.player.play()
+            } else {
+                a.player.pause()
+            }
         }
     }
 
@@ -105,7 +126,10 @@ impl Playback {
             if a.player.empty() {
                 a.queue();
             }
-            if let Err(e) = a.player.try_seek(Duration::from_secs_f64(self.position_secs)) {
+            if let Err(e) = a
+                .player
+                .try_seek(Duration::from_secs_f64(self.position_secs))
+            {
                 eprintln!("audio: could not seek to {:.2} s ({e}); the sound may be out of step until the next seek", self.position_secs);
             }
         }
@@ -114,10 +138,16 @@ impl Playback {
     /// Advances the clock to `now`; returns the position to show.
     pub fn tick(&mut self, now: Instant) -> f64 {
         if self.playing {
-            let audio_pos = self.audio.as_ref().filter(|a| !a.player.empty()).map(|a| a.player.get_pos().as_secs_f64());
+            let audio_pos = self
+                .audio
+                .as_ref()
+                .filter(|a| !a.player.empty())
+                .map(|a| a.player.get_pos().as_secs_f64());
             self.position_secs = match (audio_pos, self.last_tick) {
                 (Some(pos), _) => pos,
-                (None, Some(last)) => self.position_secs + now.duration_since(last).as_secs_f64() * self.speed as f64,
+                (None, Some(last)) => {
+                    self.position_secs + now.duration_since(last).as_secs_f64() * self.speed as f64
+                }
                 (None, None) => self.position_secs,
             };
             if self.position_secs >= self.duration_secs {
@@ -155,6 +185,10 @@ mod tests {
         assert_eq!(p.position_secs(), 2.0);
         assert!(!p.playing, "stops at the end without looping");
         p.set_playing(false);
-        assert_eq!(p.tick(t0 + Duration::from_secs(9)), 2.0, "paused: the clock holds");
+        assert_eq!(
+            p.tick(t0 + Duration::from_secs(9)),
+            2.0,
+            "paused: the clock holds"
+        );
     }
 }

@@ -24,7 +24,11 @@ pub struct NoiseChoice {
 
 impl Default for NoiseChoice {
     fn default() -> Self {
-        Self { kind: NoiseKind::None, snr_db: 10.0, outliers_per_sec: 8.0 }
+        Self {
+            kind: NoiseKind::None,
+            snr_db: 10.0,
+            outliers_per_sec: 8.0,
+        }
     }
 }
 
@@ -32,9 +36,15 @@ impl NoiseChoice {
     pub fn to_noise(self) -> Noise {
         match self.kind {
             NoiseKind::None => Noise::None,
-            NoiseKind::Gaussian => Noise::Gaussian { snr_db: self.snr_db },
-            NoiseKind::Babble => Noise::Babble { snr_db: self.snr_db },
-            NoiseKind::Outliers => Noise::Outliers { per_sec: self.outliers_per_sec },
+            NoiseKind::Gaussian => Noise::Gaussian {
+                snr_db: self.snr_db,
+            },
+            NoiseKind::Babble => Noise::Babble {
+                snr_db: self.snr_db,
+            },
+            NoiseKind::Outliers => Noise::Outliers {
+                per_sec: self.outliers_per_sec,
+            },
         }
     }
 }

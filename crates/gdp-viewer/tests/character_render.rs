@@ -23,22 +23,50 @@ struct Args {
 
 fn square_character(path: &std::path::Path) {
     let n = 11usize;
-    let positions: Vec<[f32; 3]> = (0..n * n).map(|i| [(i % n) as f32 * 0.01 - 0.05, (i / n) as f32 * 0.01 - 0.05, 0.0]).collect();
-    let triangles: Vec<[u32; 3]> = (0..n - 1)
-        .flat_map(|r| (0..n - 1).flat_map(move |c| {
-            let i = (r * n + c) as u32;
-            [[i, i + 1, i + n as u32], [i + 1, i + 1 + n as u32, i + n as u32]]
-        }))
+    let positions: Vec<[f32; 3]> = (0..n * n)
+        .map(|i| {
+            [
+                (i % n) as f32 * 0.01 - 0.05,
+                (i / n) as f32 * 0.01 - 0.05,
+                0.0,
+            ]
+        })
         .collect();
-    let jaw: Vec<[f32; 3]> = positions.iter().map(|p| if p[1] < 0.0 { [0.0, -0.04, 0.0] } else { [0.0; 3] }).collect();
+    let triangles: Vec<[u32; 3]> = (0..n - 1)
+        .flat_map(|r| {
+            (0..n - 1).flat_map(move |c| {
+                let i = (r * n + c) as u32;
+                [
+                    [i, i + 1, i + n as u32],
+                    [i + 1, i + 1 + n as u32, i + n as u32],
+                ]
+            })
+        })
+        .collect();
+    let jaw: Vec<[f32; 3]> = positions
+        .iter()
+        .map(|p| {
+            if p[1] < 0.0 {
+                [0.0, -0.04, 0.0]
+            } else {
+                [0.0; 3]
+            }
+        })
+        .collect();
     let mut b = GlbBuilder::new();
     let pos = b.push_vec3(&positions, Some(ARRAY_BUFFER));
     let idx = b.push_indices(&triangles);
     let target = b.push_vec3(&jaw, Some(ARRAY_BUFFER));
-    b.push("materials", json!({"pbrMetallicRoughness": {"baseColorFactor": [0.8, 0.05, 0.05, 1.0]}}));
+    b.push(
+        "materials",
+        json!({"pbrMetallicRoughness": {"baseColorFactor": [0.8, 0.05, 0.05, 1.0]}}),
+    );
     b.push("meshes", json!({"name": "square", "primitives": [{"attributes": {"POSITION": pos}, "indices": idx, "material": 0, "targets": [{"POSITION": target}]}],
         "extras": {"targetNames": ["JawOpen"]}}));
-    b.push("nodes", json!({"children": [1], "translation": [5.0, 0.0, 0.0]}));
+    b.push(
+        "nodes",
+        json!({"children": [1], "translation": [5.0, 0.0, 0.0]}),
+    );
     b.push("nodes", json!({"mesh": 0}));
     b.push("scenes", json!({"nodes": [0]}));
     std::fs::write(path, b.to_bytes().unwrap()).unwrap();
@@ -52,15 +80,35 @@ fn a_character_is_drawn_in_its_colour_and_moves_with_the_speech() {
     square_character(&path);
     let mut view = CharacterView::load(&path).unwrap();
     let (lo, hi) = view.bounds();
-    assert!((lo.x - 4950.0).abs() < 1e-2 && (hi.x - 5050.0).abs() < 1e-2, "world space (the parent's translation), in mm: {lo} {hi}");
+    assert!(
+        (lo.x - 4950.0).abs() < 1e-2 && (hi.x - 5050.0).abs() < 1e-2,
+        "world space (the parent's translation), in mm: {lo} {hi}"
+    );
 
-    let clip = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/data/speech/espeak_fox_16k.wav");
-    let args = <Args as clap::Parser>::parse_from([std::ffi::OsStr::new("gdp-viewer"), clip.as_os_str()]);
-    let animation = Pipeline::load(&args.input).unwrap().animate(&gdp_core::Style::one_hot(0, 8).unwrap(), Noise::None).unwrap().animation;
+    let clip = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../tests/data/speech/espeak_fox_16k.wav");
+    let args =
+        <Args as clap::Parser>::parse_from([std::ffi::OsStr::new("gdp-viewer"), clip.as_os_str()]);
+    let animation = Pipeline::load(&args.input)
+        .unwrap()
+        .animate(&gdp_core::Style::one_hot(0, 8).unwrap(), Noise::None)
+        .unwrap()
+        .animation;
     view.retarget(&animation).unwrap();
-    let drop = |t: usize| view.frame(t, &animation).iter().map(|p| p[1]).fold(f32::INFINITY, f32::min);
-    let widest = (0..animation.num_frames()).max_by(|&a, &b| drop(b).total_cmp(&drop(a))).unwrap();
-    assert!(drop(widest) < -50.0 - 5.0, "the jaw opens the square's lower half by millimetres: {}", drop(widest));
+    let drop = |t: usize| {
+        view.frame(t, &animation)
+            .iter()
+            .map(|p| p[1])
+            .fold(f32::INFINITY, f32::min)
+    };
+    let widest = (0..animation.num_frames())
+        .max_by(|&a, &b| drop(b).total_cmp(&drop(a)))
+        .unwrap();
+    assert!(
+        drop(widest) < -50.0 - 5.0,
+        "the jaw opens the square's lower half by millimetres: {}",
+        drop(widest)
+    );
 
     let geometry = FaceGeometry::without_caps(&view.triangles, view.num_vertices());
     let mut offscreen = match Offscreen::new(geometry, SIZE, SIZE) {
@@ -71,10 +119,34 @@ fn a_character_is_drawn_in_its_colour_and_moves_with_the_speech() {
         }
     };
     let camera = OrbitCamera::framing(lo, hi);
-    let rest = offscreen.render(&view.frame(0, &animation), Some(&view.colors), &camera, false).unwrap();
-    let open = offscreen.render(&view.frame(widest, &animation), Some(&view.colors), &camera, false).unwrap();
+    let rest = offscreen
+        .render(
+            &view.frame(0, &animation),
+            Some(&view.colors),
+            &camera,
+            false,
+        )
+        .unwrap();
+    let open = offscreen
+        .render(
+            &view.frame(widest, &animation),
+            Some(&view.colors),
+            &camera,
+            false,
+        )
+        .unwrap();
     let centre = rest.get_pixel(SIZE / 2, SIZE / 2).0;
-    assert!(centre[0] > 100 && centre[0] as u32 > 2 * centre[1] as u32 && centre[1] == centre[2], "drawn in its red base colour: {centre:?}");
-    let changed = rest.pixels().zip(open.pixels()).filter(|(a, b)| a != b).count();
-    assert!(changed > 100, "an open jaw changes the picture: {changed} pixels");
+    assert!(
+        centre[0] > 100 && centre[0] as u32 > 2 * centre[1] as u32 && centre[1] == centre[2],
+        "drawn in its red base colour: {centre:?}"
+    );
+    let changed = rest
+        .pixels()
+        .zip(open.pixels())
+        .filter(|(a, b)| a != b)
+        .count();
+    assert!(
+        changed > 100,
+        "an open jaw changes the picture: {changed} pixels"
+    );
 }

@@ -6,7 +6,12 @@
 use std::process::Command;
 
 fn viewer(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_gdp-viewer")).args(args).env_remove("DISPLAY").env_remove("WAYLAND_DISPLAY").output().unwrap()
+    Command::new(env!("CARGO_BIN_EXE_gdp-viewer"))
+        .args(args)
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .output()
+        .unwrap()
 }
 
 #[test]
@@ -15,14 +20,24 @@ fn mic_without_a_device_or_display_is_a_message_and_a_failure() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success(), "{stderr}");
     assert!(!stderr.contains("panicked"), "{stderr}");
-    assert!(stderr.contains("gdp-viewer --mic:") || stderr.contains("could not open a window"), "{stderr}");
+    assert!(
+        stderr.contains("gdp-viewer --mic:") || stderr.contains("could not open a window"),
+        "{stderr}"
+    );
 }
 
 #[test]
 fn stream_without_a_display_is_a_message_and_a_failure() {
-    let clip = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/data/speech/espeak_fox_16k.wav");
+    let clip = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../tests/data/speech/espeak_fox_16k.wav");
     let out = viewer(&["--stream", clip.to_str().unwrap()]);
     let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(!out.status.success() && !stderr.contains("panicked"), "{stderr}");
-    assert!(stderr.contains("look-ahead 197 ms") && stderr.contains("could not open a window"), "{stderr}");
+    assert!(
+        !out.status.success() && !stderr.contains("panicked"),
+        "{stderr}"
+    );
+    assert!(
+        stderr.contains("look-ahead 197 ms") && stderr.contains("could not open a window"),
+        "{stderr}"
+    );
 }

@@ -13,29 +13,58 @@ pub fn checkout() -> PathBuf {
 }
 
 fn missing(what: &str) -> Option<serde_json::Value> {
-    assert!(std::env::var("GDP_REQUIRE_CLIENTS").as_deref() != Ok("1"), "{what} is required (GDP_REQUIRE_CLIENTS=1) but missing");
+    assert!(
+        std::env::var("GDP_REQUIRE_CLIENTS").as_deref() != Ok("1"),
+        "{what} is required (GDP_REQUIRE_CLIENTS=1) but missing"
+    );
     eprintln!("SKIPPED: {what} not installed");
     None
 }
 
 fn node_modules() -> Option<PathBuf> {
-    let candidates = std::env::var_os("NODE_PATH").map(PathBuf::from).into_iter().chain(std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".cache/gdp-npm/node_modules")));
-    candidates.into_iter().find(|d| d.join("gltf-validator/package.json").is_file())
+    let candidates = std::env::var_os("NODE_PATH")
+        .map(PathBuf::from)
+        .into_iter()
+        .chain(
+            std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".cache/gdp-npm/node_modules")),
+        );
+    candidates
+        .into_iter()
+        .find(|d| d.join("gltf-validator/package.json").is_file())
 }
 
 /// The validator's report line for `file` (`errors`, `warnings`, `messages`), or `None` when skipped.
 pub fn validate_gltf(file: &Path) -> Option<serde_json::Value> {
-    let Some(modules) = node_modules() else { return missing("the glTF validator (bash scripts/install-gltf-validator.sh)") };
-    let out = Command::new("node").arg(checkout().join("scripts/validate-gltf.mjs")).arg(file).env("NODE_PATH", modules).output();
+    let Some(modules) = node_modules() else {
+        return missing("the glTF validator (bash scripts/install-gltf-validator.sh)");
+    };
+    let out = Command::new("node")
+        .arg(checkout().join("scripts/validate-gltf.mjs"))
+        .arg(file)
+        .env("NODE_PATH", modules)
+        .output();
     let Ok(out) = out else { return missing("node") };
     let text = String::from_utf8_lossy(&out.stdout);
-    Some(serde_json::from_str(text.lines().next().unwrap_or_else(|| panic!("validator printed nothing: {}", String::from_utf8_lossy(&out.stderr)))).unwrap())
+    Some(
+        serde_json::from_str(text.lines().next().unwrap_or_else(|| {
+            panic!(
+                "validator printed nothing: {}",
+                String::from_utf8_lossy(&out.stderr)
+            )
+        }))
+        .unwrap(),
+    )
 }
 
 /// Asserts the validator finds no errors in `file` (when it is installed).
 pub fn assert_valid_gltf(file: &Path) {
     if let Some(report) = validate_gltf(file) {
-        assert_eq!(report["errors"], 0, "glTF validator on {}: {report}", file.display());
+        assert_eq!(
+            report["errors"],
+            0,
+            "glTF validator on {}: {report}",
+            file.display()
+        );
         eprintln!("glTF validator: {report}");
     }
 }
@@ -49,8 +78,19 @@ pub fn blender_import(file: &Path) -> Option<serde_json::Value> {
         .arg("--")
         .arg(file)
         .output();
-    let Ok(out) = out else { return missing("blender") };
+    let Ok(out) = out else {
+        return missing("blender");
+    };
     let text = String::from_utf8_lossy(&out.stdout);
-    let line = text.lines().find_map(|l| l.strip_prefix("GDP_BLENDER ")).unwrap_or_else(|| panic!("Blender did not import {}:\n{text}\n{}", file.display(), String::from_utf8_lossy(&out.stderr)));
+    let line = text
+        .lines()
+        .find_map(|l| l.strip_prefix("GDP_BLENDER "))
+        .unwrap_or_else(|| {
+            panic!(
+                "Blender did not import {}:\n{text}\n{}",
+                file.display(),
+                String::from_utf8_lossy(&out.stderr)
+            )
+        });
     Some(serde_json::from_str(line).unwrap())
 }

@@ -31,7 +31,10 @@ impl AudioClip {
     pub fn load(path: impl AsRef<Path>) -> Result<Self> {
         let path = path.as_ref();
         let bytes = std::fs::read(path).map_err(|e| GdpError::io(path, e))?;
-        let bad = |msg: String| GdpError::Audio { path: path.to_path_buf(), msg };
+        let bad = |msg: String| GdpError::Audio {
+            path: path.to_path_buf(),
+            msg,
+        };
         if bytes.is_empty() {
             return Err(bad("the file is empty".into()));
         }
@@ -43,26 +46,45 @@ impl AudioClip {
             return Err(bad("not a WAV or FLAC file (no RIFF or fLaC header)".into()));
         };
         if !(MIN_RATE_HZ..=MAX_RATE_HZ).contains(&rate) {
-            return Err(bad(format!("sample rate {rate} Hz is outside the supported {MIN_RATE_HZ}–{MAX_RATE_HZ} Hz")));
+            return Err(bad(format!(
+                "sample rate {rate} Hz is outside the supported {MIN_RATE_HZ}–{MAX_RATE_HZ} Hz"
+            )));
         }
         if channels == 0 {
             return Err(bad("zero channels".into()));
         }
         let channels = channels as usize;
         if interleaved.len() % channels != 0 {
-            return Err(bad(format!("{} samples do not divide into {channels} channels: the file is truncated", interleaved.len())));
+            return Err(bad(format!(
+                "{} samples do not divide into {channels} channels: the file is truncated",
+                interleaved.len()
+            )));
         }
-        let mono: Vec<f32> = interleaved.chunks_exact(channels).map(|f| f.iter().sum::<f32>() / channels as f32).collect();
+        let mono: Vec<f32> = interleaved
+            .chunks_exact(channels)
+            .map(|f| f.iter().sum::<f32>() / channels as f32)
+            .collect();
         Self::from_samples(mono, rate, path)
     }
 
     /// Mono samples at `rate_hz`, resampled to 16 kHz; rejects non-finite samples and clips
     /// shorter than one analysis window.
-    pub fn from_samples(samples: Vec<f32>, rate_hz: u32, source: impl Into<PathBuf>) -> Result<Self> {
+    pub fn from_samples(
+        samples: Vec<f32>,
+        rate_hz: u32,
+        source: impl Into<PathBuf>,
+    ) -> Result<Self> {
         let source = source.into();
-        let bad = |msg: String| GdpError::Audio { path: source.clone(), msg };
+        let bad = |msg: String| GdpError::Audio {
+            path: source.clone(),
+            msg,
+        };
         if let Some(i) = samples.iter().position(|s| !s.is_finite()) {
-            return Err(bad(format!("sample {i} (at {:.3} s) is {}", i as f64 / rate_hz as f64, samples[i])));
+            return Err(bad(format!(
+                "sample {i} (at {:.3} s) is {}",
+                i as f64 / rate_hz as f64,
+                samples[i]
+            )));
         }
         if rate_hz == 0 {
             return Err(bad("sample rate 0".into()));
@@ -89,8 +111,13 @@ impl AudioClip {
 
     /// Samples `[start, end)` in seconds, clamped to the clip, as a new clip.
     pub fn slice_secs(&self, start_secs: f64, end_secs: f64) -> Result<Self> {
-        let at = |s: f64| ((s.max(0.0) * Self::SAMPLE_RATE_HZ as f64) as usize).min(self.samples.len());
-        Self::from_samples(self.samples[at(start_secs)..at(end_secs)].to_vec(), Self::SAMPLE_RATE_HZ, self.source.clone())
+        let at =
+            |s: f64| ((s.max(0.0) * Self::SAMPLE_RATE_HZ as f64) as usize).min(self.samples.len());
+        Self::from_samples(
+            self.samples[at(start_secs)..at(end_secs)].to_vec(),
+            Self::SAMPLE_RATE_HZ,
+            self.source.clone(),
+        )
     }
 }
 
@@ -98,7 +125,8 @@ impl AudioClip {
 type Decoded = (Vec<f32>, u16, u32);
 
 fn decode_wav(bytes: &[u8]) -> std::result::Result<Decoded, String> {
-    let reader = hound::WavReader::new(BufReader::new(bytes)).map_err(|e| format!("bad WAV header: {e}"))?;
+    let reader =
+        hound::WavReader::new(BufReader::new(bytes)).map_err(|e| format!("bad WAV header: {e}"))?;
     let spec = reader.spec();
     let expected = reader.len() as usize;
     let samples: Vec<f32> = match (spec.sample_format, spec.bits_per_sample) {
@@ -124,11 +152,19 @@ where
     for s in samples {
         match s {
             Ok(v) => out.push(to_f32(v)),
-            Err(e) => return Err(format!("truncated or corrupt after {} of {expected} samples: {e}", out.len())),
+            Err(e) => {
+                return Err(format!(
+                    "truncated or corrupt after {} of {expected} samples: {e}",
+                    out.len()
+                ))
+            }
         }
     }
     if out.len() != expected {
-        return Err(format!("truncated: the header announces {expected} samples, the file holds {}", out.len()));
+        return Err(format!(
+            "truncated: the header announces {expected} samples, the file holds {}",
+            out.len()
+        ));
     }
     Ok(out)
 }
@@ -139,12 +175,18 @@ fn decode_flac(bytes: &[u8]) -> std::result::Result<Decoded, String> {
     let scale = 1.0 / (1u64 << (info.bits_per_sample - 1)) as f32;
     let mut out = Vec::new();
     for s in reader.samples() {
-        out.push(s.map_err(|e| format!("corrupt FLAC data after {} samples: {e}", out.len()))? as f32 * scale);
+        out.push(
+            s.map_err(|e| format!("corrupt FLAC data after {} samples: {e}", out.len()))? as f32
+                * scale,
+        );
     }
     if let Some(total) = info.samples {
         let expected = total as usize * info.channels as usize;
         if out.len() != expected {
-            return Err(format!("truncated: the header announces {expected} samples, the file holds {}", out.len()));
+            return Err(format!(
+                "truncated: the header announces {expected} samples, the file holds {}",
+                out.len()
+            ));
         }
     }
     Ok((out, info.channels as u16, info.sample_rate))

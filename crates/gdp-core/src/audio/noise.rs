@@ -10,11 +10,17 @@ use super::AudioClip;
 pub enum Noise {
     None,
     /// White gaussian noise at `snr_db`.
-    Gaussian { snr_db: f32 },
+    Gaussian {
+        snr_db: f32,
+    },
     /// The babble clip (looped) at `snr_db`.
-    Babble { snr_db: f32 },
+    Babble {
+        snr_db: f32,
+    },
     /// Full-scale clicks and 10–50 ms dropouts, `per_sec` events per second in all.
-    Outliers { per_sec: f32 },
+    Outliers {
+        per_sec: f32,
+    },
 }
 
 impl Noise {
@@ -23,7 +29,12 @@ impl Noise {
         let bad = GdpError::Noise;
         let (kind, value) = spec.split_once(':').unwrap_or((spec, ""));
         let number = || -> Result<f32> {
-            value.trim().parse::<f32>().ok().filter(|v| v.is_finite()).ok_or_else(|| bad(format!("`{spec}`: `{value}` is not a number")))
+            value
+                .trim()
+                .parse::<f32>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| bad(format!("`{spec}`: `{value}` is not a number")))
         };
         match kind.trim() {
             "none" => Ok(Noise::None),
@@ -71,7 +82,11 @@ pub struct NoiseInjector {
 
 impl NoiseInjector {
     pub fn new(noise: Noise, seed: u64) -> Self {
-        Self { noise, seed, babble: None }
+        Self {
+            noise,
+            seed,
+            babble: None,
+        }
     }
 
     /// Adds the babble recording used by `Noise::Babble`.
@@ -85,18 +100,26 @@ impl NoiseInjector {
         let mut rng = Rng(self.seed);
         let mut out = clip.samples().to_vec();
         let signal = power(&out);
-        let scale_for = |snr_db: f32, noise_power: f64| (signal / noise_power.max(1e-20) / 10f64.powf(snr_db as f64 / 10.0)).sqrt();
+        let scale_for = |snr_db: f32, noise_power: f64| {
+            (signal / noise_power.max(1e-20) / 10f64.powf(snr_db as f64 / 10.0)).sqrt()
+        };
         match self.noise {
             Noise::None => {}
             Noise::Gaussian { snr_db } => {
                 let scale = scale_for(snr_db, 1.0);
-                out.iter_mut().for_each(|s| *s += (rng.gaussian() * scale) as f32);
+                out.iter_mut()
+                    .for_each(|s| *s += (rng.gaussian() * scale) as f32);
             }
             Noise::Babble { snr_db } => {
-                let babble = self.babble.as_ref().filter(|b| !b.is_empty()).ok_or_else(|| GdpError::Audio {
-                    path: clip.source.clone(),
-                    msg: "babble noise needs a babble recording (NoiseInjector::with_babble)".into(),
-                })?;
+                let babble = self
+                    .babble
+                    .as_ref()
+                    .filter(|b| !b.is_empty())
+                    .ok_or_else(|| GdpError::Audio {
+                        path: clip.source.clone(),
+                        msg: "babble noise needs a babble recording (NoiseInjector::with_babble)"
+                            .into(),
+                    })?;
                 let offset = (rng.next_u64() % babble.len() as u64) as usize;
                 let scale = scale_for(snr_db, power(babble));
                 for (i, s) in out.iter_mut().enumerate() {
@@ -135,7 +158,12 @@ mod tests {
     }
 
     fn snr_db(clean: &AudioClip, noisy: &AudioClip) -> f64 {
-        let diff: Vec<f32> = clean.samples().iter().zip(noisy.samples()).map(|(a, b)| b - a).collect();
+        let diff: Vec<f32> = clean
+            .samples()
+            .iter()
+            .zip(noisy.samples())
+            .map(|(a, b)| b - a)
+            .collect();
         10.0 * (power(clean.samples()) / power(&diff)).log10()
     }
 
@@ -143,36 +171,77 @@ mod tests {
     fn gaussian_and_babble_hit_the_requested_snr() {
         let clean = tone();
         for snr in [20.0, 10.0, 0.0] {
-            let noisy = NoiseInjector::new(Noise::Gaussian { snr_db: snr }, 1).apply(&clean).unwrap();
+            let noisy = NoiseInjector::new(Noise::Gaussian { snr_db: snr }, 1)
+                .apply(&clean)
+                .unwrap();
             assert!((snr_db(&clean, &noisy) - snr as f64).abs() < 0.3);
-            let babble = AudioClip::from_samples((0..8_000).map(|i| ((i * 37 % 101) as f32 / 50.0 - 1.0) * 0.2).collect(), 16_000, "b").unwrap();
-            let noisy = NoiseInjector::new(Noise::Babble { snr_db: snr }, 1).with_babble(&babble).apply(&clean).unwrap();
+            let babble = AudioClip::from_samples(
+                (0..8_000)
+                    .map(|i| ((i * 37 % 101) as f32 / 50.0 - 1.0) * 0.2)
+                    .collect(),
+                16_000,
+                "b",
+            )
+            .unwrap();
+            let noisy = NoiseInjector::new(Noise::Babble { snr_db: snr }, 1)
+                .with_babble(&babble)
+                .apply(&clean)
+                .unwrap();
             assert!((snr_db(&clean, &noisy) - snr as f64).abs() < 0.3);
         }
         assert_eq!(
-            NoiseInjector::new(Noise::Gaussian { snr_db: 5.0 }, 9).apply(&clean).unwrap(),
-            NoiseInjector::new(Noise::Gaussian { snr_db: 5.0 }, 9).apply(&clean).unwrap(),
+            NoiseInjector::new(Noise::Gaussian { snr_db: 5.0 }, 9)
+                .apply(&clean)
+                .unwrap(),
+            NoiseInjector::new(Noise::Gaussian { snr_db: 5.0 }, 9)
+                .apply(&clean)
+                .unwrap(),
             "deterministic for a seed"
         );
     }
 
     #[test]
     fn noise_specs_parse_and_bad_ones_are_errors() {
-        assert_eq!(Noise::parse("gaussian:10").unwrap(), Noise::Gaussian { snr_db: 10.0 });
-        assert_eq!(Noise::parse("babble:0").unwrap(), Noise::Babble { snr_db: 0.0 });
-        assert_eq!(Noise::parse("outliers:8").unwrap(), Noise::Outliers { per_sec: 8.0 });
+        assert_eq!(
+            Noise::parse("gaussian:10").unwrap(),
+            Noise::Gaussian { snr_db: 10.0 }
+        );
+        assert_eq!(
+            Noise::parse("babble:0").unwrap(),
+            Noise::Babble { snr_db: 0.0 }
+        );
+        assert_eq!(
+            Noise::parse("outliers:8").unwrap(),
+            Noise::Outliers { per_sec: 8.0 }
+        );
         assert_eq!(Noise::parse("none").unwrap(), Noise::None);
-        assert!(Noise::parse("pink:3").unwrap_err().to_string().contains("unknown noise `pink`"));
-        assert!(Noise::parse("gaussian:loud").unwrap_err().to_string().contains("`loud` is not a number"));
+        assert!(Noise::parse("pink:3")
+            .unwrap_err()
+            .to_string()
+            .contains("unknown noise `pink`"));
+        assert!(Noise::parse("gaussian:loud")
+            .unwrap_err()
+            .to_string()
+            .contains("`loud` is not a number"));
     }
 
     #[test]
     fn outliers_add_clicks_and_dropouts_and_babble_needs_a_recording() {
         let clean = tone();
-        let noisy = NoiseInjector::new(Noise::Outliers { per_sec: 20.0 }, 3).apply(&clean).unwrap();
-        let changed = clean.samples().iter().zip(noisy.samples()).filter(|(a, b)| a != b).count();
+        let noisy = NoiseInjector::new(Noise::Outliers { per_sec: 20.0 }, 3)
+            .apply(&clean)
+            .unwrap();
+        let changed = clean
+            .samples()
+            .iter()
+            .zip(noisy.samples())
+            .filter(|(a, b)| a != b)
+            .count();
         assert!(changed > 100, "{changed} samples changed");
-        let e = NoiseInjector::new(Noise::Babble { snr_db: 0.0 }, 1).apply(&clean).unwrap_err().to_string();
+        let e = NoiseInjector::new(Noise::Babble { snr_db: 0.0 }, 1)
+            .apply(&clean)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("needs a babble recording"));
     }
 }

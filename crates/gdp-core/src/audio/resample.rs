@@ -32,7 +32,11 @@ fn kernel_table() -> Vec<f64> {
             if u >= ZERO_CROSSINGS as f64 {
                 return 0.0;
             }
-            let sinc = if j == 0 { 1.0 } else { (std::f64::consts::PI * u).sin() / (std::f64::consts::PI * u) };
+            let sinc = if j == 0 {
+                1.0
+            } else {
+                (std::f64::consts::PI * u).sin() / (std::f64::consts::PI * u)
+            };
             let r = u / ZERO_CROSSINGS as f64;
             sinc * bessel_i0(KAISER_BETA * (1.0 - r * r).sqrt()) / norm
         })
@@ -54,7 +58,12 @@ impl Resampler {
     pub fn new(from_hz: u32, to_hz: u32) -> Self {
         let ratio = to_hz as f64 / from_hz as f64;
         let cutoff = ROLLOFF * ratio.min(1.0);
-        Self { ratio, cutoff, half_width: ZERO_CROSSINGS as f64 / cutoff, table: kernel_table() }
+        Self {
+            ratio,
+            cutoff,
+            half_width: ZERO_CROSSINGS as f64 / cutoff,
+            table: kernel_table(),
+        }
     }
 
     /// Output samples for `len` input samples: `round(len · to/from)`.
@@ -65,7 +74,10 @@ impl Resampler {
     /// The input samples output `n` reads: `first..=last`, before clamping to the input.
     fn span(&self, n: usize) -> (isize, isize) {
         let t = n as f64 / self.ratio;
-        ((t - self.half_width).ceil() as isize, (t + self.half_width).floor() as isize)
+        (
+            (t - self.half_width).ceil() as isize,
+            (t + self.half_width).floor() as isize,
+        )
     }
 
     /// Output sample `n` of an input of `len` samples, of which `input` holds those from index `offset` on.
@@ -92,7 +104,10 @@ pub fn resample(input: &[f32], from_hz: u32, to_hz: u32) -> Vec<f32> {
         return input.to_vec();
     }
     let r = Resampler::new(from_hz, to_hz);
-    (0..r.output_len(input.len())).into_par_iter().map(|n| r.output(input, 0, input.len(), n)).collect()
+    (0..r.output_len(input.len()))
+        .into_par_iter()
+        .map(|n| r.output(input, 0, input.len(), n))
+        .collect()
 }
 
 /// [`resample`] over a stream: push input in chunks of any size, get each output sample once the
@@ -110,7 +125,13 @@ pub struct StreamResampler {
 
 impl StreamResampler {
     pub fn new(from_hz: u32, to_hz: u32) -> Self {
-        Self { resampler: (from_hz != to_hz).then(|| Resampler::new(from_hz, to_hz)), buffer: Vec::new(), offset: 0, received: 0, next: 0 }
+        Self {
+            resampler: (from_hz != to_hz).then(|| Resampler::new(from_hz, to_hz)),
+            buffer: Vec::new(),
+            offset: 0,
+            received: 0,
+            next: 0,
+        }
     }
 
     /// Input samples an output waits for beyond its own time (the kernel's half width).
@@ -131,7 +152,8 @@ impl StreamResampler {
             self.next += 1;
         }
         // Keep what the next output reads from on.
-        let keep_from = (r.span(self.next).0.max(0) as usize).clamp(self.offset, self.offset + self.buffer.len());
+        let keep_from = (r.span(self.next).0.max(0) as usize)
+            .clamp(self.offset, self.offset + self.buffer.len());
         self.buffer.drain(..keep_from - self.offset);
         self.offset = keep_from;
         out
@@ -139,9 +161,13 @@ impl StreamResampler {
 
     /// The outputs still owed at the end of the input.
     pub fn finish(&mut self) -> Vec<f32> {
-        let Some(r) = &self.resampler else { return Vec::new() };
+        let Some(r) = &self.resampler else {
+            return Vec::new();
+        };
         let total = r.output_len(self.received);
-        let out = (self.next..total).map(|n| r.output(&self.buffer, self.offset, self.received, n)).collect();
+        let out = (self.next..total)
+            .map(|n| r.output(&self.buffer, self.offset, self.received, n))
+            .collect();
         self.next = total;
         out
     }
@@ -152,7 +178,11 @@ mod tests {
     use super::*;
 
     fn tone(freq_hz: f64, rate_hz: u32, secs: f64) -> Vec<f32> {
-        (0..(rate_hz as f64 * secs) as usize).map(|i| (2.0 * std::f64::consts::PI * freq_hz * i as f64 / rate_hz as f64).sin() as f32).collect()
+        (0..(rate_hz as f64 * secs) as usize)
+            .map(|i| {
+                (2.0 * std::f64::consts::PI * freq_hz * i as f64 / rate_hz as f64).sin() as f32
+            })
+            .collect()
     }
 
     /// RMS over the middle half (away from the edges).
@@ -167,14 +197,23 @@ mod tests {
             let kept = resample(&tone(1_000.0, rate, 0.5), rate, 16_000);
             assert_eq!(kept.len(), 8_000);
             let gain = rms_mid(&kept) / std::f64::consts::FRAC_1_SQRT_2;
-            assert!((gain - 1.0).abs() < 0.005, "{rate} Hz: 1 kHz tone gain {gain}");
+            assert!(
+                (gain - 1.0).abs() < 0.005,
+                "{rate} Hz: 1 kHz tone gain {gain}"
+            );
             let near = resample(&tone(6_000.0, rate, 0.5), rate, 16_000);
-            assert!((rms_mid(&near) / std::f64::consts::FRAC_1_SQRT_2 - 1.0).abs() < 0.01, "{rate} Hz: 6 kHz tone attenuated");
+            assert!(
+                (rms_mid(&near) / std::f64::consts::FRAC_1_SQRT_2 - 1.0).abs() < 0.01,
+                "{rate} Hz: 6 kHz tone attenuated"
+            );
         }
         for rate in [44_100, 48_000, 192_000] {
             let removed = resample(&tone(10_000.0, rate, 0.5), rate, 16_000);
             let db = 20.0 * (rms_mid(&removed) / std::f64::consts::FRAC_1_SQRT_2).log10();
-            assert!(db < -60.0, "{rate} Hz: a 10 kHz tone survives at {db:.1} dB");
+            assert!(
+                db < -60.0,
+                "{rate} Hz: a 10 kHz tone survives at {db:.1} dB"
+            );
         }
     }
 
@@ -187,10 +226,20 @@ mod tests {
                 let mut s = StreamResampler::new(from, to);
                 let mut out: Vec<f32> = input.chunks(chunk).flat_map(|c| s.push(c)).collect();
                 out.extend(s.finish());
-                assert_eq!(out.len(), offline.len(), "{from} → {to} Hz in chunks of {chunk}");
+                assert_eq!(
+                    out.len(),
+                    offline.len(),
+                    "{from} → {to} Hz in chunks of {chunk}"
+                );
                 let differ = out.iter().zip(&offline).filter(|(a, b)| a != b).count();
-                assert_eq!(differ, 0, "{from} → {to} Hz in chunks of {chunk}: {differ} samples differ");
-                assert!(s.buffer.len() < 2 * s.lookahead_input_samples() as usize + chunk + 2, "bounded buffer");
+                assert_eq!(
+                    differ, 0,
+                    "{from} → {to} Hz in chunks of {chunk}: {differ} samples differ"
+                );
+                assert!(
+                    s.buffer.len() < 2 * s.lookahead_input_samples() as usize + chunk + 2,
+                    "bounded buffer"
+                );
             }
         }
     }
@@ -200,7 +249,11 @@ mod tests {
         let up = resample(&tone(1_000.0, 8_000, 0.5), 8_000, 16_000);
         assert_eq!(up.len(), 8_000);
         let reference = tone(1_000.0, 16_000, 0.5);
-        let err = up[2_000..6_000].iter().zip(&reference[2_000..6_000]).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
+        let err = up[2_000..6_000]
+            .iter()
+            .zip(&reference[2_000..6_000])
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0f32, f32::max);
         assert!(err < 1e-3, "max deviation from the ideal 16 kHz tone {err}");
     }
 }

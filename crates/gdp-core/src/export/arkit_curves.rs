@@ -12,8 +12,17 @@ use crate::rig::arkit::{arkit_name, pascal_case, ARKIT_NAMES};
 use crate::rig::SolvedWeights;
 
 /// Live Link Face's columns after the 52 blendshapes (we animate none of them: 0).
-const HEAD_AND_EYES: [&str; 9] =
-    ["HeadYaw", "HeadPitch", "HeadRoll", "LeftEyeYaw", "LeftEyePitch", "LeftEyeRoll", "RightEyeYaw", "RightEyePitch", "RightEyeRoll"];
+const HEAD_AND_EYES: [&str; 9] = [
+    "HeadYaw",
+    "HeadPitch",
+    "HeadRoll",
+    "LeftEyeYaw",
+    "LeftEyePitch",
+    "LeftEyeRoll",
+    "RightEyeYaw",
+    "RightEyePitch",
+    "RightEyeRoll",
+];
 
 /// `[T, 52]` ARKit weights in [`ARKIT_NAMES`] order; shapes the rig lacks are 0.
 #[derive(Debug, Clone, PartialEq)]
@@ -27,24 +36,43 @@ impl ArkitCurves {
     pub fn from_solved(solved: &SolvedWeights) -> Self {
         let mut values = Array2::zeros((solved.weights.nrows(), ARKIT_NAMES.len()));
         for (k, name) in solved.names.iter().enumerate() {
-            if let Some(column) = arkit_name(name).and_then(|a| ARKIT_NAMES.iter().position(|n| *n == a)) {
+            if let Some(column) =
+                arkit_name(name).and_then(|a| ARKIT_NAMES.iter().position(|n| *n == a))
+            {
                 values.column_mut(column).assign(&solved.weights.column(k));
             }
         }
-        Self { fps: solved.fps, values }
+        Self {
+            fps: solved.fps,
+            values,
+        }
     }
 
     /// `Timecode,BlendShapeCount,EyeBlinkLeft,…,TongueOut,HeadYaw,…,RightEyeRoll`, a row per frame, as
     /// Live Link Face records. The timecode is `HH:MM:SS:FF.mmm` from 0, `FF` the frame in its second.
     pub fn write_live_link_csv(&self, path: &Path) -> Result<()> {
         write_atomically(path, |w| {
-            let names: Vec<String> = ARKIT_NAMES.iter().map(|n| pascal_case(n)).chain(HEAD_AND_EYES.iter().map(|s| s.to_string())).collect();
+            let names: Vec<String> = ARKIT_NAMES
+                .iter()
+                .map(|n| pascal_case(n))
+                .chain(HEAD_AND_EYES.iter().map(|s| s.to_string()))
+                .collect();
             writeln!(w, "Timecode,BlendShapeCount,{}", names.join(","))?;
             let per_second = self.fps.round().max(1.0) as usize;
             for (i, row) in self.values.outer_iter().enumerate() {
                 let (seconds, frame) = (i / per_second, i % per_second);
-                let timecode = format!("{:02}:{:02}:{:02}:{:02}.000", seconds / 3600, seconds / 60 % 60, seconds % 60, frame);
-                let values: Vec<String> = row.iter().map(|v| format!("{v:.6}")).chain(HEAD_AND_EYES.iter().map(|_| "0".into())).collect();
+                let timecode = format!(
+                    "{:02}:{:02}:{:02}:{:02}.000",
+                    seconds / 3600,
+                    seconds / 60 % 60,
+                    seconds % 60,
+                    frame
+                );
+                let values: Vec<String> = row
+                    .iter()
+                    .map(|v| format!("{v:.6}"))
+                    .chain(HEAD_AND_EYES.iter().map(|_| "0".into()))
+                    .collect();
                 writeln!(w, "{timecode},{},{}", names.len(), values.join(","))?;
             }
             Ok(())
@@ -53,10 +81,16 @@ impl ArkitCurves {
 
     /// `{"fps": 60, "frames": T, "curves": {"eyeBlinkLeft": [T values], …}}`, all 52 names.
     pub fn write_json(&self, path: &Path) -> Result<()> {
-        let curves: serde_json::Map<String, serde_json::Value> =
-            ARKIT_NAMES.iter().enumerate().map(|(k, n)| (n.to_string(), self.values.column(k).to_vec().into())).collect();
-        let doc = serde_json::json!({"fps": self.fps, "frames": self.values.nrows(), "curves": curves});
-        write_atomically(path, |w| serde_json::to_writer(&mut *w, &doc).map_err(std::io::Error::other))
+        let curves: serde_json::Map<String, serde_json::Value> = ARKIT_NAMES
+            .iter()
+            .enumerate()
+            .map(|(k, n)| (n.to_string(), self.values.column(k).to_vec().into()))
+            .collect();
+        let doc =
+            serde_json::json!({"fps": self.fps, "frames": self.values.nrows(), "curves": curves});
+        write_atomically(path, |w| {
+            serde_json::to_writer(&mut *w, &doc).map_err(std::io::Error::other)
+        })
     }
 }
 
@@ -75,7 +109,10 @@ mod tests {
         };
         let curves = ArkitCurves::from_solved(&solved);
         let jaw = ARKIT_NAMES.iter().position(|n| *n == "jawOpen").unwrap();
-        let press = ARKIT_NAMES.iter().position(|n| *n == "mouthPressLeft").unwrap();
+        let press = ARKIT_NAMES
+            .iter()
+            .position(|n| *n == "mouthPressLeft")
+            .unwrap();
         assert_eq!(curves.values[[0, jaw]], 0.5);
         assert_eq!(curves.values[[1, press]], 1.0);
         assert_eq!(curves.values.sum(), 0.5 + 0.25 + 1.0);
@@ -84,14 +121,19 @@ mod tests {
         curves.write_live_link_csv(&dir.join("a.csv")).unwrap();
         let text = std::fs::read_to_string(dir.join("a.csv")).unwrap();
         let lines: Vec<&str> = text.lines().collect();
-        assert!(lines[0].starts_with("Timecode,BlendShapeCount,EyeBlinkLeft,EyeLookDownLeft,"), "{}", lines[0]);
+        assert!(
+            lines[0].starts_with("Timecode,BlendShapeCount,EyeBlinkLeft,EyeLookDownLeft,"),
+            "{}",
+            lines[0]
+        );
         assert!(lines[0].ends_with(",TongueOut,HeadYaw,HeadPitch,HeadRoll,LeftEyeYaw,LeftEyePitch,LeftEyeRoll,RightEyeYaw,RightEyePitch,RightEyeRoll"));
         assert_eq!(lines[0].split(',').count(), 2 + 61);
         assert!(lines[2].starts_with("00:00:00:01.000,61,"), "{}", lines[2]);
         let jaw_col = lines[0].split(',').position(|c| c == "JawOpen").unwrap();
         assert_eq!(lines[1].split(',').nth(jaw_col), Some("0.500000"));
         curves.write_json(&dir.join("a.json")).unwrap();
-        let doc: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.join("a.json")).unwrap()).unwrap();
+        let doc: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(dir.join("a.json")).unwrap()).unwrap();
         assert_eq!(doc["curves"]["jawOpen"][0], 0.5);
         assert_eq!(doc["curves"].as_object().unwrap().len(), 52);
     }

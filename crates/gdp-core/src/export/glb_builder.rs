@@ -18,6 +18,7 @@ const FLOAT: u32 = 5126;
 const UNSIGNED_INT: u32 = 5125;
 
 /// A glTF document being built, its binary data in buffer 0.
+#[derive(Debug, Clone, PartialEq)]
 pub struct GlbBuilder {
     pub json: Map<String, Value>,
     bin: Vec<u8>,
@@ -26,8 +27,14 @@ pub struct GlbBuilder {
 impl GlbBuilder {
     pub fn new() -> Self {
         let mut json = Map::new();
-        json.insert("asset".into(), json!({"version": "2.0", "generator": concat!("gdp ", env!("CARGO_PKG_VERSION"))}));
-        Self { json, bin: Vec::new() }
+        json.insert(
+            "asset".into(),
+            json!({"version": "2.0", "generator": concat!("gdp ", env!("CARGO_PKG_VERSION"))}),
+        );
+        Self {
+            json,
+            bin: Vec::new(),
+        }
     }
 
     /// An existing file, to add to. Buffers a `.gltf` keeps in other files or `data:` URIs, and
@@ -42,8 +49,12 @@ impl GlbBuilder {
         };
         // Validate with the gltf crate first: everything below may then index without checks failing.
         parse_gltf(path, &json_bytes)?;
-        let json: Map<String, Value> = serde_json::from_slice(&json_bytes).map_err(|e| gltf_error(path, e))?;
-        let mut builder = Self { json, bin: Vec::new() };
+        let json: Map<String, Value> =
+            serde_json::from_slice(&json_bytes).map_err(|e| gltf_error(path, e))?;
+        let mut builder = Self {
+            json,
+            bin: Vec::new(),
+        };
         builder.merge_buffers(path, blob)?;
         builder.embed_images(path)?;
         Ok(builder)
@@ -51,21 +62,32 @@ impl GlbBuilder {
 
     /// Joins every buffer into buffer 0, rebasing the buffer views.
     fn merge_buffers(&mut self, path: &Path, blob: Option<Vec<u8>>) -> Result<()> {
-        let buffers = self.json.get("buffers").and_then(Value::as_array).cloned().unwrap_or_default();
+        let buffers = self
+            .json
+            .get("buffers")
+            .and_then(Value::as_array)
+            .cloned()
+            .unwrap_or_default();
         let mut offsets = Vec::new();
         for buffer in &buffers {
             let data = match buffer.get("uri").and_then(Value::as_str) {
                 Some(uri) => read_uri(path, uri)?,
-                None => blob.clone().ok_or_else(|| gltf_error(path, "a buffer without uri and no BIN chunk"))?,
+                None => blob
+                    .clone()
+                    .ok_or_else(|| gltf_error(path, "a buffer without uri and no BIN chunk"))?,
             };
             self.align();
             offsets.push(self.bin.len());
-            let length = buffer.get("byteLength").and_then(Value::as_u64).unwrap_or(data.len() as u64) as usize;
+            let length = buffer
+                .get("byteLength")
+                .and_then(Value::as_u64)
+                .unwrap_or(data.len() as u64) as usize;
             self.bin.extend_from_slice(&data[..length.min(data.len())]);
         }
         for view in self.array_mut("bufferViews") {
             let index = view.get("buffer").and_then(Value::as_u64).unwrap_or(0) as usize;
-            let offset = view.get("byteOffset").and_then(Value::as_u64).unwrap_or(0) as usize + offsets.get(index).copied().unwrap_or(0);
+            let offset = view.get("byteOffset").and_then(Value::as_u64).unwrap_or(0) as usize
+                + offsets.get(index).copied().unwrap_or(0);
             view["buffer"] = json!(0);
             view["byteOffset"] = json!(offset);
         }
@@ -73,14 +95,29 @@ impl GlbBuilder {
     }
 
     fn embed_images(&mut self, path: &Path) -> Result<()> {
-        let images = self.json.get("images").and_then(Value::as_array).cloned().unwrap_or_default();
+        let images = self
+            .json
+            .get("images")
+            .and_then(Value::as_array)
+            .cloned()
+            .unwrap_or_default();
         for (i, image) in images.iter().enumerate() {
-            let Some(uri) = image.get("uri").and_then(Value::as_str) else { continue };
-            let mime = if uri.to_ascii_lowercase().ends_with(".png") || uri.starts_with("data:image/png") { "image/png" } else { "image/jpeg" };
+            let Some(uri) = image.get("uri").and_then(Value::as_str) else {
+                continue;
+            };
+            let mime = if uri.to_ascii_lowercase().ends_with(".png")
+                || uri.starts_with("data:image/png")
+            {
+                "image/png"
+            } else {
+                "image/jpeg"
+            };
             let data = read_uri(path, uri)?;
             let view = self.push_view(&data, None);
             let image = &mut self.array_mut("images")[i];
-            let object = image.as_object_mut().ok_or_else(|| gltf_error(path, "an image that is not an object"))?;
+            let object = image
+                .as_object_mut()
+                .ok_or_else(|| gltf_error(path, "an image that is not an object"))?;
             object.remove("uri");
             object.insert("bufferView".into(), json!(view));
             object.insert("mimeType".into(), json!(mime));
@@ -113,7 +150,8 @@ impl GlbBuilder {
     /// A buffer view over `bytes`; returns its index.
     pub fn push_view(&mut self, bytes: &[u8], target: Option<u32>) -> usize {
         self.align();
-        let mut view = json!({"buffer": 0, "byteOffset": self.bin.len(), "byteLength": bytes.len()});
+        let mut view =
+            json!({"buffer": 0, "byteOffset": self.bin.len(), "byteLength": bytes.len()});
         if let Some(t) = target {
             view["target"] = json!(t);
         }
@@ -130,7 +168,11 @@ impl GlbBuilder {
                 hi[c] = hi[c].max(v[c]);
             }
         }
-        let bytes: Vec<u8> = data.iter().flatten().flat_map(|x| x.to_le_bytes()).collect();
+        let bytes: Vec<u8> = data
+            .iter()
+            .flatten()
+            .flat_map(|x| x.to_le_bytes())
+            .collect();
         let view = self.push_view(&bytes, target);
         self.push("accessors", json!({"bufferView": view, "componentType": FLOAT, "count": data.len(), "type": "VEC3", "min": lo, "max": hi}))
     }
@@ -146,7 +188,11 @@ impl GlbBuilder {
 
     /// An UNSIGNED_INT index accessor.
     pub fn push_indices(&mut self, triangles: &[[u32; 3]]) -> usize {
-        let bytes: Vec<u8> = triangles.iter().flatten().flat_map(|x| x.to_le_bytes()).collect();
+        let bytes: Vec<u8> = triangles
+            .iter()
+            .flatten()
+            .flat_map(|x| x.to_le_bytes())
+            .collect();
         let view = self.push_view(&bytes, Some(ELEMENT_ARRAY_BUFFER));
         self.push("accessors", json!({"bufferView": view, "componentType": UNSIGNED_INT, "count": triangles.len() * 3, "type": "SCALAR"}))
     }
@@ -157,14 +203,24 @@ impl GlbBuilder {
         if self.bin.is_empty() {
             self.json.remove("buffers");
         } else {
-            self.json.insert("buffers".into(), json!([{"byteLength": self.bin.len()}]));
+            self.json
+                .insert("buffers".into(), json!([{"byteLength": self.bin.len()}]));
         }
-        let mut text = serde_json::to_vec(&self.json).map_err(|e| GdpError::Export(format!("glTF JSON: {e}")))?;
+        let mut text = serde_json::to_vec(&self.json)
+            .map_err(|e| GdpError::Export(format!("glTF JSON: {e}")))?;
         while text.len() % 4 != 0 {
             text.push(b' ');
         }
-        let total = 12 + 8 + text.len() + if self.bin.is_empty() { 0 } else { 8 + self.bin.len() };
-        let total = u32::try_from(total).map_err(|_| GdpError::Export("the glb would pass 4 GiB".into()))?;
+        let total = 12
+            + 8
+            + text.len()
+            + if self.bin.is_empty() {
+                0
+            } else {
+                8 + self.bin.len()
+            };
+        let total = u32::try_from(total)
+            .map_err(|_| GdpError::Export("the glb would pass 4 GiB".into()))?;
         let mut out = Vec::with_capacity(total as usize);
         out.extend_from_slice(GLB_MAGIC);
         out.extend_from_slice(&2u32.to_le_bytes());

@@ -12,23 +12,37 @@ pub const MAX_COMPONENTS: usize = 50;
 /// A rig of `template` whose targets are the leading principal directions of `frames − template`
 /// (`[T, N, 3]`), each scaled so that its weight stays within ±1, and the weights that replay
 /// `frames` on it. The residual fields state the error of the replay, in the frames' units.
-pub fn principal_component_rig(template: &Template, frames: ArrayView3<f32>, fps: f32, max_components: usize) -> Result<(Rig, SolvedWeights)> {
+pub fn principal_component_rig(
+    template: &Template,
+    frames: ArrayView3<f32>,
+    fps: f32,
+    max_components: usize,
+) -> Result<(Rig, SolvedWeights)> {
     let (t, n, _) = frames.dim();
     if n != template.num_vertices() || t == 0 {
-        return Err(GdpError::Export(format!("{t} frames of {n} vertices for a template of {}", template.num_vertices())));
+        return Err(GdpError::Export(format!(
+            "{t} frames of {n} vertices for a template of {}",
+            template.num_vertices()
+        )));
     }
     let base = Array2::from_shape_fn((n, 3), |(v, c)| template.vertices[v][c]);
     let mut d = Array2::<f64>::zeros((t, 3 * n));
     for (mut row, frame) in d.outer_iter_mut().zip(frames.outer_iter()) {
         let displacement = (&frame - &base).mapv(f64::from);
-        row.assign(&displacement.into_shape_with_order(3 * n).expect("[N, 3] is contiguous"));
+        row.assign(
+            &displacement
+                .into_shape_with_order(3 * n)
+                .expect("[N, 3] is contiguous"),
+        );
     }
     let c = max_components.min(t).min(3 * n).max(1);
     // Randomised range finding with power iterations, in f64 and orthonormalised after every product
     // (multiplying by DᵀD at once would square the spectrum's range and lose the small components).
     let mut state = 0x9E37_79B9_7F4A_7C15u64;
     let mut q = Array2::from_shape_fn((3 * n, c), |_| {
-        state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         ((state >> 11) as f64 / (1u64 << 53) as f64) - 0.5
     });
     orthonormalise(&mut q);
@@ -43,12 +57,32 @@ pub fn principal_component_rig(template: &Template, frames: ArrayView3<f32>, fps
     let mut weights = d.dot(&q); // [T, C]
     let mut targets = Vec::with_capacity(c);
     for (k, mut column) in weights.axis_iter_mut(Axis(1)).enumerate() {
-        let scale = column.iter().fold(0.0f32, |m, w| m.max(w.abs())).max(f32::MIN_POSITIVE);
+        let scale = column
+            .iter()
+            .fold(0.0f32, |m, w| m.max(w.abs()))
+            .max(f32::MIN_POSITIVE);
         column /= scale;
-        let deltas = (0..n).map(|v| [q[[3 * v, k]] * scale, q[[3 * v + 1, k]] * scale, q[[3 * v + 2, k]] * scale]).collect();
-        targets.push(MorphTarget { name: format!("pc{k:02}"), deltas });
+        let deltas = (0..n)
+            .map(|v| {
+                [
+                    q[[3 * v, k]] * scale,
+                    q[[3 * v + 1, k]] * scale,
+                    q[[3 * v + 2, k]] * scale,
+                ]
+            })
+            .collect();
+        targets.push(MorphTarget {
+            name: format!("pc{k:02}"),
+            deltas,
+        });
     }
-    let rig = Rig { name: "animation".into(), neutral: template.vertices.clone(), triangles: template.triangles.clone(), targets, path: template.path.clone() };
+    let rig = Rig {
+        name: "animation".into(),
+        neutral: template.vertices.clone(),
+        triangles: template.triangles.clone(),
+        targets,
+        path: template.path.clone(),
+    };
     let (mut squared, mut largest) = (0.0f64, 0.0f32);
     for (f, frame) in frames.outer_iter().enumerate() {
         let posed = rig.pose(weights.row(f).as_slice().expect("row-major"));
@@ -60,7 +94,16 @@ pub fn principal_component_rig(template: &Template, frames: ArrayView3<f32>, fps
     }
     let residual_rms = (squared / (t * n) as f64).sqrt() as f32;
     let names = rig.targets.iter().map(|t| t.name.clone()).collect();
-    Ok((rig, SolvedWeights { names, weights: std::mem::take(&mut weights), fps, residual_rms, residual_max: largest }))
+    Ok((
+        rig,
+        SolvedWeights {
+            names,
+            weights: std::mem::take(&mut weights),
+            fps,
+            residual_rms,
+            residual_max: largest,
+        },
+    ))
 }
 
 /// Modified Gram–Schmidt on the columns, twice over for stability; a column that vanishes stays zero.
@@ -88,7 +131,12 @@ mod tests {
 
     #[test]
     fn an_animation_of_two_directions_is_replayed_exactly_by_two_components() {
-        let template = Template::new(vec![[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]], vec![[0, 1, 2]], "t").unwrap();
+        let template = Template::new(
+            vec![[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+            vec![[0, 1, 2]],
+            "t",
+        )
+        .unwrap();
         let frames = ndarray::Array3::from_shape_fn((30, 4, 3), |(f, v, c)| {
             let (a, b) = ((f as f32 * 0.3).sin(), (f as f32 * 0.11).cos());
             template.vertices[v][c] + a * (v as f32 - c as f32) + b * ((v * c) as f32 * 0.5)
@@ -98,6 +146,10 @@ mod tests {
         assert!(solved.residual_max < 1e-4, "{}", solved.residual_max);
         assert!(solved.weights.iter().all(|w| w.abs() <= 1.0 + 1e-6));
         let (_, one) = principal_component_rig(&template, frames.view(), 60.0, 1).unwrap();
-        assert!(one.residual_rms > 0.05, "one component cannot replay two directions: {}", one.residual_rms);
+        assert!(
+            one.residual_rms > 0.05,
+            "one component cannot replay two directions: {}",
+            one.residual_rms
+        );
     }
 }

@@ -8,6 +8,7 @@
 
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
 
 use ndarray::Array2;
 
@@ -26,6 +27,8 @@ pub struct RetargetPlan {
     pub nodes: Vec<(usize, String, Vec<Option<usize>>)>,
     /// Source shapes no character target takes: the character cannot show them.
     pub missing: Vec<String>,
+    /// The character's document, read at the first write and reused by later ones (many clips).
+    document: OnceLock<GlbBuilder>,
 }
 
 /// The source column `target` takes, if any.
@@ -35,7 +38,9 @@ fn source_for(target: &str, source_keys: &[String]) -> Option<usize> {
         return find(&name_key(a));
     }
     let key = name_key(target);
-    let unsided = key.strip_suffix("left").or_else(|| key.strip_suffix("right"))?;
+    let unsided = key
+        .strip_suffix("left")
+        .or_else(|| key.strip_suffix("right"))?;
     arkit_name(unsided).and_then(|a| find(&name_key(a)))
 }
 
@@ -43,19 +48,31 @@ impl RetargetPlan {
     /// Matches the morph targets of every mesh node in `character` to `source_names`.
     pub fn new(character: &Path, source_names: &[String]) -> Result<Self> {
         let file = GltfFile::read(character)?;
-        let source_keys: Vec<String> = source_names.iter().map(|n| arkit_name(n).map_or_else(|| name_key(n), name_key)).collect();
+        let source_keys: Vec<String> = source_names
+            .iter()
+            .map(|n| arkit_name(n).map_or_else(|| name_key(n), name_key))
+            .collect();
         let mut nodes = Vec::new();
         let mut used = BTreeSet::new();
         for node in file.document.nodes() {
             let Some(mesh) = node.mesh() else { continue };
             let names = crate::rig::gltf_file::target_names(&mesh);
-            let count = mesh.primitives().next().map_or(0, |p| p.morph_targets().len());
+            let count = mesh
+                .primitives()
+                .next()
+                .map_or(0, |p| p.morph_targets().len());
             if count == 0 {
                 continue;
             }
-            let drives: Vec<Option<usize>> = (0..count).map(|i| names.get(i).and_then(|n| source_for(n, &source_keys))).collect();
+            let drives: Vec<Option<usize>> = (0..count)
+                .map(|i| names.get(i).and_then(|n| source_for(n, &source_keys)))
+                .collect();
             used.extend(drives.iter().flatten().copied());
-            nodes.push((node.index(), mesh.name().unwrap_or("mesh").to_string(), drives));
+            nodes.push((
+                node.index(),
+                mesh.name().unwrap_or("mesh").to_string(),
+                drives,
+            ));
         }
         if !nodes.iter().any(|(_, _, d)| d.iter().any(Option::is_some)) {
             return Err(GdpError::Gltf {
@@ -63,8 +80,18 @@ impl RetargetPlan {
                 msg: format!("no morph target with an ARKit name (e.g. jawOpen, eyeBlinkLeft, eyeBlink_L); the model drives {}", source_names.join(", ")),
             });
         }
-        let missing = source_names.iter().enumerate().filter(|(i, _)| !used.contains(i)).map(|(_, n)| n.clone()).collect();
-        Ok(Self { character: character.to_path_buf(), nodes, missing })
+        let missing = source_names
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| !used.contains(i))
+            .map(|(_, n)| n.clone())
+            .collect();
+        Ok(Self {
+            character: character.to_path_buf(),
+            nodes,
+            missing,
+            document: OnceLock::new(),
+        })
     }
 
     /// Per animated node, `[T, K_node]` weights from the source's `[T, K]`.
@@ -73,7 +100,9 @@ impl RetargetPlan {
         self.nodes
             .iter()
             .map(|(node, _, drives)| {
-                let w = Array2::from_shape_fn((t, drives.len()), |(f, k)| drives[k].map_or(0.0, |s| solved.weights[[f, s]]));
+                let w = Array2::from_shape_fn((t, drives.len()), |(f, k)| {
+                    drives[k].map_or(0.0, |s| solved.weights[[f, s]])
+                });
                 (*node, w)
             })
             .collect()
@@ -81,8 +110,19 @@ impl RetargetPlan {
 
     /// The character with the animation "speech" added, as one `.glb` at `out`.
     pub fn write_glb(&self, solved: &SolvedWeights, out: &Path) -> Result<()> {
-        let mut builder = GlbBuilder::from_file(&self.character)?;
-        add_weights_animation(&mut builder, "speech", solved.fps, &self.node_weights(solved))?;
+        let mut builder = match self.document.get() {
+            Some(document) => document.clone(),
+            None => {
+                let document = GlbBuilder::from_file(&self.character)?;
+                self.document.get_or_init(|| document).clone()
+            }
+        };
+        add_weights_animation(
+            &mut builder,
+            "speech",
+            solved.fps,
+            &self.node_weights(solved),
+        )?;
         let bytes = builder.to_bytes()?;
         write_atomically(out, |w| std::io::Write::write_all(w, &bytes))
     }
@@ -94,10 +134,17 @@ mod tests {
 
     #[test]
     fn targets_find_their_source_in_any_spelling() {
-        let sources: Vec<String> = ["jawOpen", "mouthPress_L", "browInnerUp"].iter().map(|s| name_key(s)).collect();
+        let sources: Vec<String> = ["jawOpen", "mouthPress_L", "browInnerUp"]
+            .iter()
+            .map(|s| name_key(s))
+            .collect();
         assert_eq!(source_for("blendShape1.JawOpen", &sources), Some(0));
         assert_eq!(source_for("mouthPressLeft", &sources), Some(1));
-        assert_eq!(source_for("browInnerUp_R", &sources), Some(2), "a side of a two-sided-in-one shape");
+        assert_eq!(
+            source_for("browInnerUp_R", &sources),
+            Some(2),
+            "a side of a two-sided-in-one shape"
+        );
         assert_eq!(source_for("mouthPressRight", &sources), None);
         assert_eq!(source_for("Key 1", &sources), None);
     }

@@ -16,10 +16,17 @@ use crate::rig::Rig;
 const SKIN: [f32; 4] = [0.80, 0.58, 0.48, 1.0];
 
 /// Adds an animation named `name` with one linear `weights` channel per `(node, [T, K] weights)`.
-pub fn add_weights_animation(builder: &mut GlbBuilder, name: &str, fps: f32, channels: &[(usize, Array2<f32>)]) -> Result<usize> {
+pub fn add_weights_animation(
+    builder: &mut GlbBuilder,
+    name: &str,
+    fps: f32,
+    channels: &[(usize, Array2<f32>)],
+) -> Result<usize> {
     let frames = channels.first().map_or(0, |(_, w)| w.nrows());
     if frames == 0 {
-        return Err(GdpError::Export("an animation needs at least one frame".into()));
+        return Err(GdpError::Export(
+            "an animation needs at least one frame".into(),
+        ));
     }
     let times: Vec<f32> = (0..frames).map(|i| i as f32 / fps).collect();
     let input = builder.push_scalars(&times);
@@ -32,7 +39,10 @@ pub fn add_weights_animation(builder: &mut GlbBuilder, name: &str, fps: f32, cha
         samplers.push(json!({"input": input, "output": output, "interpolation": "LINEAR"}));
         targets.push(json!({"sampler": i, "target": {"node": node, "path": "weights"}}));
     }
-    Ok(builder.push("animations", json!({"name": name, "samplers": samplers, "channels": targets})))
+    Ok(builder.push(
+        "animations",
+        json!({"name": name, "samplers": samplers, "channels": targets}),
+    ))
 }
 
 /// Writes `rig` (positions in metres, as glTF wants them) to `path`; with `animation` = `(fps,
@@ -40,9 +50,16 @@ pub fn add_weights_animation(builder: &mut GlbBuilder, name: &str, fps: f32, cha
 pub fn write_rig_glb(rig: &Rig, animation: Option<(f32, &Array2<f32>)>, path: &Path) -> Result<()> {
     let mut b = GlbBuilder::new();
     let position = b.push_vec3(&rig.neutral, Some(ARRAY_BUFFER));
-    let normal = b.push_vec3(&vertex_normals(&rig.neutral, &rig.triangles), Some(ARRAY_BUFFER));
+    let normal = b.push_vec3(
+        &vertex_normals(&rig.neutral, &rig.triangles),
+        Some(ARRAY_BUFFER),
+    );
     let indices = b.push_indices(&rig.triangles);
-    let targets: Vec<_> = rig.targets.iter().map(|t| json!({"POSITION": b.push_vec3(&t.deltas, Some(ARRAY_BUFFER))})).collect();
+    let targets: Vec<_> = rig
+        .targets
+        .iter()
+        .map(|t| json!({"POSITION": b.push_vec3(&t.deltas, Some(ARRAY_BUFFER))}))
+        .collect();
     b.push("materials", json!({"name": "skin", "pbrMetallicRoughness": {"baseColorFactor": SKIN, "metallicFactor": 0.0, "roughnessFactor": 0.6}}));
     let mut mesh = json!({
         "name": rig.name,
@@ -59,7 +76,11 @@ pub fn write_rig_glb(rig: &Rig, animation: Option<(f32, &Array2<f32>)>, path: &P
     b.json.insert("scene".into(), json!(0));
     if let Some((fps, weights)) = animation {
         if weights.ncols() != rig.targets.len() {
-            return Err(GdpError::Export(format!("{} weight columns for a rig of {} targets", weights.ncols(), rig.targets.len())));
+            return Err(GdpError::Export(format!(
+                "{} weight columns for a rig of {} targets",
+                weights.ncols(),
+                rig.targets.len()
+            )));
         }
         add_weights_animation(&mut b, "speech", fps, &[(node, weights.clone())])?;
     }

@@ -15,21 +15,33 @@ pub const WHISPER_MELS: usize = 80;
 /// Slaney's mel scale (librosa's default, `htk=False`): linear below 1 kHz, logarithmic above.
 fn hz_to_mel(hz: f64) -> f64 {
     let (f_sp, min_log_hz, logstep) = (200.0 / 3.0, 1000.0, (6.4f64).ln() / 27.0);
-    if hz >= min_log_hz { min_log_hz / f_sp + (hz / min_log_hz).ln() / logstep } else { hz / f_sp }
+    if hz >= min_log_hz {
+        min_log_hz / f_sp + (hz / min_log_hz).ln() / logstep
+    } else {
+        hz / f_sp
+    }
 }
 
 fn mel_to_hz(mel: f64) -> f64 {
     let (f_sp, min_log_hz, logstep) = (200.0 / 3.0, 1000.0, (6.4f64).ln() / 27.0);
     let min_log_mel = min_log_hz / f_sp;
-    if mel >= min_log_mel { min_log_hz * (logstep * (mel - min_log_mel)).exp() } else { mel * f_sp }
+    if mel >= min_log_mel {
+        min_log_hz * (logstep * (mel - min_log_mel)).exp()
+    } else {
+        mel * f_sp
+    }
 }
 
 /// `[n_mels, n_fft/2 + 1]` triangular filters with Slaney area normalisation, 0 Hz to Nyquist.
 pub fn slaney_mel_filters(sample_rate_hz: f64, n_fft: usize, n_mels: usize) -> Array2<f32> {
     let bins = n_fft / 2 + 1;
-    let fft_hz: Vec<f64> = (0..bins).map(|i| i as f64 * sample_rate_hz / n_fft as f64).collect();
+    let fft_hz: Vec<f64> = (0..bins)
+        .map(|i| i as f64 * sample_rate_hz / n_fft as f64)
+        .collect();
     let (lo, hi) = (hz_to_mel(0.0), hz_to_mel(sample_rate_hz / 2.0));
-    let mel_hz: Vec<f64> = (0..n_mels + 2).map(|i| mel_to_hz(lo + (hi - lo) * i as f64 / (n_mels + 1) as f64)).collect();
+    let mel_hz: Vec<f64> = (0..n_mels + 2)
+        .map(|i| mel_to_hz(lo + (hi - lo) * i as f64 / (n_mels + 1) as f64))
+        .collect();
     Array2::from_shape_fn((n_mels, bins), |(m, k)| {
         let lower = (fft_hz[k] - mel_hz[m]) / (mel_hz[m + 1] - mel_hz[m]);
         let upper = (mel_hz[m + 2] - fft_hz[k]) / (mel_hz[m + 2] - mel_hz[m + 1]);
@@ -50,7 +62,10 @@ pub struct MelSpectrogram {
 
 impl std::fmt::Debug for MelSpectrogram {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("MelSpectrogram").field("hop", &self.hop).field("n_mels", &self.filters.nrows()).finish()
+        f.debug_struct("MelSpectrogram")
+            .field("hop", &self.hop)
+            .field("n_mels", &self.filters.nrows())
+            .finish()
     }
 }
 
@@ -62,9 +77,18 @@ impl MelSpectrogram {
 
     /// 16 kHz, 25 ms periodic Hann window, `n_mels` Slaney bands, `hop` samples between frames.
     pub fn new(n_mels: usize, hop: usize) -> Self {
-        let window = (0..N_FFT).map(|i| (0.5 - 0.5 * (2.0 * std::f64::consts::PI * i as f64 / N_FFT as f64).cos()) as f32).collect();
+        let window = (0..N_FFT)
+            .map(|i| {
+                (0.5 - 0.5 * (2.0 * std::f64::consts::PI * i as f64 / N_FFT as f64).cos()) as f32
+            })
+            .collect();
         let fft = FftPlanner::new().plan_fft_forward(N_FFT);
-        Self { hop, window, filters: slaney_mel_filters(16_000.0, N_FFT, n_mels), fft }
+        Self {
+            hop,
+            window,
+            filters: slaney_mel_filters(16_000.0, N_FFT, n_mels),
+            fft,
+        }
     }
 
     pub fn n_mels(&self) -> usize {
@@ -83,26 +107,38 @@ impl MelSpectrogram {
         let n = samples.len();
         // Reflect padding without repeating the edge sample, as torch's pad_mode="reflect".
         let at = |i: isize| -> f32 {
-            let j = if i < 0 { -i } else if i >= n as isize { 2 * (n as isize - 1) - i } else { i };
+            let j = if i < 0 {
+                -i
+            } else if i >= n as isize {
+                2 * (n as isize - 1) - i
+            } else {
+                i
+            };
             samples[j.clamp(0, n as isize - 1) as usize]
         };
         let frames = n / self.hop;
         let bins = N_FFT / 2 + 1;
         let mut power = Array2::<f32>::zeros((frames, bins));
-        power.as_slice_mut().expect("fresh array").par_chunks_mut(bins * 64).enumerate().for_each(|(chunk, out)| {
-            let mut buf = vec![Complex::new(0.0f32, 0.0); N_FFT];
-            let mut scratch = vec![Complex::new(0.0f32, 0.0); self.fft.get_inplace_scratch_len()];
-            for (f, row) in out.chunks_mut(bins).enumerate() {
-                let start = ((chunk * 64 + f) * self.hop) as isize - half as isize;
-                for (k, c) in buf.iter_mut().enumerate() {
-                    *c = Complex::new(at(start + k as isize) * self.window[k], 0.0);
+        power
+            .as_slice_mut()
+            .expect("fresh array")
+            .par_chunks_mut(bins * 64)
+            .enumerate()
+            .for_each(|(chunk, out)| {
+                let mut buf = vec![Complex::new(0.0f32, 0.0); N_FFT];
+                let mut scratch =
+                    vec![Complex::new(0.0f32, 0.0); self.fft.get_inplace_scratch_len()];
+                for (f, row) in out.chunks_mut(bins).enumerate() {
+                    let start = ((chunk * 64 + f) * self.hop) as isize - half as isize;
+                    for (k, c) in buf.iter_mut().enumerate() {
+                        *c = Complex::new(at(start + k as isize) * self.window[k], 0.0);
+                    }
+                    self.fft.process_with_scratch(&mut buf, &mut scratch);
+                    for (r, c) in row.iter_mut().zip(&buf) {
+                        *r = c.norm_sqr();
+                    }
                 }
-                self.fft.process_with_scratch(&mut buf, &mut scratch);
-                for (r, c) in row.iter_mut().zip(&buf) {
-                    *r = c.norm_sqr();
-                }
-            }
-        });
+            });
         power.dot(&self.filters.t())
     }
 
@@ -136,20 +172,38 @@ mod tests {
         // librosa.filters.mel(sr=16000, n_fft=400, n_mels=80): row sums and a few entries.
         let f = slaney_mel_filters(16_000.0, 400, 80);
         assert_eq!(f.dim(), (80, 201));
-        for ((m, k), want) in [((0, 1), 0.024_862_595), ((1, 1), 0.001_990_822), ((1, 2), 0.022_871_772)] {
-            assert!((f[[m, k]] - want).abs() < 1e-7, "filter {m} bin {k}: {} want {want}", f[[m, k]]);
+        for ((m, k), want) in [
+            ((0, 1), 0.024_862_595),
+            ((1, 1), 0.001_990_822),
+            ((1, 2), 0.022_871_772),
+        ] {
+            assert!(
+                (f[[m, k]] - want).abs() < 1e-7,
+                "filter {m} bin {k}: {} want {want}",
+                f[[m, k]]
+            );
         }
     }
 
     #[test]
     fn a_tone_lands_in_the_right_band() {
         let mel = MelSpectrogram::whisper();
-        let samples: Vec<f32> = (0..16_000).map(|i| (2.0 * std::f32::consts::PI * 1_000.0 * i as f32 / 16_000.0).sin()).collect();
+        let samples: Vec<f32> = (0..16_000)
+            .map(|i| (2.0 * std::f32::consts::PI * 1_000.0 * i as f32 / 16_000.0).sin())
+            .collect();
         let p = mel.power(&samples);
         assert_eq!(p.dim(), (100, 80));
         let row = p.row(50);
-        let peak = row.iter().enumerate().fold(0, |b, (i, &v)| if v > row[b] { i } else { b });
-        let centre_hz = mel_to_hz(hz_to_mel(0.0) + (hz_to_mel(8000.0) - hz_to_mel(0.0)) * (peak + 1) as f64 / 81.0);
-        assert!((centre_hz - 1000.0).abs() < 60.0, "1 kHz tone peaked in band {peak} centred at {centre_hz} Hz");
+        let peak = row
+            .iter()
+            .enumerate()
+            .fold(0, |b, (i, &v)| if v > row[b] { i } else { b });
+        let centre_hz = mel_to_hz(
+            hz_to_mel(0.0) + (hz_to_mel(8000.0) - hz_to_mel(0.0)) * (peak + 1) as f64 / 81.0,
+        );
+        assert!(
+            (centre_hz - 1000.0).abs() < 60.0,
+            "1 kHz tone peaked in band {peak} centred at {centre_hz} Hz"
+        );
     }
 }

@@ -25,10 +25,18 @@ pub struct Mfcc {
 impl Default for Mfcc {
     fn default() -> Self {
         let dct = Array2::from_shape_fn((N_MELS, N_CEPSTRA), |(n, k)| {
-            let norm = if k == 0 { (1.0 / N_MELS as f64).sqrt() } else { (2.0 / N_MELS as f64).sqrt() };
-            (norm * (std::f64::consts::PI * k as f64 * (n as f64 + 0.5) / N_MELS as f64).cos()) as f32
+            let norm = if k == 0 {
+                (1.0 / N_MELS as f64).sqrt()
+            } else {
+                (2.0 / N_MELS as f64).sqrt()
+            };
+            (norm * (std::f64::consts::PI * k as f64 * (n as f64 + 0.5) / N_MELS as f64).cos())
+                as f32
         });
-        Self { mel: MelSpectrogram::new(N_MELS, HOP), dct }
+        Self {
+            mel: MelSpectrogram::new(N_MELS, HOP),
+            dct,
+        }
     }
 }
 
@@ -77,14 +85,28 @@ mod tests {
 
     #[test]
     fn mfcc_is_39_dimensional_at_50_fps_and_tracks_a_change_of_sound() {
-        let low: Vec<f32> = (0..16_000).map(|i| (i as f32 * 2.0 * std::f32::consts::PI * 300.0 / 16_000.0).sin()).collect();
-        let high: Vec<f32> = (0..16_000).map(|i| (i as f32 * 2.0 * std::f32::consts::PI * 3_000.0 / 16_000.0).sin()).collect();
+        let low: Vec<f32> = (0..16_000)
+            .map(|i| (i as f32 * 2.0 * std::f32::consts::PI * 300.0 / 16_000.0).sin())
+            .collect();
+        let high: Vec<f32> = (0..16_000)
+            .map(|i| (i as f32 * 2.0 * std::f32::consts::PI * 3_000.0 / 16_000.0).sin())
+            .collect();
         let clip = AudioClip::from_samples([low, high].concat(), 16_000, "tones").unwrap();
         let f = Mfcc::default().features(&clip).unwrap();
         assert_eq!((f.num_frames(), f.dim(), f.fps), (100, 39, 50.0));
-        let dist = (&f.frames.row(25) - &f.frames.row(75)).mapv(|v| v * v).sum();
-        let same = (&f.frames.row(20) - &f.frames.row(30)).mapv(|v| v * v).sum();
-        assert!(dist > 100.0 * same.max(1e-6), "different tones give distant MFCCs: {dist} vs {same}");
-        assert!(f.frames.column(0).mean().unwrap().abs() < 1e-4, "cepstral mean normalised");
+        let dist = (&f.frames.row(25) - &f.frames.row(75))
+            .mapv(|v| v * v)
+            .sum();
+        let same = (&f.frames.row(20) - &f.frames.row(30))
+            .mapv(|v| v * v)
+            .sum();
+        assert!(
+            dist > 100.0 * same.max(1e-6),
+            "different tones give distant MFCCs: {dist} vs {same}"
+        );
+        assert!(
+            f.frames.column(0).mean().unwrap().abs() < 1e-4,
+            "cepstral mean normalised"
+        );
     }
 }

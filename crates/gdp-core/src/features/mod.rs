@@ -30,7 +30,11 @@ pub trait FrontEnd: Send + Sync {
 /// The audio front-end a model's config names (`whisper-tiny.en`, `whisper-tiny.en-stream` or
 /// `mfcc`); Whisper's weights are read from `whisper_weights` and `whisper-tiny.en` cuts long clips
 /// into `window`s (`-stream` computes them as a live stream does, see `gdp_core::stream`).
-pub fn front_end_by_name(name: &str, whisper_weights: &std::path::Path, window: whisper::EncoderWindow) -> Result<Box<dyn FrontEnd>> {
+pub fn front_end_by_name(
+    name: &str,
+    whisper_weights: &std::path::Path,
+    window: whisper::EncoderWindow,
+) -> Result<Box<dyn FrontEnd>> {
     match name {
         "whisper-tiny.en" => Ok(Box::new(WhisperEncoder::load(whisper_weights)?.with_window(window))),
         crate::stream::StreamingWhisper::NAME => {
@@ -57,7 +61,12 @@ pub struct SpeechFeatures {
 impl SpeechFeatures {
     pub fn new(frames: Array2<f32>, fps: f32, source_name: impl Into<String>) -> Result<Self> {
         let source_name = source_name.into();
-        let fail = |msg: String| Err(GdpError::Features { source_name: source_name.clone(), msg });
+        let fail = |msg: String| {
+            Err(GdpError::Features {
+                source_name: source_name.clone(),
+                msg,
+            })
+        };
         if frames.nrows() == 0 || frames.ncols() == 0 {
             return fail(format!("empty feature matrix {:?}", frames.dim()));
         }
@@ -65,9 +74,17 @@ impl SpeechFeatures {
             return fail(format!("frame rate must be positive, got {fps}"));
         }
         if let Some(i) = frames.iter().position(|v| !v.is_finite()) {
-            return fail(format!("non-finite value at frame {}, channel {}", i / frames.ncols(), i % frames.ncols()));
+            return fail(format!(
+                "non-finite value at frame {}, channel {}",
+                i / frames.ncols(),
+                i % frames.ncols()
+            ));
         }
-        Ok(Self { frames, fps, source_name })
+        Ok(Self {
+            frames,
+            fps,
+            source_name,
+        })
     }
 
     pub fn num_frames(&self) -> usize {
@@ -109,7 +126,12 @@ mod tests {
     use ndarray::Array;
 
     fn ramp(n: usize, fps: f32) -> SpeechFeatures {
-        SpeechFeatures::new(Array::from_shape_fn((n, 2), |(t, c)| t as f32 * (c as f32 + 1.0)), fps, "ramp").unwrap()
+        SpeechFeatures::new(
+            Array::from_shape_fn((n, 2), |(t, c)| t as f32 * (c as f32 + 1.0)),
+            fps,
+            "ramp",
+        )
+        .unwrap()
     }
 
     #[test]
@@ -125,10 +147,18 @@ mod tests {
 
     #[test]
     fn rejects_empty_and_non_finite_features() {
-        assert!(SpeechFeatures::new(Array2::zeros((0, 3)), 50.0, "x").unwrap_err().to_string().contains("empty"));
+        assert!(SpeechFeatures::new(Array2::zeros((0, 3)), 50.0, "x")
+            .unwrap_err()
+            .to_string()
+            .contains("empty"));
         let mut a = Array2::zeros((3, 3));
         a[[2, 1]] = f32::NAN;
-        let e = SpeechFeatures::new(a, 50.0, "feat.npy").unwrap_err().to_string();
-        assert!(e.contains("feat.npy") && e.contains("frame 2, channel 1"), "{e}");
+        let e = SpeechFeatures::new(a, 50.0, "feat.npy")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("feat.npy") && e.contains("frame 2, channel 1"),
+            "{e}"
+        );
     }
 }

@@ -21,12 +21,17 @@ pub fn read_features_npy(path: &Path, fps: f32) -> Result<SpeechFeatures> {
 /// A 2-D float32 or float64 `.npy` as f32.
 pub fn read_matrix_npy(path: &Path) -> Result<Array2<f32>> {
     let bytes = std::fs::read(path).map_err(|e| GdpError::io(path, e))?;
-    let bad = |msg: String| GdpError::Npy { path: path.to_path_buf(), msg };
+    let bad = |msg: String| GdpError::Npy {
+        path: path.to_path_buf(),
+        msg,
+    };
     match Array2::<f32>::read_npy(bytes.as_slice()) {
         Ok(a) => Ok(a),
         Err(first) => match Array2::<f64>::read_npy(bytes.as_slice()) {
             Ok(a) => Ok(a.mapv(|v| v as f32)),
-            Err(_) => Err(bad(format!("expected a 2-D float32 or float64 array [T, D]: {first}"))),
+            Err(_) => Err(bad(format!(
+                "expected a 2-D float32 or float64 array [T, D]: {first}"
+            ))),
         },
     }
 }

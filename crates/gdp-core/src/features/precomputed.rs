@@ -17,7 +17,9 @@ pub struct Precomputed {
 
 impl Precomputed {
     pub fn load(path: &Path, fps: f32) -> Result<Self> {
-        Ok(Self { features: read_features_npy(path, fps)? })
+        Ok(Self {
+            features: read_features_npy(path, fps)?,
+        })
     }
 
     pub fn features_without_audio(&self) -> &SpeechFeatures {
@@ -40,7 +42,11 @@ impl FrontEnd for Precomputed {
         if (have - want).abs() > DURATION_TOLERANCE_SECS {
             return Err(GdpError::Features {
                 source_name: self.features.source_name.clone(),
-                msg: format!("covers {have:.2} s at {} fps but {} is {want:.2} s long", self.features.fps, clip.source.display()),
+                msg: format!(
+                    "covers {have:.2} s at {} fps but {} is {want:.2} s long",
+                    self.features.fps,
+                    clip.source.display()
+                ),
             });
         }
         Ok(self.features.clone())

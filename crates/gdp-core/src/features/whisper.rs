@@ -39,14 +39,24 @@ pub struct EncoderWindow {
 
 impl EncoderWindow {
     /// The default: 5 s windows overlapping by 1 s (the training clips' length; docs/results.md).
-    pub const DEFAULT: Self = Self { window_mel: 500, overlap_mel: 100 };
+    pub const DEFAULT: Self = Self {
+        window_mel: 500,
+        overlap_mel: 100,
+    };
 
     /// A window of `window_s` seconds overlapping the next by `overlap_s` (rounded to even mel frames,
     /// so encoder frames align); errors unless 0 < overlap < window ≤ 30 s.
     pub fn from_secs(window_s: f32, overlap_s: f32) -> Result<Self> {
         let even = |s: f32| 2 * ((s * MEL_FPS / 2.0).round().max(0.0) as usize);
-        let w = Self { window_mel: even(window_s), overlap_mel: even(overlap_s) };
-        if !(window_s.is_finite() && overlap_s.is_finite()) || w.overlap_mel == 0 || w.overlap_mel >= w.window_mel || w.window_mel > 3000 {
+        let w = Self {
+            window_mel: even(window_s),
+            overlap_mel: even(overlap_s),
+        };
+        if !(window_s.is_finite() && overlap_s.is_finite())
+            || w.overlap_mel == 0
+            || w.overlap_mel >= w.window_mel
+            || w.window_mel > 3000
+        {
             return Err(GdpError::Features {
                 source_name: "whisper encoder window".into(),
                 msg: format!("window {window_s} s with overlap {overlap_s} s: need 0 < overlap < window <= 30 s"),
@@ -113,27 +123,48 @@ pub struct WhisperEncoder {
 }
 
 fn layer_norm(w: &Weights, prefix: &str, d: usize) -> Result<LayerNorm> {
-    Ok(LayerNorm { gamma: w.vector(&format!("{prefix}.gamma"), d)?, beta: w.vector(&format!("{prefix}.beta"), d)?, eps: LAYER_NORM_EPS })
+    Ok(LayerNorm {
+        gamma: w.vector(&format!("{prefix}.gamma"), d)?,
+        beta: w.vector(&format!("{prefix}.beta"), d)?,
+        eps: LAYER_NORM_EPS,
+    })
 }
 
 fn linear(w: &Weights, prefix: &str, out: usize, inp: usize) -> Result<Linear> {
-    Ok(Linear::from_torch(w.matrix(&format!("{prefix}.weight"), out, inp)?, Some(w.vector(&format!("{prefix}.bias"), out)?)))
+    Ok(Linear::from_torch(
+        w.matrix(&format!("{prefix}.weight"), out, inp)?,
+        Some(w.vector(&format!("{prefix}.bias"), out)?),
+    ))
 }
 
 impl WhisperEncoder {
     /// Loads `assets/models/whisper-tiny.en-encoder.safetensors` (see `training/gdp_train/whisper_convert.py`).
     pub fn load(path: impl AsRef<Path>) -> Result<Self> {
         let w = Weights::open(path)?;
-        let bad = |msg: String| GdpError::Weights { path: w.path().to_path_buf(), msg };
-        let json = w.metadata().remove("whisper_config").ok_or_else(|| bad("no `whisper_config` metadata: not a converted Whisper encoder".into()))?;
-        let config: WhisperConfig = serde_json::from_str(&json).map_err(|e| bad(format!("whisper_config: {e}")))?;
+        let bad = |msg: String| GdpError::Weights {
+            path: w.path().to_path_buf(),
+            msg,
+        };
+        let json = w.metadata().remove("whisper_config").ok_or_else(|| {
+            bad("no `whisper_config` metadata: not a converted Whisper encoder".into())
+        })?;
+        let config: WhisperConfig =
+            serde_json::from_str(&json).map_err(|e| bad(format!("whisper_config: {e}")))?;
         let d = config.d_model;
         if config.n_heads == 0 || d % config.n_heads != 0 {
-            return Err(bad(format!("d_model {d} does not split into {} heads", config.n_heads)));
+            return Err(bad(format!(
+                "d_model {d} does not split into {} heads",
+                config.n_heads
+            )));
         }
         let conv = |name: &str, c_in: usize, stride: usize| -> Result<Conv1d> {
             let weight = w.tensor3(&format!("encoder.{name}.weight"), [d, c_in, 3])?;
-            Ok(Conv1d::from_torch(weight.view(), w.vector(&format!("encoder.{name}.bias"), d)?, stride, 1))
+            Ok(Conv1d::from_torch(
+                weight.view(),
+                w.vector(&format!("encoder.{name}.bias"), d)?,
+                stride,
+                1,
+            ))
         };
         let blocks = (0..config.n_layers)
             .map(|l| {
@@ -191,7 +222,12 @@ impl WhisperEncoder {
         if t_mel == 0 || t_mel > self.max_mel_frames() || mel.ncols() != self.config.n_mels {
             return Err(GdpError::Features {
                 source_name: "whisper encoder".into(),
-                msg: format!("mel input is {:?}; one pass takes 1..={} frames of {} bands", mel.dim(), self.max_mel_frames(), self.config.n_mels),
+                msg: format!(
+                    "mel input is {:?}; one pass takes 1..={} frames of {} bands",
+                    mel.dim(),
+                    self.max_mel_frames(),
+                    self.config.n_mels
+                ),
             });
         }
         let x = mel.insert_axis(Axis(0));
@@ -204,7 +240,9 @@ impl WhisperEncoder {
             block.attn_norm.apply(h.view_mut());
             let qkv = block.qkv.forward(h.view(), Activation::Identity);
             let attended = self_attention(qkv.view(), self.config.n_heads);
-            x += &block.attn_out.forward(attended.view(), Activation::Identity);
+            x += &block
+                .attn_out
+                .forward(attended.view(), Activation::Identity);
             let mut h = x.clone();
             block.ffn_norm.apply(h.view_mut());
             let inner = block.ffn_in.forward(h.view(), Activation::Gelu);
@@ -231,8 +269,14 @@ impl WhisperEncoder {
             let feats = self.encode_mel(mel.slice(s![start..end, ..]))?;
             let first = start / 2;
             // Overlaps (in encoder frames) with the previous and the next chunk.
-            let fade_in = if c > 0 { (starts[c - 1] + max).min(t_mel) / 2 - first } else { 0 };
-            let fade_out = starts.get(c + 1).map_or(0, |&n| (first + feats.nrows()).saturating_sub(n / 2));
+            let fade_in = if c > 0 {
+                (starts[c - 1] + max).min(t_mel) / 2 - first
+            } else {
+                0
+            };
+            let fade_out = starts
+                .get(c + 1)
+                .map_or(0, |&n| (first + feats.nrows()).saturating_sub(n / 2));
             for (j, row) in feats.outer_iter().enumerate() {
                 let mut w = 1.0f32;
                 if j < fade_in {
@@ -264,7 +308,11 @@ impl FrontEnd for WhisperEncoder {
     fn features(&self, clip: &AudioClip) -> Result<SpeechFeatures> {
         let mel = self.log_mel(clip);
         let feats = self.encode_long_mel(mel.view())?;
-        SpeechFeatures::new(feats, self.mel.fps() / 2.0, clip.source.display().to_string())
+        SpeechFeatures::new(
+            feats,
+            self.mel.fps() / 2.0,
+            clip.source.display().to_string(),
+        )
     }
 }
 
@@ -280,11 +328,22 @@ mod tests {
                 let starts = w.starts(t_mel);
                 assert_eq!(starts[0], 0);
                 assert!(starts.iter().all(|s| s % 2 == 0), "{starts:?}");
-                assert!(starts.windows(2).all(|p| p[0] < p[1] && p[1] < p[0] + w.window_mel), "gaps or repeats: {starts:?}");
+                assert!(
+                    starts
+                        .windows(2)
+                        .all(|p| p[0] < p[1] && p[1] < p[0] + w.window_mel),
+                    "gaps or repeats: {starts:?}"
+                );
                 let last = *starts.last().unwrap();
-                assert!(last + w.window_mel >= t_mel, "{t_mel} frames not covered by {starts:?}");
+                assert!(
+                    last + w.window_mel >= t_mel,
+                    "{t_mel} frames not covered by {starts:?}"
+                );
                 if t_mel >= w.window_mel {
-                    assert!(last + w.window_mel <= t_mel + 1, "last window runs past the clip: {starts:?} of {t_mel}");
+                    assert!(
+                        last + w.window_mel <= t_mel + 1,
+                        "last window runs past the clip: {starts:?} of {t_mel}"
+                    );
                 }
             }
         }
@@ -292,9 +351,21 @@ mod tests {
 
     #[test]
     fn bad_windows_are_errors() {
-        for (w, o) in [(5.0, 0.0), (5.0, 5.0), (31.0, 1.0), (f32::NAN, 1.0), (5.0, -1.0)] {
-            assert!(EncoderWindow::from_secs(w, o).is_err(), "window {w} s, overlap {o} s");
+        for (w, o) in [
+            (5.0, 0.0),
+            (5.0, 5.0),
+            (31.0, 1.0),
+            (f32::NAN, 1.0),
+            (5.0, -1.0),
+        ] {
+            assert!(
+                EncoderWindow::from_secs(w, o).is_err(),
+                "window {w} s, overlap {o} s"
+            );
         }
-        assert_eq!(EncoderWindow::from_secs(5.0, 1.0).unwrap(), EncoderWindow::DEFAULT);
+        assert_eq!(
+            EncoderWindow::from_secs(5.0, 1.0).unwrap(),
+            EncoderWindow::DEFAULT
+        );
     }
 }

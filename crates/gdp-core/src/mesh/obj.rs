@@ -8,7 +8,10 @@ use std::path::Path;
 use crate::error::{GdpError, Result};
 
 pub(super) fn parse(path: &Path, text: &str) -> Result<super::MeshData> {
-    let fail = |line: usize, msg: String| GdpError::Mesh { path: path.to_path_buf(), msg: format!("line {line}: {msg}") };
+    let fail = |line: usize, msg: String| GdpError::Mesh {
+        path: path.to_path_buf(),
+        msg: format!("line {line}: {msg}"),
+    };
     let mut vertices = Vec::new();
     let mut triangles = Vec::new();
     for (i, line) in text.lines().enumerate() {
@@ -18,8 +21,12 @@ pub(super) fn parse(path: &Path, text: &str) -> Result<super::MeshData> {
             Some("v") => {
                 let mut xyz = [0.0f32; 3];
                 for c in &mut xyz {
-                    let tok = tokens.next().ok_or_else(|| fail(lineno, "vertex needs x y z".into()))?;
-                    *c = tok.parse().map_err(|_| fail(lineno, format!("`{tok}` is not a number")))?;
+                    let tok = tokens
+                        .next()
+                        .ok_or_else(|| fail(lineno, "vertex needs x y z".into()))?;
+                    *c = tok
+                        .parse()
+                        .map_err(|_| fail(lineno, format!("`{tok}` is not a number")))?;
                     if !c.is_finite() {
                         return Err(fail(lineno, format!("non-finite coordinate `{tok}`")));
                     }
@@ -30,11 +37,23 @@ pub(super) fn parse(path: &Path, text: &str) -> Result<super::MeshData> {
                 let mut corners = Vec::with_capacity(4);
                 for tok in tokens {
                     let index_tok = tok.split('/').next().unwrap_or_default();
-                    let idx: i64 = index_tok.parse().map_err(|_| fail(lineno, format!("bad face index `{tok}`")))?;
+                    let idx: i64 = index_tok
+                        .parse()
+                        .map_err(|_| fail(lineno, format!("bad face index `{tok}`")))?;
                     // 1-based; negative counts back from the vertices read so far.
-                    let resolved = if idx < 0 { vertices.len() as i64 + idx } else { idx - 1 };
+                    let resolved = if idx < 0 {
+                        vertices.len() as i64 + idx
+                    } else {
+                        idx - 1
+                    };
                     if resolved < 0 || resolved >= vertices.len() as i64 {
-                        return Err(fail(lineno, format!("face index {idx} refers to no vertex ({} so far)", vertices.len())));
+                        return Err(fail(
+                            lineno,
+                            format!(
+                                "face index {idx} refers to no vertex ({} so far)",
+                                vertices.len()
+                            ),
+                        ));
                     }
                     corners.push(resolved as u32);
                 }

@@ -44,8 +44,15 @@ impl Scalar {
 
 #[derive(Debug)]
 enum Property {
-    Scalar { name: String, ty: Scalar },
-    List { name: String, count: Scalar, item: Scalar },
+    Scalar {
+        name: String,
+        ty: Scalar,
+    },
+    List {
+        name: String,
+        count: Scalar,
+        item: Scalar,
+    },
 }
 
 #[derive(Debug)]
@@ -66,7 +73,8 @@ impl Body<'_> {
         match self {
             Body::Ascii(tokens) => {
                 let tok = tokens.next().ok_or("the file ends early")?;
-                tok.parse::<f64>().map_err(|_| format!("`{tok}` is not a number"))
+                tok.parse::<f64>()
+                    .map_err(|_| format!("`{tok}` is not a number"))
             }
             Body::Binary { bytes, pos } => {
                 let n = ty.size();
@@ -80,7 +88,9 @@ impl Body<'_> {
                     Scalar::I32 => i32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f64,
                     Scalar::U32 => u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f64,
                     Scalar::F32 => f32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f64,
-                    Scalar::F64 => f64::from_le_bytes([b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7]]),
+                    Scalar::F64 => {
+                        f64::from_le_bytes([b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7]])
+                    }
                 })
             }
         }
@@ -90,17 +100,24 @@ impl Body<'_> {
 const END_HEADER: &[u8] = b"end_header";
 
 pub(super) fn parse(path: &Path, bytes: &[u8]) -> Result<super::MeshData> {
-    let fail = |msg: String| GdpError::Mesh { path: path.to_path_buf(), msg };
+    let fail = |msg: String| GdpError::Mesh {
+        path: path.to_path_buf(),
+        msg,
+    };
     if !bytes.starts_with(b"ply") {
         return Err(fail("not a PLY file (no `ply` magic)".into()));
     }
-    let header_end = bytes.windows(END_HEADER.len()).position(|w| w == END_HEADER).ok_or_else(|| fail("no `end_header` line".into()))?;
+    let header_end = bytes
+        .windows(END_HEADER.len())
+        .position(|w| w == END_HEADER)
+        .ok_or_else(|| fail("no `end_header` line".into()))?;
     let mut body_start = header_end + END_HEADER.len();
     while body_start < bytes.len() && bytes[body_start] != b'\n' {
         body_start += 1;
     }
     body_start += 1;
-    let header = std::str::from_utf8(&bytes[..header_end]).map_err(|_| fail("header is not text".into()))?;
+    let header =
+        std::str::from_utf8(&bytes[..header_end]).map_err(|_| fail("header is not text".into()))?;
 
     let mut format = None;
     let mut elements: Vec<Element> = Vec::new();
@@ -110,18 +127,34 @@ pub(super) fn parse(path: &Path, bytes: &[u8]) -> Result<super::MeshData> {
             ["format", f, _] => format = Some(f.to_string()),
             ["element", name, count] => elements.push(Element {
                 name: name.to_string(),
-                count: count.parse().map_err(|_| fail(format!("bad element count in `{line}`")))?,
+                count: count
+                    .parse()
+                    .map_err(|_| fail(format!("bad element count in `{line}`")))?,
                 properties: Vec::new(),
             }),
             ["property", "list", count, item, name] => {
-                let el = elements.last_mut().ok_or_else(|| fail(format!("`{line}` before any element")))?;
-                let (count, item) = Scalar::parse(count).zip(Scalar::parse(item)).ok_or_else(|| fail(format!("unknown type in `{line}`")))?;
-                el.properties.push(Property::List { name: name.to_string(), count, item });
+                let el = elements
+                    .last_mut()
+                    .ok_or_else(|| fail(format!("`{line}` before any element")))?;
+                let (count, item) = Scalar::parse(count)
+                    .zip(Scalar::parse(item))
+                    .ok_or_else(|| fail(format!("unknown type in `{line}`")))?;
+                el.properties.push(Property::List {
+                    name: name.to_string(),
+                    count,
+                    item,
+                });
             }
             ["property", ty, name] => {
-                let el = elements.last_mut().ok_or_else(|| fail(format!("`{line}` before any element")))?;
-                let ty = Scalar::parse(ty).ok_or_else(|| fail(format!("unknown type in `{line}`")))?;
-                el.properties.push(Property::Scalar { name: name.to_string(), ty });
+                let el = elements
+                    .last_mut()
+                    .ok_or_else(|| fail(format!("`{line}` before any element")))?;
+                let ty =
+                    Scalar::parse(ty).ok_or_else(|| fail(format!("unknown type in `{line}`")))?;
+                el.properties.push(Property::Scalar {
+                    name: name.to_string(),
+                    ty,
+                });
             }
             ["comment", ..] | ["obj_info", ..] | [] => {}
             _ => return Err(fail(format!("unexpected header line `{line}`"))),
@@ -129,9 +162,20 @@ pub(super) fn parse(path: &Path, bytes: &[u8]) -> Result<super::MeshData> {
     }
     let body_bytes = bytes.get(body_start..).unwrap_or_default();
     let mut body = match format.as_deref() {
-        Some("ascii") => Body::Ascii(std::str::from_utf8(body_bytes).map_err(|_| fail("ASCII body is not text".into()))?.split_ascii_whitespace()),
-        Some("binary_little_endian") => Body::Binary { bytes: body_bytes, pos: 0 },
-        Some(other) => return Err(fail(format!("format `{other}` is not supported (use ascii or binary_little_endian)"))),
+        Some("ascii") => Body::Ascii(
+            std::str::from_utf8(body_bytes)
+                .map_err(|_| fail("ASCII body is not text".into()))?
+                .split_ascii_whitespace(),
+        ),
+        Some("binary_little_endian") => Body::Binary {
+            bytes: body_bytes,
+            pos: 0,
+        },
+        Some(other) => {
+            return Err(fail(format!(
+                "format `{other}` is not supported (use ascii or binary_little_endian)"
+            )))
+        }
         None => return Err(fail("no `format` line".into())),
     };
 
@@ -160,18 +204,24 @@ pub(super) fn parse(path: &Path, bytes: &[u8]) -> Result<super::MeshData> {
                             xyz[*c] = v as f32;
                         }
                     }
-                    Property::List { name, count, item: ty } => {
+                    Property::List {
+                        name,
+                        count,
+                        item: ty,
+                    } => {
                         let n = body.read(*count).map_err(ctx)? as usize;
                         let mut corners = Vec::with_capacity(n);
                         for _ in 0..n {
                             corners.push(body.read(*ty).map_err(ctx)?);
                         }
-                        let is_face = el.name == "face" && (name == "vertex_indices" || name == "vertex_index");
+                        let is_face = el.name == "face"
+                            && (name == "vertex_indices" || name == "vertex_index");
                         if is_face {
                             if n < 3 {
                                 return Err(ctx(format!("face with {n} corners")));
                             }
-                            if let Some(c) = corners.iter().find(|&&c| c < 0.0 || c.fract() != 0.0) {
+                            if let Some(c) = corners.iter().find(|&&c| c < 0.0 || c.fract() != 0.0)
+                            {
                                 return Err(ctx(format!("bad vertex index {c}")));
                             }
                             let corners: Vec<u32> = corners.iter().map(|&c| c as u32).collect();
@@ -190,8 +240,15 @@ pub(super) fn parse(path: &Path, bytes: &[u8]) -> Result<super::MeshData> {
             }
         }
     }
-    if let Some(bad) = triangles.iter().flatten().find(|&&i| i as usize >= vertices.len()) {
-        return Err(fail(format!("face refers to vertex {bad} but there are {} vertices", vertices.len())));
+    if let Some(bad) = triangles
+        .iter()
+        .flatten()
+        .find(|&&i| i as usize >= vertices.len())
+    {
+        return Err(fail(format!(
+            "face refers to vertex {bad} but there are {} vertices",
+            vertices.len()
+        )));
     }
     Ok((vertices, triangles))
 }

@@ -21,28 +21,60 @@ impl Template {
     pub fn load(path: impl AsRef<Path>) -> Result<Self> {
         let path = path.as_ref();
         let bytes = std::fs::read(path).map_err(|e| GdpError::io(path, e))?;
-        let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+        let ext = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase);
         let (vertices, triangles) = match ext.as_deref() {
             Some("obj") => {
-                let text = std::str::from_utf8(&bytes).map_err(|_| GdpError::Mesh { path: path.into(), msg: "OBJ is not UTF-8 text".into() })?;
+                let text = std::str::from_utf8(&bytes).map_err(|_| GdpError::Mesh {
+                    path: path.into(),
+                    msg: "OBJ is not UTF-8 text".into(),
+                })?;
                 obj::parse(path, text)?
             }
             Some("ply") => ply::parse(path, &bytes)?,
-            _ => return Err(GdpError::Mesh { path: path.into(), msg: "unknown mesh format; use .obj or .ply".into() }),
+            _ => {
+                return Err(GdpError::Mesh {
+                    path: path.into(),
+                    msg: "unknown mesh format; use .obj or .ply".into(),
+                })
+            }
         };
         Self::new(vertices, triangles, path)
     }
 
     /// Validates an in-memory mesh: at least one vertex, triangles in range.
-    pub fn new(vertices: Vec<[f32; 3]>, triangles: Vec<[u32; 3]>, path: impl Into<PathBuf>) -> Result<Self> {
+    pub fn new(
+        vertices: Vec<[f32; 3]>,
+        triangles: Vec<[u32; 3]>,
+        path: impl Into<PathBuf>,
+    ) -> Result<Self> {
         let path = path.into();
         if vertices.is_empty() {
-            return Err(GdpError::Mesh { path, msg: "no vertices".into() });
+            return Err(GdpError::Mesh {
+                path,
+                msg: "no vertices".into(),
+            });
         }
-        if let Some(bad) = triangles.iter().flatten().find(|&&i| i as usize >= vertices.len()) {
-            return Err(GdpError::Mesh { path, msg: format!("triangle refers to vertex {bad}, there are {}", vertices.len()) });
+        if let Some(bad) = triangles
+            .iter()
+            .flatten()
+            .find(|&&i| i as usize >= vertices.len())
+        {
+            return Err(GdpError::Mesh {
+                path,
+                msg: format!(
+                    "triangle refers to vertex {bad}, there are {}",
+                    vertices.len()
+                ),
+            });
         }
-        Ok(Self { vertices, triangles, path })
+        Ok(Self {
+            vertices,
+            triangles,
+            path,
+        })
     }
 
     pub fn num_vertices(&self) -> usize {
@@ -57,7 +89,11 @@ impl Template {
     /// A clear error when the template cannot be animated by a model with `expected` vertices.
     pub fn check_vertex_count(&self, expected: usize) -> Result<()> {
         if self.num_vertices() != expected {
-            return Err(GdpError::VertexCount { path: self.path.clone(), expected, got: self.num_vertices() });
+            return Err(GdpError::VertexCount {
+                path: self.path.clone(),
+                expected,
+                got: self.num_vertices(),
+            });
         }
         Ok(())
     }
@@ -77,7 +113,10 @@ mod tests {
 
     #[test]
     fn obj_keeps_vertex_order_and_triangulates_quads() {
-        let p = write("quad.obj", b"# q\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nf 4/1 3/1 2/1 1/1\n");
+        let p = write(
+            "quad.obj",
+            b"# q\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nf 4/1 3/1 2/1 1/1\n",
+        );
         let t = Template::load(&p).unwrap();
         assert_eq!(t.vertices[1], [1.0, 0.0, 0.0]);
         assert_eq!(t.triangles, vec![[3, 2, 1], [3, 1, 0]]);
@@ -106,29 +145,47 @@ mod tests {
 
     #[test]
     fn malformed_meshes_give_errors_naming_the_problem() {
-        let err = |name: &str, bytes: &[u8]| Template::load(write(name, bytes)).unwrap_err().to_string();
-        assert!(err("bad.obj", b"v 0 0 0\nf 1 2 3\n").contains("line 2: face index 2 refers to no vertex"));
+        let err =
+            |name: &str, bytes: &[u8]| Template::load(write(name, bytes)).unwrap_err().to_string();
+        assert!(err("bad.obj", b"v 0 0 0\nf 1 2 3\n")
+            .contains("line 2: face index 2 refers to no vertex"));
         assert!(err("nan.obj", b"v 0 x 0\n").contains("`x` is not a number"));
         assert!(err("empty.obj", b"").contains("no vertices"));
         assert!(err("short.ply", b"ply\nformat binary_little_endian 1.0\nelement vertex 2\nproperty float x\nproperty float y\nproperty float z\nend_header\n\x00\x00").contains("vertex 0: the file ends early"));
-        assert!(err("big.ply", b"ply\nformat binary_big_endian 1.0\nend_header\n").contains("not supported"));
+        assert!(err(
+            "big.ply",
+            b"ply\nformat binary_big_endian 1.0\nend_header\n"
+        )
+        .contains("not supported"));
         assert!(err("m.stl", b"solid").contains("unknown mesh format"));
-        let missing = Template::load("/nonexistent/face.obj").unwrap_err().to_string();
+        let missing = Template::load("/nonexistent/face.obj")
+            .unwrap_err()
+            .to_string();
         assert!(missing.contains("/nonexistent/face.obj"));
     }
 
     #[test]
     fn flame_sample_loads_with_its_topology() {
-        let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/flame/FLAME_sample.ply");
+        let p = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../../shared/data/flame/FLAME_sample.ply");
         if !p.exists() {
-            eprintln!("skipping: {} is absent (../shared is not beside the checkout)", p.display());
+            eprintln!(
+                "skipping: {} is absent (../shared is not beside the checkout)",
+                p.display()
+            );
             return;
         }
         let t = Template::load(&p).unwrap();
         assert_eq!(t.num_vertices(), 5023);
         assert_eq!(t.triangles.len(), 9976);
         let e = t.check_vertex_count(468).unwrap_err().to_string();
-        assert!(e.contains("5023 vertices") && e.contains("animates 468"), "{e}");
-        assert!(t.normals().iter().all(|n| ((n[0] * n[0] + n[1] * n[1] + n[2] * n[2]) - 1.0).abs() < 1e-4));
+        assert!(
+            e.contains("5023 vertices") && e.contains("animates 468"),
+            "{e}"
+        );
+        assert!(t
+            .normals()
+            .iter()
+            .all(|n| ((n[0] * n[0] + n[1] * n[1] + n[2] * n[2]) - 1.0).abs() < 1e-4));
     }
 }

@@ -69,20 +69,43 @@ impl GdpNetConfig {
     pub fn validate(&self) -> Result<()> {
         let fail = |m: String| Err(GdpError::Config(m));
         if self.window_frames == 0 || self.window_frames % 16 != 0 {
-            return fail(format!("window_frames must be a positive multiple of 16, got {}", self.window_frames));
+            return fail(format!(
+                "window_frames must be a positive multiple of 16, got {}",
+                self.window_frames
+            ));
         }
         if self.conv_filters.len() != 4 {
-            return fail(format!("conv_filters must list 4 layers, got {}", self.conv_filters.len()));
+            return fail(format!(
+                "conv_filters must list 4 layers, got {}",
+                self.conv_filters.len()
+            ));
         }
         if self.decoder_hidden.len() != 2 {
-            return fail(format!("decoder_hidden must list 2 layers, got {}", self.decoder_hidden.len()));
+            return fail(format!(
+                "decoder_hidden must list 2 layers, got {}",
+                self.decoder_hidden.len()
+            ));
         }
-        let sizes = [self.feature_dim, self.num_subjects(), self.num_vertices, self.encoder_hidden, self.latent_dim];
-        if sizes.contains(&0) || self.conv_filters.contains(&0) || self.decoder_hidden.iter().any(|&d| d < 2) {
-            return fail("feature_dim, subjects, num_vertices and all layer widths must be positive".into());
+        let sizes = [
+            self.feature_dim,
+            self.num_subjects(),
+            self.num_vertices,
+            self.encoder_hidden,
+            self.latent_dim,
+        ];
+        if sizes.contains(&0)
+            || self.conv_filters.contains(&0)
+            || self.decoder_hidden.iter().any(|&d| d < 2)
+        {
+            return fail(
+                "feature_dim, subjects, num_vertices and all layer widths must be positive".into(),
+            );
         }
         if !(self.fps > 0.0 && self.feature_fps > 0.0) {
-            return fail(format!("fps ({}) and feature_fps ({}) must be positive", self.fps, self.feature_fps));
+            return fail(format!(
+                "fps ({}) and feature_fps ({}) must be positive",
+                self.fps, self.feature_fps
+            ));
         }
         Ok(())
     }

@@ -23,8 +23,14 @@ impl SqueezeExcitation {
     fn load(w: &Weights, prefix: &str, channels: usize) -> Result<Self> {
         let reduced = channels / 2;
         Ok(Self {
-            squeeze: Linear::from_torch(w.matrix(&format!("{prefix}.squeeze.weight"), reduced, channels)?, None),
-            excite: Linear::from_torch(w.matrix(&format!("{prefix}.excite.weight"), channels, reduced)?, None),
+            squeeze: Linear::from_torch(
+                w.matrix(&format!("{prefix}.squeeze.weight"), reduced, channels)?,
+                None,
+            ),
+            excite: Linear::from_torch(
+                w.matrix(&format!("{prefix}.excite.weight"), channels, reduced)?,
+                None,
+            ),
         })
     }
 
@@ -57,12 +63,19 @@ impl Decoder {
                 w.matrix(&format!("{p}.fc.weight"), out, width)?,
                 Some(w.vector(&format!("{p}.fc.bias"), out)?),
             );
-            let gate = if cfg.attention { Some(SqueezeExcitation::load(w, &format!("{p}.gate"), out)?) } else { None };
+            let gate = if cfg.attention {
+                Some(SqueezeExcitation::load(w, &format!("{p}.gate"), out)?)
+            } else {
+                None
+            };
             layers.push(DecoderLayer { fc, gate });
             width = out;
         }
         let n3 = 3 * cfg.num_vertices;
-        let output = Linear::from_torch(w.matrix("output.weight", n3, width)?, Some(w.vector("output.bias", n3)?));
+        let output = Linear::from_torch(
+            w.matrix("output.weight", n3, width)?,
+            Some(w.vector("output.bias", n3)?),
+        );
         Ok(Self { layers, output })
     }
 
@@ -76,6 +89,12 @@ impl Decoder {
                 gate.apply(&mut x);
             }
         }
-        matmul_into(x.view(), self.output.weight_t.view(), self.output.bias.as_ref(), Activation::Identity, out);
+        matmul_into(
+            x.view(),
+            self.output.weight_t.view(),
+            self.output.bias.as_ref(),
+            Activation::Identity,
+            out,
+        );
     }
 }

@@ -61,8 +61,13 @@ fn avg_pool2(x: &Array3<f32>) -> Array3<f32> {
 impl Encoder {
     pub fn load(w: &Weights, cfg: &GdpNetConfig, input_norm: &ChannelAffine) -> Result<Self> {
         let (d, s_len) = (cfg.feature_dim, cfg.num_subjects());
-        let window_taps_total: usize =
-            cfg.conv_filters.iter().enumerate().filter(|(l, _)| *l == 0 || cfg.dense).map(|(_, f)| 3 * f).sum();
+        let window_taps_total: usize = cfg
+            .conv_filters
+            .iter()
+            .enumerate()
+            .filter(|(l, _)| *l == 0 || cfg.dense)
+            .map(|(_, f)| 3 * f)
+            .sum();
         let mut frame_weights = Array2::zeros((d, window_taps_total));
         let mut layers = Vec::with_capacity(4);
         let mut col = 0;
@@ -87,7 +92,11 @@ impl Encoder {
                         }
                     }
                 }
-                let taps = WindowTaps { col, shift_terms, style_weights };
+                let taps = WindowTaps {
+                    col,
+                    shift_terms,
+                    style_weights,
+                };
                 col += 3 * filters;
                 taps
             });
@@ -96,7 +105,12 @@ impl Encoder {
                 let part = weight.slice(s![.., first_map_channel.., ..]);
                 Conv1d::from_torch(part, Array1::zeros(filters), 2, 1)
             });
-            layers.push(ConvLayer { filters, bias, window, maps });
+            layers.push(ConvLayer {
+                filters,
+                bias,
+                window,
+                maps,
+            });
         }
         let flat = cfg.conv_flat_len() + cfg.num_subjects();
         let fc_hidden = Linear::from_torch(
@@ -104,18 +118,41 @@ impl Encoder {
             Some(w.vector("encoder.fc_hidden.bias", cfg.encoder_hidden)?),
         );
         let fc_latent = Linear::from_torch(
-            w.matrix("encoder.fc_latent.weight", cfg.latent_dim, cfg.encoder_hidden)?,
+            w.matrix(
+                "encoder.fc_latent.weight",
+                cfg.latent_dim,
+                cfg.encoder_hidden,
+            )?,
             Some(w.vector("encoder.fc_latent.bias", cfg.latent_dim)?),
         );
-        Ok(Self { window_frames: cfg.window_frames, frame_weights, layers, fc_hidden, fc_latent, dense: cfg.dense })
+        Ok(Self {
+            window_frames: cfg.window_frames,
+            frame_weights,
+            layers,
+            fc_hidden,
+            fc_latent,
+            dense: cfg.dense,
+        })
     }
 
     /// Latent codes `[B, latent]` for `batch` windows over the raw feature rows `rows` `[R, D]`:
     /// window b covers rows `b·stride .. b·stride + W` (stride 1 for the sliding windows of a clip,
     /// stride W for independent windows stacked end to end). `style` is `[S]`.
-    pub fn forward(&self, rows: ArrayView2<f32>, batch: usize, stride: usize, style: &[f32]) -> Array2<f32> {
+    pub fn forward(
+        &self,
+        rows: ArrayView2<f32>,
+        batch: usize,
+        stride: usize,
+        style: &[f32],
+    ) -> Array2<f32> {
         let mut products = Array2::zeros((rows.nrows(), self.frame_weights.ncols()));
-        matmul_into(rows, self.frame_weights.view(), None, Activation::Identity, products.view_mut());
+        matmul_into(
+            rows,
+            self.frame_weights.view(),
+            None,
+            Activation::Identity,
+            products.view_mut(),
+        );
         let style_row = ndarray::ArrayView1::from(style);
 
         // Earlier conv outputs, all at the current length (dense), or just the last one.
@@ -140,25 +177,36 @@ impl Encoder {
                 c
             });
             let products = &products;
-            out.axis_iter_mut(Axis(0)).into_par_iter().enumerate().for_each(|(b, mut per_window)| {
-                for (i, mut acc) in per_window.outer_iter_mut().enumerate() {
-                    acc += &layer.bias;
-                    if let (Some(taps), Some(constant)) = (&layer.window, &constant_per_tap) {
-                        // Output i reads window-level positions 2i−1, 2i, 2i+1 of the map pooled by
-                        // `pool`; position −1 is the convolution's zero padding.
-                        for k in 0..3 {
-                            let Some(pos) = (2 * i + k).checked_sub(1) else { continue };
-                            acc += &constant.row(k);
-                            let (c0, c1) = (taps.col + k * layer.filters, taps.col + (k + 1) * layer.filters);
-                            let scale = 1.0 / pool as f32;
-                            for m in 0..pool {
-                                acc.scaled_add(scale, &products.slice(s![b * stride + pos * pool + m, c0..c1]));
+            out.axis_iter_mut(Axis(0))
+                .into_par_iter()
+                .enumerate()
+                .for_each(|(b, mut per_window)| {
+                    for (i, mut acc) in per_window.outer_iter_mut().enumerate() {
+                        acc += &layer.bias;
+                        if let (Some(taps), Some(constant)) = (&layer.window, &constant_per_tap) {
+                            // Output i reads window-level positions 2i−1, 2i, 2i+1 of the map pooled by
+                            // `pool`; position −1 is the convolution's zero padding.
+                            for k in 0..3 {
+                                let Some(pos) = (2 * i + k).checked_sub(1) else {
+                                    continue;
+                                };
+                                acc += &constant.row(k);
+                                let (c0, c1) = (
+                                    taps.col + k * layer.filters,
+                                    taps.col + (k + 1) * layer.filters,
+                                );
+                                let scale = 1.0 / pool as f32;
+                                for m in 0..pool {
+                                    acc.scaled_add(
+                                        scale,
+                                        &products.slice(s![b * stride + pos * pool + m, c0..c1]),
+                                    );
+                                }
                             }
                         }
+                        acc.mapv_inplace(|v| v.max(0.0));
                     }
-                    acc.mapv_inplace(|v| v.max(0.0));
-                }
-            });
+                });
             if self.dense {
                 maps = maps.iter().map(avg_pool2).collect();
             } else {
@@ -169,9 +217,16 @@ impl Encoder {
         let last = maps.pop().expect("the last conv output");
         let (_, len, channels) = last.dim();
         // PyTorch flattens `[B, C, L]`: element (c, l) goes to column c·L + l.
-        let flat = last.permuted_axes([0, 2, 1]).as_standard_layout().into_owned();
-        let flat = flat.into_shape_with_order((batch, channels * len)).expect("contiguous");
-        let style_rows = style_row.broadcast((batch, style.len())).expect("broadcast");
+        let flat = last
+            .permuted_axes([0, 2, 1])
+            .as_standard_layout()
+            .into_owned();
+        let flat = flat
+            .into_shape_with_order((batch, channels * len))
+            .expect("contiguous");
+        let style_rows = style_row
+            .broadcast((batch, style.len()))
+            .expect("broadcast");
         let tagged = concatenate(Axis(1), &[flat.view(), style_rows]).expect("same batch");
         let hidden = self.fc_hidden.forward(tagged.view(), Activation::Tanh);
         self.fc_latent.forward(hidden.view(), Activation::Identity)

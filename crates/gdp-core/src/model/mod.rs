@@ -45,12 +45,20 @@ impl GdpNet {
     }
 
     pub fn from_weights(w: &Weights) -> Result<Self> {
-        let json = w.metadata().remove(GdpNetConfig::METADATA_KEY).ok_or_else(|| GdpError::Weights {
+        let json = w
+            .metadata()
+            .remove(GdpNetConfig::METADATA_KEY)
+            .ok_or_else(|| GdpError::Weights {
+                path: w.path().to_path_buf(),
+                msg: format!(
+                    "no `{}` entry in the metadata: not a GDPnet model",
+                    GdpNetConfig::METADATA_KEY
+                ),
+            })?;
+        let config = GdpNetConfig::from_json(&json).map_err(|e| GdpError::Weights {
             path: w.path().to_path_buf(),
-            msg: format!("no `{}` entry in the metadata: not a GDPnet model", GdpNetConfig::METADATA_KEY),
+            msg: e.to_string(),
         })?;
-        let config = GdpNetConfig::from_json(&json)
-            .map_err(|e| GdpError::Weights { path: w.path().to_path_buf(), msg: e.to_string() })?;
         let d = config.feature_dim;
         let input_norm = ChannelAffine::from_batch_norm(
             &w.vector("input_norm.weight", d)?,
@@ -61,7 +69,11 @@ impl GdpNet {
         );
         let encoder = Encoder::load(w, &config, &input_norm)?;
         let decoder = Decoder::load(w, &config)?;
-        Ok(Self { config, encoder, decoder })
+        Ok(Self {
+            config,
+            encoder,
+            decoder,
+        })
     }
 
     pub fn config(&self) -> &GdpNetConfig {
@@ -80,21 +92,40 @@ impl GdpNet {
         Ok(out)
     }
 
-    fn forward_windows_into(&self, windows: ArrayView3<f32>, style: &Style, out: &mut Array2<f32>) -> Result<()> {
+    fn forward_windows_into(
+        &self,
+        windows: ArrayView3<f32>,
+        style: &Style,
+        out: &mut Array2<f32>,
+    ) -> Result<()> {
         let cfg = &self.config;
         let (batch, w, d) = windows.dim();
         if (w, d) != (cfg.window_frames, cfg.feature_dim) {
             return Err(GdpError::Features {
                 source_name: "windows".into(),
-                msg: format!("windows are {w}×{d}, the model expects {}×{}", cfg.window_frames, cfg.feature_dim),
+                msg: format!(
+                    "windows are {w}×{d}, the model expects {}×{}",
+                    cfg.window_frames, cfg.feature_dim
+                ),
             });
         }
-        let rows = windows.as_standard_layout().into_owned().into_shape_with_order((batch * w, d)).expect("contiguous");
+        let rows = windows
+            .as_standard_layout()
+            .into_owned()
+            .into_shape_with_order((batch * w, d))
+            .expect("contiguous");
         self.forward_rows(rows.view(), batch, w, style, out)
     }
 
     /// The network on `batch` windows over feature rows `[R, D]`, window b starting at row b·stride.
-    fn forward_rows(&self, rows: ArrayView2<f32>, batch: usize, stride: usize, style: &Style, out: &mut Array2<f32>) -> Result<()> {
+    fn forward_rows(
+        &self,
+        rows: ArrayView2<f32>,
+        batch: usize,
+        stride: usize,
+        style: &Style,
+        out: &mut Array2<f32>,
+    ) -> Result<()> {
         style.check_len(self.config.num_subjects())?;
         let latent = self.encoder.forward(rows, batch, stride, style.weights());
         self.decoder.forward_into(latent.view(), out.view_mut());
@@ -103,10 +134,24 @@ impl GdpNet {
 
     /// Displacements `[count, 3N]` of `count` consecutive frames, from the `count + W − 1` feature
     /// rows (at the model's fps) under their windows, laid out as [`windows::window_rows`] does.
-    pub fn forward_window_rows(&self, rows: ArrayView2<f32>, count: usize, style: &Style) -> Result<Array2<f32>> {
-        let expected = [count + self.config.window_frames - 1, self.config.feature_dim];
+    pub fn forward_window_rows(
+        &self,
+        rows: ArrayView2<f32>,
+        count: usize,
+        style: &Style,
+    ) -> Result<Array2<f32>> {
+        let expected = [
+            count + self.config.window_frames - 1,
+            self.config.feature_dim,
+        ];
         if count == 0 || rows.dim() != (expected[0], expected[1]) {
-            return Err(GdpError::Features { source_name: "window rows".into(), msg: format!("got {:?} for {count} frames, expected {expected:?}", rows.dim()) });
+            return Err(GdpError::Features {
+                source_name: "window rows".into(),
+                msg: format!(
+                    "got {:?} for {count} frames, expected {expected:?}",
+                    rows.dim()
+                ),
+            });
         }
         let mut out = Array2::zeros((count, 3 * self.config.num_vertices));
         self.forward_rows(rows, count, 1, style, &mut out)?;
@@ -119,7 +164,8 @@ impl GdpNet {
         let frames = self.animation_features(features)?;
         let mut out = Array2::zeros((frames.num_frames(), 3 * self.config.num_vertices));
         self.animate_blocks(&frames, style, DEFAULT_BATCH_FRAMES, |first, block| {
-            out.slice_mut(s![first..first + block.nrows(), ..]).assign(block);
+            out.slice_mut(s![first..first + block.nrows(), ..])
+                .assign(block);
         })?;
         Ok(out)
     }
@@ -156,7 +202,12 @@ impl GdpNet {
         while first < total {
             let count = batch_frames.min(total - first);
             // The sliding windows of frames first..first+count share these count + W − 1 rows.
-            let rows = window_rows(frames.frames.view(), first, count, self.config.window_frames);
+            let rows = window_rows(
+                frames.frames.view(),
+                first,
+                count,
+                self.config.window_frames,
+            );
             if block.nrows() != count {
                 block = Array2::zeros((count, 3 * self.config.num_vertices));
             }
@@ -168,7 +219,12 @@ impl GdpNet {
     }
 
     /// The template animated by `features` in `style`.
-    pub fn animate_template(&self, features: &SpeechFeatures, style: &Style, template: &Template) -> Result<Animation> {
+    pub fn animate_template(
+        &self,
+        features: &SpeechFeatures,
+        style: &Style,
+        template: &Template,
+    ) -> Result<Animation> {
         template.check_vertex_count(self.config.num_vertices)?;
         let displacements = self.animate(features, style)?;
         Animation::from_displacements(template, displacements, self.config.fps)

@@ -6,7 +6,12 @@ use ndarray::{s, Array2, Array3, ArrayView2};
 
 /// The feature rows under the windows of frames `first..first + count`: `[count + W − 1, D]`, row
 /// r being frame `first − W/2 + r` clamped to the clip, so window b is rows `b .. b + W`.
-pub fn window_rows(frames: ArrayView2<f32>, first: usize, count: usize, window_frames: usize) -> Array2<f32> {
+pub fn window_rows(
+    frames: ArrayView2<f32>,
+    first: usize,
+    count: usize,
+    window_frames: usize,
+) -> Array2<f32> {
     let (n, d) = frames.dim();
     let start = first as isize - (window_frames / 2) as isize;
     let mut out = Array2::zeros((count + window_frames - 1, d));
@@ -18,7 +23,12 @@ pub fn window_rows(frames: ArrayView2<f32>, first: usize, count: usize, window_f
 
 /// The windows for frames `first..first + count`: `[count, W, D]`, window t covering frames
 /// `t − W/2 .. t + W/2 − 1`, with the first and last frame repeated beyond the clip's ends.
-pub fn windows(frames: ArrayView2<f32>, first: usize, count: usize, window_frames: usize) -> Array3<f32> {
+pub fn windows(
+    frames: ArrayView2<f32>,
+    first: usize,
+    count: usize,
+    window_frames: usize,
+) -> Array3<f32> {
     let rows = window_rows(frames, first, count, window_frames);
     let mut out = Array3::zeros((count, window_frames, frames.ncols()));
     for (b, mut window) in out.outer_iter_mut().enumerate() {

@@ -15,20 +15,32 @@ pub fn self_attention(qkv: ArrayView2<f32>, heads: usize) -> Array2<f32> {
     let scale = 1.0 / (dh as f32).sqrt();
     let mut out = Array2::zeros((t, c));
     let mut head_outs: Vec<_> = out.axis_chunks_iter_mut(Axis(1), dh).collect();
-    head_outs.par_iter_mut().enumerate().for_each(|(h, head_out)| {
-        let q = qkv.slice(s![.., h * dh..(h + 1) * dh]);
-        let k = qkv.slice(s![.., c + h * dh..c + (h + 1) * dh]);
-        let v = qkv.slice(s![.., 2 * c + h * dh..2 * c + (h + 1) * dh]);
-        let mut scores = Array2::<f32>::zeros((t, t));
-        matmul_into(q, k.t(), None, Activation::Identity, scores.view_mut());
-        scores.axis_iter_mut(Axis(0)).into_par_iter().for_each(|mut row| {
-            let max = row.fold(f32::NEG_INFINITY, |a, &b| a.max(b));
-            row.mapv_inplace(|x| fast_exp((x - max) * scale));
-            let inv = 1.0 / row.sum();
-            row *= inv;
+    head_outs
+        .par_iter_mut()
+        .enumerate()
+        .for_each(|(h, head_out)| {
+            let q = qkv.slice(s![.., h * dh..(h + 1) * dh]);
+            let k = qkv.slice(s![.., c + h * dh..c + (h + 1) * dh]);
+            let v = qkv.slice(s![.., 2 * c + h * dh..2 * c + (h + 1) * dh]);
+            let mut scores = Array2::<f32>::zeros((t, t));
+            matmul_into(q, k.t(), None, Activation::Identity, scores.view_mut());
+            scores
+                .axis_iter_mut(Axis(0))
+                .into_par_iter()
+                .for_each(|mut row| {
+                    let max = row.fold(f32::NEG_INFINITY, |a, &b| a.max(b));
+                    row.mapv_inplace(|x| fast_exp((x - max) * scale));
+                    let inv = 1.0 / row.sum();
+                    row *= inv;
+                });
+            matmul_into(
+                scores.view(),
+                v,
+                None,
+                Activation::Identity,
+                head_out.view_mut(),
+            );
         });
-        matmul_into(scores.view(), v, None, Activation::Identity, head_out.view_mut());
-    });
     out
 }
 

@@ -18,7 +18,12 @@ pub struct Conv1d {
 
 impl Conv1d {
     /// From PyTorch's `Conv1d.weight` `[C_out, C_in, K]` and `bias` `[C_out]`.
-    pub fn from_torch(weight: ndarray::ArrayView3<f32>, bias: Array1<f32>, stride: usize, padding: usize) -> Self {
+    pub fn from_torch(
+        weight: ndarray::ArrayView3<f32>,
+        bias: Array1<f32>,
+        stride: usize,
+        padding: usize,
+    ) -> Self {
         let (c_out, c_in, kernel) = weight.dim();
         let mut weight_cols = Array2::zeros((kernel * c_in, c_out));
         for o in 0..c_out {
@@ -28,7 +33,13 @@ impl Conv1d {
                 }
             }
         }
-        Self { weight_cols, bias, kernel, stride, padding }
+        Self {
+            weight_cols,
+            bias,
+            kernel,
+            stride,
+            padding,
+        }
     }
 
     pub fn out_channels(&self) -> usize {
@@ -50,14 +61,22 @@ impl Conv1d {
                 for k in 0..self.kernel {
                     let pos = (t * self.stride + k) as isize - self.padding as isize;
                     if pos >= 0 && (pos as usize) < len {
-                        row.slice_mut(s![k * c_in..(k + 1) * c_in]).assign(&x.slice(s![b, pos as usize, ..]));
+                        row.slice_mut(s![k * c_in..(k + 1) * c_in])
+                            .assign(&x.slice(s![b, pos as usize, ..]));
                     }
                 }
             }
         }
         let mut out = Array2::zeros((batch * len_out, self.out_channels()));
-        matmul_into(cols.view(), self.weight_cols.view(), Some(&self.bias), act, out.view_mut());
-        out.into_shape_with_order((batch, len_out, self.out_channels())).expect("row-major reshape of a fresh array")
+        matmul_into(
+            cols.view(),
+            self.weight_cols.view(),
+            Some(&self.bias),
+            act,
+            out.view_mut(),
+        );
+        out.into_shape_with_order((batch, len_out, self.out_channels()))
+            .expect("row-major reshape of a fresh array")
     }
 }
 
@@ -68,7 +87,9 @@ mod tests {
 
     #[test]
     fn strided_padded_conv_matches_direct_sum() {
-        let w = Array::from_shape_fn((4, 3, 3), |(o, c, k)| (o as f32 - 1.5) * 0.1 + c as f32 * 0.2 - k as f32 * 0.05);
+        let w = Array::from_shape_fn((4, 3, 3), |(o, c, k)| {
+            (o as f32 - 1.5) * 0.1 + c as f32 * 0.2 - k as f32 * 0.05
+        });
         let b = Array::from_shape_fn(4, |o| o as f32 * 0.01);
         let conv = Conv1d::from_torch(w.view(), b.clone(), 2, 1);
         let x = Array::from_shape_fn((2, 8, 3), |(bb, t, c)| (bb * 5 + t * 3 + c) as f32 * 0.1);

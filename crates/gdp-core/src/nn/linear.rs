@@ -11,7 +11,12 @@ const PARALLEL_MIN_MACS: usize = 1 << 17;
 const ROWS_PER_TASK: usize = 64;
 
 /// `out = x · w` with the `gemm` crate's kernel.
-fn gemm_serial(x: ArrayView2<f32>, w: ArrayView2<f32>, mut out: ArrayViewMut2<f32>, parallelism: gemm::Parallelism) {
+fn gemm_serial(
+    x: ArrayView2<f32>,
+    w: ArrayView2<f32>,
+    mut out: ArrayViewMut2<f32>,
+    parallelism: gemm::Parallelism,
+) {
     let (m, k) = x.dim();
     let n = w.ncols();
     if k == 0 {
@@ -25,11 +30,24 @@ fn gemm_serial(x: ArrayView2<f32>, w: ArrayView2<f32>, mut out: ArrayViewMut2<f3
     // (checked by the caller). With `read_dst = false`, `out`'s previous contents are not read.
     unsafe {
         gemm::gemm(
-            m, n, k,
-            out.as_mut_ptr(), os[1], os[0], false,
-            x.as_ptr(), xs[1], xs[0],
-            w.as_ptr(), ws[1], ws[0],
-            0.0, 1.0, false, false, false,
+            m,
+            n,
+            k,
+            out.as_mut_ptr(),
+            os[1],
+            os[0],
+            false,
+            x.as_ptr(),
+            xs[1],
+            xs[0],
+            w.as_ptr(),
+            ws[1],
+            ws[0],
+            0.0,
+            1.0,
+            false,
+            false,
+            false,
             parallelism,
         );
     }
@@ -49,7 +67,12 @@ pub fn matmul_into(
 ) {
     let (m, k) = x.dim();
     let n = w.ncols();
-    assert!(w.nrows() == k && out.dim() == (m, n), "matmul_into: [{m}, {k}] · {:?} into {:?}", w.dim(), out.dim());
+    assert!(
+        w.nrows() == k && out.dim() == (m, n),
+        "matmul_into: [{m}, {k}] · {:?} into {:?}",
+        w.dim(),
+        out.dim()
+    );
     if m == 0 || n == 0 {
         return;
     }
@@ -62,18 +85,24 @@ pub fn matmul_into(
             .zip(x.axis_chunks_iter(Axis(0), rows).into_par_iter())
             .for_each(|(o, xb)| gemm_serial(xb, w, o, gemm::Parallelism::None));
     } else {
-        let parallelism = if threads > 1 && m * n * k >= PARALLEL_MIN_MACS { gemm::Parallelism::Rayon(threads) } else { gemm::Parallelism::None };
+        let parallelism = if threads > 1 && m * n * k >= PARALLEL_MIN_MACS {
+            gemm::Parallelism::Rayon(threads)
+        } else {
+            gemm::Parallelism::None
+        };
         gemm_serial(x, w, out.view_mut(), parallelism);
     }
     if bias.is_none() && act == Activation::Identity {
         return;
     }
-    out.axis_chunks_iter_mut(Axis(0), ROWS_PER_TASK).into_par_iter().for_each(|mut block| {
-        if let Some(b) = bias {
-            block.rows_mut().into_iter().for_each(|mut r| r += b);
-        }
-        act.apply_rows(block);
-    });
+    out.axis_chunks_iter_mut(Axis(0), ROWS_PER_TASK)
+        .into_par_iter()
+        .for_each(|mut block| {
+            if let Some(b) = bias {
+                block.rows_mut().into_iter().for_each(|mut r| r += b);
+            }
+            act.apply_rows(block);
+        });
 }
 
 /// A dense layer `y = x · Wᵀ + b`, weight stored transposed (`[in, out]`) for row-major products.
@@ -88,7 +117,10 @@ pub struct Linear {
 impl Linear {
     /// From PyTorch's layout: `weight` `[out, in]`, `bias` `[out]`.
     pub fn from_torch(weight: Array2<f32>, bias: Option<Array1<f32>>) -> Self {
-        Self { weight_t: weight.reversed_axes().as_standard_layout().into_owned(), bias }
+        Self {
+            weight_t: weight.reversed_axes().as_standard_layout().into_owned(),
+            bias,
+        }
     }
 
     pub fn in_dim(&self) -> usize {
@@ -102,7 +134,13 @@ impl Linear {
     /// `[B, in]` → `[B, out]`, with the activation fused into the same pass.
     pub fn forward(&self, x: ArrayView2<f32>, act: Activation) -> Array2<f32> {
         let mut out = Array2::zeros((x.nrows(), self.out_dim()));
-        matmul_into(x, self.weight_t.view(), self.bias.as_ref(), act, out.view_mut());
+        matmul_into(
+            x,
+            self.weight_t.view(),
+            self.bias.as_ref(),
+            act,
+            out.view_mut(),
+        );
         out
     }
 }
@@ -128,9 +166,14 @@ mod tests {
 
     #[test]
     fn parallel_row_and_column_splits_match_naive_product() {
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().expect("pool");
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(2)
+            .build()
+            .expect("pool");
         for (rows, cols) in [(1, 5000), (3, 7), (200, 33)] {
-            let w = Array::from_shape_fn((cols, 11), |(o, i)| ((o * 7 + i * 3) % 13) as f32 / 13.0 - 0.5);
+            let w = Array::from_shape_fn((cols, 11), |(o, i)| {
+                ((o * 7 + i * 3) % 13) as f32 / 13.0 - 0.5
+            });
             let b = Array::from_shape_fn(cols, |o| (o % 5) as f32 * 0.1);
             let l = Linear::from_torch(w, Some(b));
             let x = Array::from_shape_fn((rows, 11), |(r, i)| ((r + i) % 7) as f32 / 7.0 - 0.3);

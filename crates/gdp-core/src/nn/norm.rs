@@ -13,9 +13,20 @@ pub struct ChannelAffine {
 }
 
 impl ChannelAffine {
-    pub fn from_batch_norm(gamma: &Array1<f32>, beta: &Array1<f32>, mean: &Array1<f32>, var: &Array1<f32>, eps: f32) -> Self {
-        let scale = Zip::from(gamma).and(var).map_collect(|&g, &v| g / (v + eps).sqrt());
-        let shift = Zip::from(beta).and(mean).and(&scale).map_collect(|&b, &m, &s| b - m * s);
+    pub fn from_batch_norm(
+        gamma: &Array1<f32>,
+        beta: &Array1<f32>,
+        mean: &Array1<f32>,
+        var: &Array1<f32>,
+        eps: f32,
+    ) -> Self {
+        let scale = Zip::from(gamma)
+            .and(var)
+            .map_collect(|&g, &v| g / (v + eps).sqrt());
+        let shift = Zip::from(beta)
+            .and(mean)
+            .and(&scale)
+            .map_collect(|&b, &m, &s| b - m * s);
         Self { scale, shift }
     }
 }
@@ -38,7 +49,10 @@ impl LayerNorm {
             let mean = row.sum() / c;
             let var = row.iter().map(|v| (v - mean) * (v - mean)).sum::<f32>() / c;
             let inv = 1.0 / (var + self.eps).sqrt();
-            Zip::from(&mut row).and(&self.gamma).and(&self.beta).for_each(|v, &g, &b| *v = (*v - mean) * inv * g + b);
+            Zip::from(&mut row)
+                .and(&self.gamma)
+                .and(&self.beta)
+                .for_each(|v, &g, &b| *v = (*v - mean) * inv * g + b);
         });
     }
 }

@@ -5,15 +5,58 @@
 
 /// ARKit's names, camelCase, in Live Link Face's order.
 pub const ARKIT_NAMES: [&str; 52] = [
-    "eyeBlinkLeft", "eyeLookDownLeft", "eyeLookInLeft", "eyeLookOutLeft", "eyeLookUpLeft", "eyeSquintLeft", "eyeWideLeft",
-    "eyeBlinkRight", "eyeLookDownRight", "eyeLookInRight", "eyeLookOutRight", "eyeLookUpRight", "eyeSquintRight", "eyeWideRight",
-    "jawForward", "jawLeft", "jawRight", "jawOpen",
-    "mouthClose", "mouthFunnel", "mouthPucker", "mouthLeft", "mouthRight", "mouthSmileLeft", "mouthSmileRight",
-    "mouthFrownLeft", "mouthFrownRight", "mouthDimpleLeft", "mouthDimpleRight", "mouthStretchLeft", "mouthStretchRight",
-    "mouthRollLower", "mouthRollUpper", "mouthShrugLower", "mouthShrugUpper", "mouthPressLeft", "mouthPressRight",
-    "mouthLowerDownLeft", "mouthLowerDownRight", "mouthUpperUpLeft", "mouthUpperUpRight",
-    "browDownLeft", "browDownRight", "browInnerUp", "browOuterUpLeft", "browOuterUpRight",
-    "cheekPuff", "cheekSquintLeft", "cheekSquintRight", "noseSneerLeft", "noseSneerRight", "tongueOut",
+    "eyeBlinkLeft",
+    "eyeLookDownLeft",
+    "eyeLookInLeft",
+    "eyeLookOutLeft",
+    "eyeLookUpLeft",
+    "eyeSquintLeft",
+    "eyeWideLeft",
+    "eyeBlinkRight",
+    "eyeLookDownRight",
+    "eyeLookInRight",
+    "eyeLookOutRight",
+    "eyeLookUpRight",
+    "eyeSquintRight",
+    "eyeWideRight",
+    "jawForward",
+    "jawLeft",
+    "jawRight",
+    "jawOpen",
+    "mouthClose",
+    "mouthFunnel",
+    "mouthPucker",
+    "mouthLeft",
+    "mouthRight",
+    "mouthSmileLeft",
+    "mouthSmileRight",
+    "mouthFrownLeft",
+    "mouthFrownRight",
+    "mouthDimpleLeft",
+    "mouthDimpleRight",
+    "mouthStretchLeft",
+    "mouthStretchRight",
+    "mouthRollLower",
+    "mouthRollUpper",
+    "mouthShrugLower",
+    "mouthShrugUpper",
+    "mouthPressLeft",
+    "mouthPressRight",
+    "mouthLowerDownLeft",
+    "mouthLowerDownRight",
+    "mouthUpperUpLeft",
+    "mouthUpperUpRight",
+    "browDownLeft",
+    "browDownRight",
+    "browInnerUp",
+    "browOuterUpLeft",
+    "browOuterUpRight",
+    "cheekPuff",
+    "cheekSquintLeft",
+    "cheekSquintRight",
+    "noseSneerLeft",
+    "noseSneerRight",
+    "tongueOut",
 ];
 
 /// A comparison key for a morph-target name: the part after the last `.` (Maya's `blendShape1.` and
@@ -22,7 +65,12 @@ pub const ARKIT_NAMES: [&str; 52] = [
 pub fn name_key(name: &str) -> String {
     let base = name.rsplit(['.', ':', '|']).next().unwrap_or(name);
     let side = |s: &str| {
-        for (suffix, word) in [("_L", "Left"), ("_l", "Left"), ("_R", "Right"), ("_r", "Right")] {
+        for (suffix, word) in [
+            ("_L", "Left"),
+            ("_l", "Left"),
+            ("_R", "Right"),
+            ("_r", "Right"),
+        ] {
             if let Some(stem) = s.strip_suffix(suffix) {
                 return format!("{stem}{word}");
             }
@@ -35,13 +83,19 @@ pub fn name_key(name: &str) -> String {
 /// The ARKit name a morph target's name stands for, if any.
 pub fn arkit_name(name: &str) -> Option<&'static str> {
     let key = name_key(name);
-    ARKIT_NAMES.iter().copied().find(|a| a.to_ascii_lowercase() == key)
+    ARKIT_NAMES
+        .iter()
+        .copied()
+        .find(|a| a.to_ascii_lowercase() == key)
 }
 
 /// `eyeBlinkLeft` → `EyeBlinkLeft` (Live Link Face's column names).
 pub fn pascal_case(name: &str) -> String {
     let mut chars = name.chars();
-    chars.next().map(|c| c.to_ascii_uppercase().to_string() + chars.as_str()).unwrap_or_default()
+    chars
+        .next()
+        .map(|c| c.to_ascii_uppercase().to_string() + chars.as_str())
+        .unwrap_or_default()
 }
 
 #[cfg(test)]
@@ -50,12 +104,22 @@ mod tests {
 
     #[test]
     fn spellings_of_real_files_map_to_arkit() {
-        for spelling in ["eyeBlinkLeft", "EyeBlinkLeft", "eyeBlink_L", "blendShape1.eyeBlinkLeft", "Face:eyeBlink_L"] {
+        for spelling in [
+            "eyeBlinkLeft",
+            "EyeBlinkLeft",
+            "eyeBlink_L",
+            "blendShape1.eyeBlinkLeft",
+            "Face:eyeBlink_L",
+        ] {
             assert_eq!(arkit_name(spelling), Some("eyeBlinkLeft"), "{spelling}");
         }
         assert_eq!(arkit_name("mouthPress_R"), Some("mouthPressRight"));
         assert_eq!(arkit_name("jawOpen"), Some("jawOpen"));
-        assert_eq!(arkit_name("browInnerUp_L"), None, "ARKit has one browInnerUp");
+        assert_eq!(
+            arkit_name("browInnerUp_L"),
+            None,
+            "ARKit has one browInnerUp"
+        );
         assert_eq!(arkit_name("Key 1"), None);
         assert_eq!(pascal_case("mouthRollLower"), "MouthRollLower");
     }

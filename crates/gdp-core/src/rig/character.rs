@@ -47,9 +47,25 @@ impl Character {
     pub fn load(path: &Path, source_names: &[String]) -> Result<Self> {
         let plan = RetargetPlan::new(path, source_names)?;
         let file = GltfFile::read(path)?;
-        let scene = file.document.default_scene().or_else(|| file.document.scenes().next());
+        let scene = file
+            .document
+            .default_scene()
+            .or_else(|| file.document.scenes().next());
         let mut stack: Vec<(gltf::Node, [[f32; 4]; 4])> = match &scene {
-            Some(s) => s.nodes().map(|n| (n, [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]])).collect(),
+            Some(s) => s
+                .nodes()
+                .map(|n| {
+                    (
+                        n,
+                        [
+                            [1.0, 0.0, 0.0, 0.0],
+                            [0.0, 1.0, 0.0, 0.0],
+                            [0.0, 0.0, 1.0, 0.0],
+                            [0.0, 0.0, 0.0, 1.0],
+                        ],
+                    )
+                })
+                .collect(),
             None => Vec::new(),
         };
         let mut parts = Vec::new();
@@ -57,15 +73,35 @@ impl Character {
             let world = multiply(&parent, &node.transform().matrix());
             if let Some(mesh) = node.mesh() {
                 let mut geometry = file.mesh_geometry(&mesh)?;
-                geometry.positions.iter_mut().for_each(|p| *p = transform_point(&world, *p, 1.0));
-                geometry.targets.iter_mut().flat_map(|t| t.deltas.iter_mut()).for_each(|d| *d = transform_point(&world, *d, 0.0));
-                let drives = plan.nodes.iter().find(|(n, _, _)| *n == node.index()).map(|(_, _, d)| d.clone()).unwrap_or_default();
-                parts.push(CharacterPart { node: node.index(), geometry, drives });
+                geometry
+                    .positions
+                    .iter_mut()
+                    .for_each(|p| *p = transform_point(&world, *p, 1.0));
+                geometry
+                    .targets
+                    .iter_mut()
+                    .flat_map(|t| t.deltas.iter_mut())
+                    .for_each(|d| *d = transform_point(&world, *d, 0.0));
+                let drives = plan
+                    .nodes
+                    .iter()
+                    .find(|(n, _, _)| *n == node.index())
+                    .map(|(_, _, d)| d.clone())
+                    .unwrap_or_default();
+                parts.push(CharacterPart {
+                    node: node.index(),
+                    geometry,
+                    drives,
+                });
             }
             stack.extend(node.children().map(|c| (c, world)));
         }
         parts.sort_by_key(|p| p.node);
-        Ok(Self { parts, missing: plan.missing, path: path.to_path_buf() })
+        Ok(Self {
+            parts,
+            missing: plan.missing,
+            path: path.to_path_buf(),
+        })
     }
 
     pub fn num_vertices(&self) -> usize {
@@ -77,7 +113,12 @@ impl Character {
         let mut offset = 0u32;
         let mut out = Vec::new();
         for part in &self.parts {
-            out.extend(part.geometry.triangles.iter().map(|t| [t[0] + offset, t[1] + offset, t[2] + offset]));
+            out.extend(
+                part.geometry
+                    .triangles
+                    .iter()
+                    .map(|t| [t[0] + offset, t[1] + offset, t[2] + offset]),
+            );
             offset += part.geometry.positions.len() as u32;
         }
         out
@@ -90,7 +131,12 @@ impl Character {
             let start = out.len();
             out.extend_from_slice(&part.geometry.positions);
             for (target, drive) in part.geometry.targets.iter().zip(&part.drives) {
-                let Some(w) = drive.and_then(|s| source_weights.get(s).copied()).filter(|w| *w != 0.0) else { continue };
+                let Some(w) = drive
+                    .and_then(|s| source_weights.get(s).copied())
+                    .filter(|w| *w != 0.0)
+                else {
+                    continue;
+                };
                 for (p, d) in out[start..].iter_mut().zip(&target.deltas) {
                     p[0] += w * d[0];
                     p[1] += w * d[1];

@@ -38,14 +38,26 @@ impl Rig {
         let mut best: Option<MeshGeometry> = None;
         for mesh in file.document.meshes() {
             let g = file.mesh_geometry(&mesh)?;
-            if best.as_ref().is_none_or(|b| g.targets.len() > b.targets.len()) {
+            if best
+                .as_ref()
+                .is_none_or(|b| g.targets.len() > b.targets.len())
+            {
                 best = Some(g);
             }
         }
         let g = best.ok_or_else(|| gltf_file::gltf_error(path.as_ref(), "no mesh"))?;
-        let rig = Self { name: g.name, neutral: g.positions, triangles: g.triangles, targets: g.targets, path: file.path };
+        let rig = Self {
+            name: g.name,
+            neutral: g.positions,
+            triangles: g.triangles,
+            targets: g.targets,
+            path: file.path,
+        };
         if rig.targets.is_empty() {
-            return Err(GdpError::Gltf { path: rig.path, msg: "no mesh has morph targets; a rig needs at least one".into() });
+            return Err(GdpError::Gltf {
+                path: rig.path,
+                msg: "no mesh has morph targets; a rig needs at least one".into(),
+            });
         }
         Ok(rig)
     }
@@ -62,7 +74,10 @@ impl Rig {
     pub fn scaled(mut self, factor: f32) -> Self {
         let scale = |v: &mut [f32; 3]| v.iter_mut().for_each(|c| *c *= factor);
         self.neutral.iter_mut().for_each(scale);
-        self.targets.iter_mut().flat_map(|t| t.deltas.iter_mut()).for_each(scale);
+        self.targets
+            .iter_mut()
+            .flat_map(|t| t.deltas.iter_mut())
+            .for_each(scale);
         self
     }
 
@@ -94,6 +109,10 @@ impl Rig {
     /// Whether `template` is this rig's neutral (same vertex count, every vertex within `tolerance`).
     pub fn fits(&self, template: &Template, tolerance: f32) -> bool {
         template.num_vertices() == self.num_vertices()
-            && template.vertices.iter().zip(&self.neutral).all(|(a, b)| (0..3).all(|c| (a[c] - b[c]).abs() <= tolerance))
+            && template
+                .vertices
+                .iter()
+                .zip(&self.neutral)
+                .all(|(a, b)| (0..3).all(|c| (a[c] - b[c]).abs() <= tolerance))
     }
 }

@@ -32,7 +32,12 @@ pub struct SolverConfig {
 
 impl Default for SolverConfig {
     fn default() -> Self {
-        Self { prior: 1e-3, smoothness: 1e-2, tolerance: 1e-5, max_sweeps: 200 }
+        Self {
+            prior: 1e-3,
+            smoothness: 1e-2,
+            tolerance: 1e-5,
+            max_sweeps: 200,
+        }
     }
 }
 
@@ -71,15 +76,31 @@ impl BlendshapeSolver {
     pub fn new(rig: &Rig, config: SolverConfig) -> Result<Self> {
         let k = rig.targets.len();
         if k == 0 {
-            return Err(GdpError::Gltf { path: rig.path.clone(), msg: "the rig has no morph targets to solve for".into() });
+            return Err(GdpError::Gltf {
+                path: rig.path.clone(),
+                msg: "the rig has no morph targets to solve for".into(),
+            });
         }
-        let largest = rig.targets.iter().flat_map(|t| &t.deltas).flat_map(|d| d.iter().map(|c| c.abs())).fold(0.0f32, f32::max);
-        let moved = |v: usize| rig.targets.iter().any(|t| t.deltas[v].iter().any(|c| c.abs() > 1e-6 * largest));
+        let largest = rig
+            .targets
+            .iter()
+            .flat_map(|t| &t.deltas)
+            .flat_map(|d| d.iter().map(|c| c.abs()))
+            .fold(0.0f32, f32::max);
+        let moved = |v: usize| {
+            rig.targets
+                .iter()
+                .any(|t| t.deltas[v].iter().any(|c| c.abs() > 1e-6 * largest))
+        };
         let region: Vec<usize> = (0..rig.num_vertices()).filter(|&v| moved(v)).collect();
         if region.is_empty() {
-            return Err(GdpError::Gltf { path: rig.path.clone(), msg: "every morph target is all zeros".into() });
+            return Err(GdpError::Gltf {
+                path: rig.path.clone(),
+                msg: "every morph target is all zeros".into(),
+            });
         }
-        let flat = |points: &[[f32; 3]]| region.iter().flat_map(|&v| points[v]).collect::<Vec<f32>>();
+        let flat =
+            |points: &[[f32; 3]]| region.iter().flat_map(|&v| points[v]).collect::<Vec<f32>>();
         let basis: Vec<Vec<f32>> = rig.targets.iter().map(|t| flat(&t.deltas)).collect();
         let mut gram = vec![0.0f32; k * k];
         for i in 0..k {
@@ -112,9 +133,17 @@ impl BlendshapeSolver {
     }
 
     /// Weights `[K]` for one frame `[N, 3]`, given the previous frame's (`None` for a first frame).
-    pub fn solve_frame(&self, frame: ArrayView2<f32>, previous: Option<&[f32]>) -> Result<Vec<f32>> {
+    pub fn solve_frame(
+        &self,
+        frame: ArrayView2<f32>,
+        previous: Option<&[f32]>,
+    ) -> Result<Vec<f32>> {
         if frame.dim() != (self.num_vertices, 3) {
-            return Err(GdpError::Export(format!("a frame of {:?} vertices for a rig of {} vertices", frame.dim(), self.num_vertices)));
+            return Err(GdpError::Export(format!(
+                "a frame of {:?} vertices for a rig of {} vertices",
+                frame.dim(),
+                self.num_vertices
+            )));
         }
         let d = self.displacement(frame);
         let k = self.names.len();
@@ -122,7 +151,9 @@ impl BlendshapeSolver {
             Some(p) => (&self.hessian, p.to_vec()),
             None => (&self.hessian_first, vec![0.0; k]),
         };
-        let g: Vec<f32> = (0..k).map(|i| dot(&self.basis[i], &d) + previous.map_or(0.0, |p| self.smoothness * p[i])).collect();
+        let g: Vec<f32> = (0..k)
+            .map(|i| dot(&self.basis[i], &d) + previous.map_or(0.0, |p| self.smoothness * p[i]))
+            .collect();
         for _ in 0..self.config.max_sweeps {
             let mut largest_step = 0.0f32;
             for i in 0..k {
@@ -161,8 +192,18 @@ impl BlendshapeSolver {
             weights.row_mut(i).assign(&ndarray::ArrayView1::from(&w));
             previous = Some(w);
         }
-        let residual_rms = if count == 0 { 0.0 } else { (squared / count as f64).sqrt() as f32 };
-        Ok(SolvedWeights { names: self.names.clone(), weights, fps, residual_rms, residual_max: largest })
+        let residual_rms = if count == 0 {
+            0.0
+        } else {
+            (squared / count as f64).sqrt() as f32
+        };
+        Ok(SolvedWeights {
+            names: self.names.clone(),
+            weights,
+            fps,
+            residual_rms,
+            residual_max: largest,
+        })
     }
 
     fn displacement(&self, frame: ArrayView2<f32>) -> Vec<f32> {
@@ -184,28 +225,77 @@ mod tests {
     use crate::rig::MorphTarget;
 
     fn two_shape_rig() -> Rig {
-        let neutral = vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [5.0, 5.0, 5.0]];
-        let a = MorphTarget { name: "jawOpen".into(), deltas: vec![[0.0, -1.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 0.0], [0.0; 3]] };
-        let b = MorphTarget { name: "mouthSmileLeft".into(), deltas: vec![[0.0; 3], [1.0, 0.5, 0.0], [0.0, 0.0, 1.0], [0.0; 3]] };
-        Rig { name: "t".into(), neutral, triangles: vec![[0, 1, 2]], targets: vec![a, b], path: "t.glb".into() }
+        let neutral = vec![
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [5.0, 5.0, 5.0],
+        ];
+        let a = MorphTarget {
+            name: "jawOpen".into(),
+            deltas: vec![
+                [0.0, -1.0, 0.0],
+                [0.0, -1.0, 0.0],
+                [0.0, 0.0, 0.0],
+                [0.0; 3],
+            ],
+        };
+        let b = MorphTarget {
+            name: "mouthSmileLeft".into(),
+            deltas: vec![[0.0; 3], [1.0, 0.5, 0.0], [0.0, 0.0, 1.0], [0.0; 3]],
+        };
+        Rig {
+            name: "t".into(),
+            neutral,
+            triangles: vec![[0, 1, 2]],
+            targets: vec![a, b],
+            path: "t.glb".into(),
+        }
     }
 
     #[test]
     fn weights_inside_the_box_come_back_and_outside_are_clamped() {
         let rig = two_shape_rig();
-        let solver = BlendshapeSolver::new(&rig, SolverConfig { prior: 0.0, smoothness: 0.0, ..Default::default() }).unwrap();
-        assert_eq!(solver.region, vec![0, 1, 2], "vertex 3 is outside every target");
-        let frames = ndarray::stack![ndarray::Axis(0), ndarray::arr2(&rig.pose(&[0.3, 0.7])), ndarray::arr2(&rig.pose(&[1.6, -0.4]))];
+        let solver = BlendshapeSolver::new(
+            &rig,
+            SolverConfig {
+                prior: 0.0,
+                smoothness: 0.0,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        assert_eq!(
+            solver.region,
+            vec![0, 1, 2],
+            "vertex 3 is outside every target"
+        );
+        let frames = ndarray::stack![
+            ndarray::Axis(0),
+            ndarray::arr2(&rig.pose(&[0.3, 0.7])),
+            ndarray::arr2(&rig.pose(&[1.6, -0.4]))
+        ];
         let solved = solver.solve(frames.view(), 60.0).unwrap();
-        assert!((solved.weights[[0, 0]] - 0.3).abs() < 1e-4 && (solved.weights[[0, 1]] - 0.7).abs() < 1e-4, "{:?}", solved.weights);
+        assert!(
+            (solved.weights[[0, 0]] - 0.3).abs() < 1e-4
+                && (solved.weights[[0, 1]] - 0.7).abs() < 1e-4,
+            "{:?}",
+            solved.weights
+        );
         assert_eq!((solved.weights[[1, 0]], solved.weights[[1, 1]]), (1.0, 0.0));
-        assert!(solved.residual_max > 0.3, "the clamped frame cannot be reached");
+        assert!(
+            solved.residual_max > 0.3,
+            "the clamped frame cannot be reached"
+        );
     }
 
     #[test]
     fn a_frame_of_another_mesh_is_an_error() {
         let solver = BlendshapeSolver::new(&two_shape_rig(), SolverConfig::default()).unwrap();
-        let e = solver.solve_frame(Array2::zeros((3, 3)).view(), None).unwrap_err().to_string();
+        let e = solver
+            .solve_frame(Array2::zeros((3, 3)).view(), None)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("rig of 4 vertices"), "{e}");
     }
 }

@@ -27,12 +27,20 @@ impl StreamConfig {
     /// 0.5 s of context, 60 ms hops, no right context: 197 ms of look-ahead for a W = 16 model, and
     /// an encoder pass of 0.56 s per 60 ms of speech (docs/results.md, "Streaming", has the
     /// measurements). The default model is trained on features computed exactly so.
-    pub const DEFAULT: Self = Self { context_frames: 25, hop_frames: 3, right_frames: 0 };
+    pub const DEFAULT: Self = Self {
+        context_frames: 25,
+        hop_frames: 3,
+        right_frames: 0,
+    };
 
     /// From seconds (rounded to 20 ms frames); errors unless hop > 0 and the window fits Whisper's 30 s.
     pub fn from_secs(context_s: f64, hop_s: f64, right_s: f64) -> Result<Self> {
         let frames = |s: f64| (s * FEATURE_FPS).round().max(0.0) as usize;
-        let c = Self { context_frames: frames(context_s), hop_frames: frames(hop_s), right_frames: frames(right_s) };
+        let c = Self {
+            context_frames: frames(context_s),
+            hop_frames: frames(hop_s),
+            right_frames: frames(right_s),
+        };
         let finite = context_s.is_finite() && hop_s.is_finite() && right_s.is_finite();
         if !finite || c.hop_frames == 0 || c.context_frames + c.hop_frames + c.right_frames > 1500 {
             return Err(GdpError::Config(format!(
@@ -78,8 +86,19 @@ mod tests {
         let ms = StreamConfig::DEFAULT.lookahead_secs(16, 60.0) * 1e3;
         assert!(ms <= 200.0 && ms > 150.0, "{ms} ms");
         // A longer hop waits longer.
-        assert!(StreamConfig { hop_frames: 5, ..StreamConfig::DEFAULT }.lookahead_secs(16, 60.0) * 1e3 > ms + 30.0);
+        assert!(
+            StreamConfig {
+                hop_frames: 5,
+                ..StreamConfig::DEFAULT
+            }
+            .lookahead_secs(16, 60.0)
+                * 1e3
+                > ms + 30.0
+        );
         assert!(StreamConfig::from_secs(1.0, 0.0, 0.02).is_err());
-        assert_eq!(StreamConfig::from_secs(0.5, 0.06, 0.0).unwrap(), StreamConfig::DEFAULT);
+        assert_eq!(
+            StreamConfig::from_secs(0.5, 0.06, 0.0).unwrap(),
+            StreamConfig::DEFAULT
+        );
     }
 }

@@ -45,7 +45,16 @@ pub struct FeatureStream {
 
 impl FeatureStream {
     pub fn new(front_end: StreamFrontEnd, config: StreamConfig) -> Self {
-        Self { front_end, config, peak_log_mel: f32::NEG_INFINITY, samples: Vec::new(), samples_offset: 0, received: 0, finished: false, next_block: 0 }
+        Self {
+            front_end,
+            config,
+            peak_log_mel: f32::NEG_INFINITY,
+            samples: Vec::new(),
+            samples_offset: 0,
+            received: 0,
+            finished: false,
+            next_block: 0,
+        }
     }
 
     pub fn dim(&self) -> usize {
@@ -63,16 +72,22 @@ impl FeatureStream {
 
     /// Feature frames of the whole stream, once it has ended (as many as the offline front-end makes).
     pub fn total_features(&self) -> Option<usize> {
-        self.finished.then(|| (self.received / (SAMPLES_PER_FEATURE / 2)).div_ceil(2))
+        self.finished
+            .then(|| (self.received / (SAMPLES_PER_FEATURE / 2)).div_ceil(2))
     }
 
     /// Adds samples; returns the feature rows `[k, D]` that became final.
     pub fn push(&mut self, samples: &[f32]) -> Result<Array2<f32>> {
         if self.finished {
-            return Err(GdpError::Config("push after finish: the stream has ended".into()));
+            return Err(GdpError::Config(
+                "push after finish: the stream has ended".into(),
+            ));
         }
         if let Some(i) = samples.iter().position(|s| !s.is_finite()) {
-            return Err(GdpError::Audio { path: "stream".into(), msg: format!("sample {} is {}", self.received + i, samples[i]) });
+            return Err(GdpError::Audio {
+                path: "stream".into(),
+                msg: format!("sample {} is {}", self.received + i, samples[i]),
+            });
         }
         self.samples.extend_from_slice(samples);
         self.received += samples.len();
@@ -86,7 +101,14 @@ impl FeatureStream {
         }
         self.finished = true;
         if self.received < AudioClip::MIN_SAMPLES {
-            return Err(GdpError::Audio { path: "stream".into(), msg: format!("{} samples; at least {} are needed", self.received, AudioClip::MIN_SAMPLES) });
+            return Err(GdpError::Audio {
+                path: "stream".into(),
+                msg: format!(
+                    "{} samples; at least {} are needed",
+                    self.received,
+                    AudioClip::MIN_SAMPLES
+                ),
+            });
         }
         self.encode_ready()
     }
@@ -107,8 +129,10 @@ impl FeatureStream {
                 break;
             }
             let window_end = window_end.min(self.received);
-            let window_start = first.saturating_sub(self.config.context_frames) * SAMPLES_PER_FEATURE;
-            let segment = &self.samples[window_start - self.samples_offset..window_end - self.samples_offset];
+            let window_start =
+                first.saturating_sub(self.config.context_frames) * SAMPLES_PER_FEATURE;
+            let segment =
+                &self.samples[window_start - self.samples_offset..window_end - self.samples_offset];
             let feats = match &self.front_end {
                 StreamFrontEnd::Whisper(whisper) => {
                     let mut mel = whisper.log10_mel(segment);
@@ -116,7 +140,14 @@ impl FeatureStream {
                     whisper_normalise(&mut mel, self.peak_log_mel);
                     whisper.encode_mel(mel.view())?
                 }
-                StreamFrontEnd::Clipwise(f) => f.features(&AudioClip::from_samples(segment.to_vec(), AudioClip::SAMPLE_RATE_HZ, "stream")?)?.frames,
+                StreamFrontEnd::Clipwise(f) => {
+                    f.features(&AudioClip::from_samples(
+                        segment.to_vec(),
+                        AudioClip::SAMPLE_RATE_HZ,
+                        "stream",
+                    )?)?
+                    .frames
+                }
             };
             let local = first - window_start / SAMPLES_PER_FEATURE;
             for j in local..local + (last - first) {
@@ -125,7 +156,8 @@ impl FeatureStream {
             self.next_block += 1;
         }
         // Keep the samples the next window reads from on.
-        let keep = (self.next_block * hop).saturating_sub(self.config.context_frames) * SAMPLES_PER_FEATURE;
+        let keep = (self.next_block * hop).saturating_sub(self.config.context_frames)
+            * SAMPLES_PER_FEATURE;
         let drop = keep.clamp(self.samples_offset, self.received) - self.samples_offset;
         self.samples.drain(..drop);
         self.samples_offset += drop;
@@ -145,7 +177,10 @@ impl StreamingWhisper {
     pub const NAME: &'static str = "whisper-tiny.en-stream";
 
     pub fn new(encoder: WhisperEncoder, config: StreamConfig) -> Self {
-        Self { encoder: Arc::new(encoder), config }
+        Self {
+            encoder: Arc::new(encoder),
+            config,
+        }
     }
 }
 
@@ -159,10 +194,18 @@ impl FrontEnd for StreamingWhisper {
     }
 
     fn features(&self, clip: &AudioClip) -> Result<SpeechFeatures> {
-        let mut stream = FeatureStream::new(StreamFrontEnd::Whisper(Arc::clone(&self.encoder)), self.config);
+        let mut stream = FeatureStream::new(
+            StreamFrontEnd::Whisper(Arc::clone(&self.encoder)),
+            self.config,
+        );
         let mut rows = stream.push(clip.samples())?;
         let tail = stream.finish()?;
-        rows.append(ndarray::Axis(0), tail.view()).expect("same width");
-        SpeechFeatures::new(rows, super::config::FEATURE_FPS as f32, clip.source.display().to_string())
+        rows.append(ndarray::Axis(0), tail.view())
+            .expect("same width");
+        SpeechFeatures::new(
+            rows,
+            super::config::FEATURE_FPS as f32,
+            clip.source.display().to_string(),
+        )
     }
 }

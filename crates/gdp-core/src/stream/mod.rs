@@ -18,15 +18,15 @@ pub use features::{FeatureStream, StreamFrontEnd, StreamingWhisper};
 
 use ndarray::{Array2, ArrayView2};
 
-use config::FEATURE_FPS;
 use crate::error::{GdpError, Result};
 use crate::features::whisper::EncoderWindow;
 use crate::features::{front_end_by_name, WhisperEncoder};
 use crate::mesh::Template;
 use crate::rig::{BlendshapeSolver, Rig, SolverConfig};
+use crate::{GdpNet, Style};
+use config::FEATURE_FPS;
 use std::path::Path;
 use std::sync::Arc;
-use crate::{GdpNet, Style};
 
 /// One animation frame, final.
 #[derive(Debug, Clone, PartialEq)]
@@ -53,7 +53,10 @@ struct RowBuffer {
 
 impl RowBuffer {
     fn new(dim: usize) -> Self {
-        Self { dim, ..Self::default() }
+        Self {
+            dim,
+            ..Self::default()
+        }
     }
 
     fn push(&mut self, row: &[f32]) {
@@ -92,11 +95,22 @@ pub struct Streamer {
 
 impl Streamer {
     /// A stream animating `template` with `net` in `style`; with a `solver`, frames carry rig weights.
-    pub fn new(net: GdpNet, front_end: StreamFrontEnd, template: Template, style: Style, solver: Option<BlendshapeSolver>, config: StreamConfig) -> Result<Self> {
+    pub fn new(
+        net: GdpNet,
+        front_end: StreamFrontEnd,
+        template: Template,
+        style: Style,
+        solver: Option<BlendshapeSolver>,
+        config: StreamConfig,
+    ) -> Result<Self> {
         template.check_vertex_count(net.config().num_vertices)?;
         style.check_len(net.config().num_subjects())?;
         if front_end.dim() != net.config().feature_dim {
-            return Err(GdpError::Config(format!("the front-end gives {} channels, the model reads {}", front_end.dim(), net.config().feature_dim)));
+            return Err(GdpError::Config(format!(
+                "the front-end gives {} channels, the model reads {}",
+                front_end.dim(),
+                net.config().feature_dim
+            )));
         }
         let dim = front_end.dim();
         Ok(Self {
@@ -117,7 +131,14 @@ impl Streamer {
     /// A stream from files: the model, Whisper's weights (for a Whisper model), the template, and a
     /// rig whose neutral is the template (frames then carry its weights; a rig that does not fit the
     /// template is left out). `style` as [`GdpNet::style`] reads it.
-    pub fn load(model: &Path, whisper: &Path, template: &Path, rig: Option<&Path>, style: &str, config: StreamConfig) -> Result<Self> {
+    pub fn load(
+        model: &Path,
+        whisper: &Path,
+        template: &Path,
+        rig: Option<&Path>,
+        style: &str,
+        config: StreamConfig,
+    ) -> Result<Self> {
         let net = GdpNet::load(model)?;
         let (front_end, config) = match net.config().front_end.as_str() {
             "whisper-tiny.en" => (StreamFrontEnd::Whisper(Arc::new(WhisperEncoder::load(whisper)?)), config),
@@ -136,7 +157,9 @@ impl Streamer {
         let solver = match rig {
             Some(path) => {
                 let rig = Rig::load(path)?.in_millimetres();
-                rig.fits(&template, 0.01).then(|| BlendshapeSolver::new(&rig, SolverConfig::default())).transpose()?
+                rig.fits(&template, 0.01)
+                    .then(|| BlendshapeSolver::new(&rig, SolverConfig::default()))
+                    .transpose()?
             }
             None => None,
         };
@@ -146,7 +169,10 @@ impl Streamer {
 
     /// The names of the weights frames carry (the rig's targets; empty without a rig).
     pub fn weight_names(&self) -> Vec<String> {
-        self.solver.as_ref().map(|s| s.names().to_vec()).unwrap_or_default()
+        self.solver
+            .as_ref()
+            .map(|s| s.names().to_vec())
+            .unwrap_or_default()
     }
 
     pub fn template(&self) -> &Template {
@@ -155,7 +181,9 @@ impl Streamer {
 
     /// The algorithmic look-ahead (see [`StreamConfig::lookahead_secs`]), in milliseconds.
     pub fn lookahead_ms(&self) -> f64 {
-        self.config.lookahead_secs(self.net.config().window_frames, self.fps()) * 1e3
+        self.config
+            .lookahead_secs(self.net.config().window_frames, self.fps())
+            * 1e3
     }
 
     pub fn fps(&self) -> f64 {
@@ -195,8 +223,12 @@ impl Streamer {
         let frames = self.animate_ready()?;
         // Forget what no later step reads.
         let step = FEATURE_FPS / self.fps();
-        self.features.forget_before((self.animation_features.len as f64 * step).floor() as usize);
-        self.animation_features.forget_before(self.next_frame.saturating_sub(self.net.config().window_frames / 2));
+        self.features
+            .forget_before((self.animation_features.len as f64 * step).floor() as usize);
+        self.animation_features.forget_before(
+            self.next_frame
+                .saturating_sub(self.net.config().window_frames / 2),
+        );
         Ok(frames)
     }
 
@@ -205,7 +237,10 @@ impl Streamer {
     fn resample_ready(&mut self) {
         let fps = self.fps();
         let step = FEATURE_FPS as f32 as f64 / fps as f32 as f64;
-        let total_out = self.features_in.total_features().map(|n| ((n as f64 * fps / FEATURE_FPS).round() as usize).max(1));
+        let total_out = self
+            .features_in
+            .total_features()
+            .map(|n| ((n as f64 * fps / FEATURE_FPS).round() as usize).max(1));
         loop {
             let j = self.animation_features.len;
             let n_in = self.features.len;
@@ -219,7 +254,13 @@ impl Streamer {
             let lo = pos.floor() as usize;
             let hi = (lo + 1).min(n_in - 1);
             let frac = (pos - lo as f64) as f32;
-            let row: Vec<f32> = self.features.row(lo).iter().zip(self.features.row(hi)).map(|(a, b)| a * (1.0 - frac) + b * frac).collect();
+            let row: Vec<f32> = self
+                .features
+                .row(lo)
+                .iter()
+                .zip(self.features.row(hi))
+                .map(|(a, b)| a * (1.0 - frac) + b * frac)
+                .collect();
             self.animation_features.push(&row);
         }
     }
@@ -228,7 +269,11 @@ impl Streamer {
     fn animate_ready(&mut self) -> Result<Vec<StreamFrame>> {
         let w = self.net.config().window_frames;
         let available = self.animation_features.len;
-        let ready = if self.finished { available } else { available.saturating_sub(w / 2 - 1) };
+        let ready = if self.finished {
+            available
+        } else {
+            available.saturating_sub(w / 2 - 1)
+        };
         let mut out = Vec::new();
         while self.next_frame < ready {
             let first = self.next_frame;
@@ -237,15 +282,26 @@ impl Streamer {
             let mut rows = Array2::zeros((count + w - 1, dim));
             for (r, mut row) in rows.outer_iter_mut().enumerate() {
                 let index = (first + r).saturating_sub(w / 2).min(available - 1);
-                row.assign(&ndarray::ArrayView1::from(self.animation_features.row(index)));
+                row.assign(&ndarray::ArrayView1::from(
+                    self.animation_features.row(index),
+                ));
             }
-            let displacements = self.net.forward_window_rows(rows.view(), count, &self.style)?;
+            let displacements = self
+                .net
+                .forward_window_rows(rows.view(), count, &self.style)?;
             for (k, d) in displacements.outer_iter().enumerate() {
-                let vertices: Vec<[f32; 3]> = self.template.vertices.iter().enumerate().map(|(v, p)| [p[0] + d[3 * v], p[1] + d[3 * v + 1], p[2] + d[3 * v + 2]]).collect();
+                let vertices: Vec<[f32; 3]> = self
+                    .template
+                    .vertices
+                    .iter()
+                    .enumerate()
+                    .map(|(v, p)| [p[0] + d[3 * v], p[1] + d[3 * v + 1], p[2] + d[3 * v + 2]])
+                    .collect();
                 let weights = match &self.solver {
                     Some(solver) => {
                         let flat: Vec<f32> = vertices.iter().flatten().copied().collect();
-                        let frame = ArrayView2::from_shape((vertices.len(), 3), &flat).expect("[N, 3]");
+                        let frame =
+                            ArrayView2::from_shape((vertices.len(), 3), &flat).expect("[N, 3]");
                         let w = solver.solve_frame(frame, self.previous_weights.as_deref())?;
                         self.previous_weights = Some(w.clone());
                         w
@@ -253,7 +309,12 @@ impl Streamer {
                     None => Vec::new(),
                 };
                 let index = first + k;
-                out.push(StreamFrame { index, time_secs: index as f64 / self.fps(), vertices, weights });
+                out.push(StreamFrame {
+                    index,
+                    time_secs: index as f64 / self.fps(),
+                    vertices,
+                    weights,
+                });
             }
             self.next_frame += count;
         }

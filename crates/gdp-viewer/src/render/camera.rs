@@ -19,7 +19,14 @@ impl OrbitCamera {
         let fov_y_rad = 30f32.to_radians();
         let radius = (max - min).length() * 0.5;
         let distance_mm = radius / (fov_y_rad * 0.5).tan() * 0.9;
-        Self { target, distance_mm, yaw_rad: 0.0, pitch_rad: 0.0, fov_y_rad, home: (target, distance_mm) }
+        Self {
+            target,
+            distance_mm,
+            yaw_rad: 0.0,
+            pitch_rad: 0.0,
+            fov_y_rad,
+            home: (target, distance_mm),
+        }
     }
 
     pub fn reset(&mut self) {
@@ -37,7 +44,8 @@ impl OrbitCamera {
     /// Zooms by scroll `amount` (positive = closer).
     pub fn zoom(&mut self, amount: f32) {
         let home = self.home.1;
-        self.distance_mm = (self.distance_mm * (-amount * 0.002).exp()).clamp(home * 0.2, home * 5.0);
+        self.distance_mm =
+            (self.distance_mm * (-amount * 0.002).exp()).clamp(home * 0.2, home * 5.0);
     }
 
     pub fn eye(&self) -> Vec3 {
@@ -50,7 +58,12 @@ impl OrbitCamera {
     pub fn view_proj(&self, aspect: f32) -> Mat4 {
         let view = glam::camera::rh::view::look_at_mat4(self.eye(), self.target, Vec3::Y);
         let near = self.distance_mm * 0.05;
-        let proj = glam::camera::rh::proj::directx::perspective(self.fov_y_rad, aspect.max(1e-3), near, self.distance_mm * 10.0);
+        let proj = glam::camera::rh::proj::directx::perspective(
+            self.fov_y_rad,
+            aspect.max(1e-3),
+            near,
+            self.distance_mm * 10.0,
+        );
         proj * view
     }
 }

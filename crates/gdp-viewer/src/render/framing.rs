@@ -7,7 +7,11 @@ use gdp_core::Animation;
 pub fn bounds(animation: &Animation) -> (glam::Vec3, glam::Vec3) {
     let mut lo = glam::Vec3::splat(f32::INFINITY);
     let mut hi = glam::Vec3::splat(f32::NEG_INFINITY);
-    for v in animation.frames.index_axis(ndarray::Axis(0), 0).outer_iter() {
+    for v in animation
+        .frames
+        .index_axis(ndarray::Axis(0), 0)
+        .outer_iter()
+    {
         let p = glam::Vec3::new(v[0], v[1], v[2]);
         lo = lo.min(p);
         hi = hi.max(p);
@@ -17,5 +21,10 @@ pub fn bounds(animation: &Animation) -> (glam::Vec3, glam::Vec3) {
 
 /// Positions of frame `t` as `[N]` points.
 pub fn frame_points(animation: &Animation, t: usize) -> Vec<[f32; 3]> {
-    animation.frames.index_axis(ndarray::Axis(0), t).outer_iter().map(|v| [v[0], v[1], v[2]]).collect()
+    animation
+        .frames
+        .index_axis(ndarray::Axis(0), t)
+        .outer_iter()
+        .map(|v| [v[0], v[1], v[2]])
+        .collect()
 }

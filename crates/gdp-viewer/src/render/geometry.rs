@@ -88,7 +88,11 @@ impl FaceGeometry {
 
     /// `triangles` with caps over the holes of the part `capped` (a subset of them: the face among
     /// its eyes and teeth, whose own open edges must stay open).
-    pub fn with_caps_from(triangles: &[[u32; 3]], num_vertices: usize, capped: &[[u32; 3]]) -> Self {
+    pub fn with_caps_from(
+        triangles: &[[u32; 3]],
+        num_vertices: usize,
+        capped: &[[u32; 3]],
+    ) -> Self {
         let mut loops = boundary_loops(capped);
         loops.sort_by_key(|l| std::cmp::Reverse(l.len()));
         let holes = loops.into_iter().skip(1).collect();
@@ -99,7 +103,12 @@ impl FaceGeometry {
             .collect();
         edges.sort_unstable();
         edges.dedup();
-        Self { triangles: triangles.to_vec(), holes, edges, num_vertices }
+        Self {
+            triangles: triangles.to_vec(),
+            holes,
+            edges,
+            num_vertices,
+        }
     }
 
     /// Triangle indices: the face, then one fan per hole over the cap vertices appended after it.
@@ -127,23 +136,51 @@ impl FaceGeometry {
             .iter()
             .zip(&normals)
             .enumerate()
-            .map(|(i, (&position, &normal))| Vertex { position, normal, color: colors.map_or(SKIN, |c| c[i]) })
+            .map(|(i, (&position, &normal))| Vertex {
+                position,
+                normal,
+                color: colors.map_or(SKIN, |c| c[i]),
+            })
             .collect();
         for hole in &self.holes {
             let rim: Vec<[f32; 3]> = hole.iter().map(|&i| positions[i as usize]).collect();
             let n = rim.len() as f32;
-            let centre = rim.iter().fold([0.0; 3], |a, p| [a[0] + p[0] / n, a[1] + p[1] / n, a[2] + p[2] / n]);
+            let centre = rim.iter().fold([0.0; 3], |a, p| {
+                [a[0] + p[0] / n, a[1] + p[1] / n, a[2] + p[2] / n]
+            });
             let normal = hole.iter().fold([0.0; 3], |a, &i| {
                 let v = normals[i as usize];
                 [a[0] + v[0], a[1] + v[1], a[2] + v[2]]
             });
-            let len = (normal[0] * normal[0] + normal[1] * normal[1] + normal[2] * normal[2]).sqrt().max(1e-6);
-            let width = rim.iter().map(|p| ((p[0] - centre[0]).powi(2) + (p[1] - centre[1]).powi(2) + (p[2] - centre[2]).powi(2)).sqrt()).fold(0.0, f32::max);
+            let len = (normal[0] * normal[0] + normal[1] * normal[1] + normal[2] * normal[2])
+                .sqrt()
+                .max(1e-6);
+            let width = rim
+                .iter()
+                .map(|p| {
+                    ((p[0] - centre[0]).powi(2)
+                        + (p[1] - centre[1]).powi(2)
+                        + (p[2] - centre[2]).powi(2))
+                    .sqrt()
+                })
+                .fold(0.0, f32::max);
             let depth = CAP_DEPTH * width;
-            let apex = [centre[0] - normal[0] / len * depth, centre[1] - normal[1] / len * depth, centre[2] - normal[2] / len * depth];
+            let apex = [
+                centre[0] - normal[0] / len * depth,
+                centre[1] - normal[1] / len * depth,
+                centre[2] - normal[2] / len * depth,
+            ];
             let facing = [normal[0] / len, normal[1] / len, normal[2] / len];
-            out.extend(rim.iter().map(|&position| Vertex { position, normal: facing, color: INTERIOR }));
-            out.push(Vertex { position: apex, normal: facing, color: INTERIOR });
+            out.extend(rim.iter().map(|&position| Vertex {
+                position,
+                normal: facing,
+                color: INTERIOR,
+            }));
+            out.push(Vertex {
+                position: apex,
+                normal: facing,
+                color: INTERIOR,
+            });
         }
         out
     }
@@ -170,10 +207,15 @@ mod tests {
         let g = FaceGeometry::new(&tris, 16);
         assert_eq!(g.holes.len(), 1);
         assert_eq!(g.holes[0].len(), 4);
-        let positions: Vec<[f32; 3]> = (0..16).map(|i| [(i % 4) as f32, (i / 4) as f32, 0.0]).collect();
+        let positions: Vec<[f32; 3]> = (0..16)
+            .map(|i| [(i % 4) as f32, (i / 4) as f32, 0.0])
+            .collect();
         let v = g.vertices(&positions, None);
         assert_eq!(v.len(), 16 + 5);
-        assert!(v[20].position[2] < 0.0, "the cap's apex sits behind the face");
+        assert!(
+            v[20].position[2] < 0.0,
+            "the cap's apex sits behind the face"
+        );
         assert_eq!(g.indices().len(), tris.len() * 3 + 4 * 3);
     }
 }

@@ -29,7 +29,11 @@ pub struct MeshRenderer {
 }
 
 impl MeshRenderer {
-    pub fn new(device: &wgpu::Device, color_format: wgpu::TextureFormat, geometry: &FaceGeometry) -> Self {
+    pub fn new(
+        device: &wgpu::Device,
+        color_format: wgpu::TextureFormat,
+        geometry: &FaceGeometry,
+    ) -> Self {
         let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("gdp mesh"),
             source: wgpu::ShaderSource::Wgsl(include_str!("mesh.wgsl").into()),
@@ -68,7 +72,11 @@ impl MeshRenderer {
                     compilation_options: Default::default(),
                     buffers: &buffers,
                 },
-                primitive: wgpu::PrimitiveState { topology, cull_mode: None, ..Default::default() },
+                primitive: wgpu::PrimitiveState {
+                    topology,
+                    cull_mode: None,
+                    ..Default::default()
+                },
                 depth_stencil: Some(wgpu::DepthStencilState {
                     format: DEPTH_FORMAT,
                     depth_write_enabled: Some(depth_write),
@@ -91,8 +99,18 @@ impl MeshRenderer {
                 cache: None,
             })
         };
-        let triangles = pipeline(wgpu::PrimitiveTopology::TriangleList, "fs_main", true, "gdp triangles");
-        let lines = pipeline(wgpu::PrimitiveTopology::LineList, "fs_lines", false, "gdp wireframe");
+        let triangles = pipeline(
+            wgpu::PrimitiveTopology::TriangleList,
+            "fs_main",
+            true,
+            "gdp triangles",
+        );
+        let lines = pipeline(
+            wgpu::PrimitiveTopology::LineList,
+            "fs_lines",
+            false,
+            "gdp wireframe",
+        );
         let uniforms = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("gdp uniforms"),
             size: std::mem::size_of::<Uniforms>() as u64,
@@ -102,7 +120,10 @@ impl MeshRenderer {
         let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("gdp uniforms"),
             layout: &bgl,
-            entries: &[wgpu::BindGroupEntry { binding: 0, resource: uniforms.as_entire_binding() }],
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: uniforms.as_entire_binding(),
+            }],
         });
         let index_data = geometry.indices();
         let line_data = geometry.line_indices();
@@ -127,10 +148,18 @@ impl MeshRenderer {
     }
 
     /// Uploads one frame's vertices and the camera.
-    pub fn update(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, vertices: &[Vertex], uniforms: &Uniforms) {
+    pub fn update(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        vertices: &[Vertex],
+        uniforms: &Uniforms,
+    ) {
         queue.write_buffer(&self.uniforms, 0, bytemuck::bytes_of(uniforms));
         match &self.vertices {
-            Some((buffer, len)) if *len == vertices.len() => queue.write_buffer(buffer, 0, bytemuck::cast_slice(vertices)),
+            Some((buffer, len)) if *len == vertices.len() => {
+                queue.write_buffer(buffer, 0, bytemuck::cast_slice(vertices))
+            }
             _ => {
                 let buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                     label: Some("gdp vertices"),
@@ -144,7 +173,9 @@ impl MeshRenderer {
 
     /// Draws the last uploaded frame; `wireframe` adds the edge overlay.
     pub fn draw(&self, pass: &mut wgpu::RenderPass<'_>, wireframe: bool) {
-        let Some((vertices, _)) = &self.vertices else { return };
+        let Some((vertices, _)) = &self.vertices else {
+            return;
+        };
         pass.set_bind_group(0, &self.bind_group, &[]);
         pass.set_vertex_buffer(0, vertices.slice(..));
         pass.set_pipeline(&self.triangles);

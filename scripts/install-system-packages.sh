@@ -9,6 +9,7 @@ packages=(
   flite espeak-ng festival festvox-us-slt-hts festvox-kallpc16k  # TTS voices: corpus, babble noise
   ffmpeg                                                      # --video (optional for the viewer, used by tests of it)
   blender python3-numpy                                       # tests import our glTF files in Blender (headless)
+  pocketsphinx-testdata                                       # real recordings (BSD) for the training corpus, tested
 )
 missing=()
 for p in "${packages[@]}"; do

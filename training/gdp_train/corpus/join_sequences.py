@@ -28,7 +28,7 @@ RATE = 16_000
 WHISPER_MAX_S = 30.0
 
 
-def groups(folders: list[Path], frames: list[int], fps: float, max_s: float) -> list[list[int]]:
+def groups(frames: list[int], fps: float, max_s: float) -> list[list[int]]:
     """Consecutive runs of sequence indices whose total duration stays within max_s (a sequence longer
     than max_s on its own stays alone)."""
     out: list[list[int]] = []
@@ -90,7 +90,7 @@ def join_corpus(corpus: Path, out: Path, max_s: float) -> dict:
             by_source.setdefault(sequence_source(s, folder), []).append(folder)
         for source, folders in by_source.items():
             frames = [len(np.load(f / "weights.npy", mmap_mode="r")) for f in folders]
-            for k, run in enumerate(groups(folders, frames, fps, max_s)):
+            for k, run in enumerate(groups(frames, fps, max_s)):
                 name = f"joined_{source.replace(':', '-')}_{k:03d}"
                 join([folders[i] for i in run], fps, out / s["name"] / "sequences" / name, source)
                 made += 1

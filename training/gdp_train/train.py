@@ -17,12 +17,14 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import sys
 import time
 import tomllib
 from pathlib import Path
 
 import numpy as np
 import torch
+from tqdm import tqdm
 
 from . import distributed, losses
 from .device import pick_device
@@ -131,9 +133,13 @@ def train(corpus_dir: Path, cfg: dict, out: Path, log: Path | None = None) -> di
     opt = torch.optim.Adam(model.parameters(), lr=t["lr"])
     g = torch.Generator().manual_seed(t["seed"])
     history, best, best_state, started = [], float("inf"), None, time.time()
+    # A progress bar over all steps on a terminal; piped (logs, CI), only the line per epoch below.
+    steps = -(-len(train_data.pair_starts) // t["batch_pairs"])
+    bar = tqdm(total=t["epochs"] * steps, unit="step", dynamic_ncols=True, disable=not (dist.is_main and sys.stderr.isatty()))
     for epoch in range(t["epochs"]):
         losses_epoch = []
         for batch in train_data.pair_batches(t["batch_pairs"], g):
+            bar.update(1)
             idx, share = dist.shard(batch)
             pred, r = net(train_data.windows[idx].to(device), train_data.one_hot(idx).to(device))
             target = train_data.targets[idx].to(device)
@@ -155,7 +161,10 @@ def train(corpus_dir: Path, cfg: dict, out: Path, log: Path | None = None) -> di
                         "val_mm_as_s00": val_error_as_s00_mm(model, val_data), "secs": round(elapsed, 1)})
         eta = elapsed / (epoch + 1) * (t["epochs"] - epoch - 1)
         if dist.is_main:
-            print(f"epoch {epoch + 1}/{t['epochs']}: loss {np.mean(losses_epoch):.3f}, val {val:.4f} mm (best {best:.4f}), {elapsed:.0f} s, ~{eta:.0f} s left", flush=True)
+            bar.write(f"epoch {epoch + 1}/{t['epochs']}: loss {np.mean(losses_epoch):.3f}, val {val:.4f} mm (best {best:.4f}), {elapsed:.0f} s, ~{eta:.0f} s left",
+                      file=sys.stdout)
+            sys.stdout.flush()
+    bar.close()
     model.cpu().load_state_dict(best_state)
     model.eval()
     report = {"best_val_mm": best, "secs_to_best": round(best_time, 1), "train_frames": len(train_data), "val_frames": len(val_data),

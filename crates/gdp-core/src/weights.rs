@@ -100,27 +100,34 @@ impl Weights {
         }
         let (start, end) = info.data_offsets;
         let raw = &self.bytes[self.data_start + start..self.data_start + end];
-        let values: Vec<f32> =
-            match info.dtype {
-                Dtype::F32 => raw
-                    .chunks_exact(4)
-                    .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
-                    .collect(),
-                Dtype::F16 => raw
+        let values: Vec<f32> = match info.dtype {
+            Dtype::F32 => raw
+                .chunks_exact(4)
+                .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+                .collect(),
+            Dtype::F16 => {
+                // Two passes: a plain copy, then half's slice conversion (F16C, 8 at a time, when the CPU has it).
+                let halves: Vec<half::f16> = raw
                     .chunks_exact(2)
-                    .map(|b| half::f16::from_le_bytes([b[0], b[1]]).to_f32())
-                    .collect(),
-                Dtype::BF16 => raw
-                    .chunks_exact(2)
-                    .map(|b| half::bf16::from_le_bytes([b[0], b[1]]).to_f32())
-                    .collect(),
-                other => return Err(GdpError::Weights {
+                    .map(|b| half::f16::from_le_bytes([b[0], b[1]]))
+                    .collect();
+                let mut out = vec![0.0f32; halves.len()];
+                half::slice::HalfFloatSliceExt::convert_to_f32_slice(halves.as_slice(), &mut out);
+                out
+            }
+            Dtype::BF16 => raw
+                .chunks_exact(2)
+                .map(|b| half::bf16::from_le_bytes([b[0], b[1]]).to_f32())
+                .collect(),
+            other => {
+                return Err(GdpError::Weights {
                     path: self.path.clone(),
                     msg: format!(
                         "tensor `{name}` has dtype {other:?}; only F32, F16 and BF16 are supported"
                     ),
-                }),
-            };
+                })
+            }
+        };
         if let Some(bad) = values.iter().position(|v| !v.is_finite()) {
             return Err(GdpError::Weights {
                 path: self.path.clone(),

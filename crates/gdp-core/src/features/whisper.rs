@@ -15,6 +15,7 @@
 use std::path::Path;
 
 use ndarray::{s, Array1, Array2, ArrayView2, Axis};
+use rayon::prelude::*;
 use serde::Deserialize;
 
 use crate::audio::AudioClip;
@@ -166,7 +167,9 @@ impl WhisperEncoder {
                 1,
             ))
         };
+        // The layers' weights are converted (f16 → f32, transposed) in parallel.
         let blocks = (0..config.n_layers)
+            .into_par_iter()
             .map(|l| {
                 let p = format!("encoder.layer_{l}");
                 Ok(Block {

@@ -105,6 +105,27 @@ pub fn matmul_into(
         });
 }
 
+/// `a` transposed into a fresh row-major array, tile by tile so that both the reads and the writes
+/// stay in cache (an element-by-element transposed copy of Whisper's 7.6 M weights was a tenth of a
+/// 5 s clip's whole `gdp animate`).
+pub fn transposed(a: ArrayView2<f32>) -> Array2<f32> {
+    const TILE: usize = 32;
+    let (rows, cols) = a.dim();
+    let a = a.as_standard_layout();
+    let src = a.as_slice().expect("standard layout");
+    let mut dst = vec![0.0f32; rows * cols];
+    for r0 in (0..rows).step_by(TILE) {
+        for c0 in (0..cols).step_by(TILE) {
+            for r in r0..(r0 + TILE).min(rows) {
+                for c in c0..(c0 + TILE).min(cols) {
+                    dst[c * rows + r] = src[r * cols + c];
+                }
+            }
+        }
+    }
+    Array2::from_shape_vec((cols, rows), dst).expect("rows × cols elements")
+}
+
 /// A dense layer `y = x · Wᵀ + b`, weight stored transposed (`[in, out]`) for row-major products.
 #[derive(Debug, Clone)]
 pub struct Linear {
@@ -118,7 +139,7 @@ impl Linear {
     /// From PyTorch's layout: `weight` `[out, in]`, `bias` `[out]`.
     pub fn from_torch(weight: Array2<f32>, bias: Option<Array1<f32>>) -> Self {
         Self {
-            weight_t: weight.reversed_axes().as_standard_layout().into_owned(),
+            weight_t: transposed(weight.view()),
             bias,
         }
     }
@@ -162,6 +183,15 @@ mod tests {
             }
         }
         y
+    }
+
+    #[test]
+    fn tiled_transpose_is_the_transpose() {
+        for (r, c) in [(33, 70), (1, 5), (0, 3), (64, 64), (97, 31)] {
+            let a = Array::from_shape_fn((r, c), |(i, j)| (i * 1000 + j) as f32);
+            assert_eq!(transposed(a.view()), a.t(), "{r}×{c}");
+            assert_eq!(transposed(a.t()), a, "{c}×{r} from a transposed view");
+        }
     }
 
     #[test]

@@ -8,6 +8,7 @@ pub mod attention;
 pub mod conv1d;
 pub mod linear;
 pub mod norm;
+pub mod simd;
 
 pub use conv1d::Conv1d;
 pub use linear::{matmul_into, Linear};

@@ -9,13 +9,13 @@ use safetensors::SafeTensors;
 
 use crate::error::{GdpError, Result};
 
-/// A whole safetensors file in memory, parsed and validated once.
+/// A whole safetensors file, memory-mapped (or given as bytes), parsed and validated once.
 ///
 /// Tensor names are the PyTorch module paths of `training/` (`encoder.conv_layers.0.weight`), so
 /// the same file is loaded by `torch` and by this crate.
 pub struct Weights {
     path: PathBuf,
-    bytes: Vec<u8>,
+    bytes: Storage,
     data_start: usize,
     header: Metadata,
 }
@@ -29,15 +29,43 @@ impl std::fmt::Debug for Weights {
     }
 }
 
+/// The file's bytes: mapped (a file opened from disk is not copied; pages are read as tensors are
+/// converted) or owned.
+enum Storage {
+    Mapped(memmap2::Mmap),
+    Owned(Vec<u8>),
+}
+
+impl std::ops::Deref for Storage {
+    type Target = [u8];
+    fn deref(&self) -> &[u8] {
+        match self {
+            Storage::Mapped(m) => m,
+            Storage::Owned(v) => v,
+        }
+    }
+}
+
+/// f16 values are converted per block through a small buffer, so that the slice conversion (F16C,
+/// 8 at a time, when the CPU has it) needs no copy of the whole tensor.
+const F16_BLOCK: usize = 1024;
+
 impl Weights {
     pub fn open(path: impl AsRef<Path>) -> Result<Self> {
         let path = path.as_ref();
-        let bytes = std::fs::read(path).map_err(|e| GdpError::io(path, e))?;
-        Self::from_bytes(path, bytes)
+        let file = std::fs::File::open(path).map_err(|e| GdpError::io(path, e))?;
+        // SAFETY: the map is only read. As with every memory-mapped model loader, a file truncated
+        // by another process while it is mapped would fault; weight files are not written in place.
+        let map = unsafe { memmap2::Mmap::map(&file) }.map_err(|e| GdpError::io(path, e))?;
+        Self::from_storage(path, Storage::Mapped(map))
     }
 
     /// `path` is only used in error messages.
     pub fn from_bytes(path: impl AsRef<Path>, bytes: Vec<u8>) -> Result<Self> {
+        Self::from_storage(path, Storage::Owned(bytes))
+    }
+
+    fn from_storage(path: impl AsRef<Path>, bytes: Storage) -> Result<Self> {
         let path = path.as_ref().to_path_buf();
         // `deserialize` checks the header, every offset and that the data section has the right length.
         SafeTensors::deserialize(&bytes).map_err(|e| GdpError::Weights {
@@ -106,13 +134,15 @@ impl Weights {
                 .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
                 .collect(),
             Dtype::F16 => {
-                // Two passes: a plain copy, then half's slice conversion (F16C, 8 at a time, when the CPU has it).
-                let halves: Vec<half::f16> = raw
-                    .chunks_exact(2)
-                    .map(|b| half::f16::from_le_bytes([b[0], b[1]]))
-                    .collect();
-                let mut out = vec![0.0f32; halves.len()];
-                half::slice::HalfFloatSliceExt::convert_to_f32_slice(halves.as_slice(), &mut out);
+                let mut out = vec![0.0f32; raw.len() / 2];
+                let mut halves = [half::f16::ZERO; F16_BLOCK];
+                for (bytes, dst) in raw.chunks(2 * F16_BLOCK).zip(out.chunks_mut(F16_BLOCK)) {
+                    let block = &mut halves[..dst.len()];
+                    for (h, b) in block.iter_mut().zip(bytes.chunks_exact(2)) {
+                        *h = half::f16::from_le_bytes([b[0], b[1]]);
+                    }
+                    half::slice::HalfFloatSliceExt::convert_to_f32_slice(&*block, dst);
+                }
                 out
             }
             Dtype::BF16 => raw

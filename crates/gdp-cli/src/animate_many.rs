@@ -5,11 +5,13 @@
 
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
 use gdp_core::features::front_end_by_name;
 use gdp_core::{AudioClip, GdpNet, Template};
+use rayon::prelude::*;
 
 use crate::animate::{AnimateArgs, OutputWriter};
 
@@ -80,33 +82,46 @@ pub fn run(args: &AnimateArgs, dir: &Path) -> Result<()> {
         );
         bar
     });
-    let mut audio_secs = 0.0;
-    for (k, (clip, out)) in todo.iter().enumerate() {
-        let t0 = Instant::now();
-        let audio = AudioClip::load(clip)?;
-        let animation = net.animate_template(&front_end.features(&audio)?, &style, &template)?;
-        let writer = writer
-            .as_ref()
-            .context("a writer exists while clips remain")?;
-        writer
-            .write(out, &template, &animation, false)
-            .with_context(|| format!("writing {}", out.display()))?;
-        audio_secs += audio.duration_secs();
-        let line = format!(
-            "{} ({:.1} s) -> {} in {:.3} s",
-            clip.display(),
-            audio.duration_secs(),
-            out.display(),
-            t0.elapsed().as_secs_f64()
-        );
-        match &bar {
-            Some(bar) => {
-                bar.set_message(line);
-                bar.inc(1);
+    // Clips run side by side, as many at once as the pool has threads: one clip's encoder keeps two
+    // cores only partly busy (its layers are sequential), two clips keep both busy. The products
+    // inside each clip still split over the same pool when a thread is free.
+    let done = AtomicUsize::new(0);
+    let audio_ms = AtomicU64::new(0);
+    todo.par_iter()
+        .with_max_len(1)
+        .try_for_each(|(clip, out)| -> Result<()> {
+            let t0 = Instant::now();
+            let audio = AudioClip::load(clip)?;
+            let animation =
+                net.animate_template(&front_end.features(&audio)?, &style, &template)?;
+            let writer = writer
+                .as_ref()
+                .context("a writer exists while clips remain")?;
+            writer
+                .write(out, &template, &animation, false)
+                .with_context(|| format!("writing {}", out.display()))?;
+            audio_ms.fetch_add(
+                (audio.duration_secs() * 1e3).round() as u64,
+                Ordering::Relaxed,
+            );
+            let k = done.fetch_add(1, Ordering::Relaxed) + 1;
+            let line = format!(
+                "{} ({:.1} s) -> {} in {:.3} s",
+                clip.display(),
+                audio.duration_secs(),
+                out.display(),
+                t0.elapsed().as_secs_f64()
+            );
+            match &bar {
+                Some(bar) => {
+                    bar.set_message(line);
+                    bar.inc(1);
+                }
+                None => eprintln!("[{k}/{}] {line}", todo.len()),
             }
-            None => eprintln!("[{}/{}] {line}", k + 1, todo.len()),
-        }
-    }
+            Ok(())
+        })?;
+    let audio_secs = audio_ms.into_inner() as f64 / 1e3;
     if let Some(bar) = bar {
         bar.finish();
     }

@@ -381,6 +381,10 @@ impl egui_wgpu::CallbackTrait for FaceCallback {
 }
 
 impl eframe::App for ViewerApp {
+    fn clear_color(&self, _visuals: &egui::Visuals) -> [f32; 4] {
+        crate::render::VIEW_BACKGROUND.to_normalized_gamma_f32()
+    }
+
     fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
         let now = Instant::now();
         self.frame_ms = self.frame_ms * 0.9 + (now - self.last_frame).as_secs_f32() * 1e3 * 0.1;
@@ -409,7 +413,7 @@ impl eframe::App for ViewerApp {
             .exact_size(300.0)
             .show(ui, |ui| panel::controls_ui(state, &info, ui));
         egui::CentralPanel::default()
-            .frame(egui::Frame::NONE.fill(egui::Color32::from_rgb(40, 43, 51)))
+            .frame(egui::Frame::NONE)
             .show(ui, |ui| self.view_ui(ui));
         let measuring = self.measure.is_some();
         self.count_frame(&ctx, now);

@@ -156,6 +156,10 @@ impl LiveApp {
 }
 
 impl eframe::App for LiveApp {
+    fn clear_color(&self, _visuals: &egui::Visuals) -> [f32; 4] {
+        crate::render::VIEW_BACKGROUND.to_normalized_gamma_f32()
+    }
+
     fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
         self.live.poll();
         if let Some(audio) = &self.delayed_audio {
@@ -170,7 +174,7 @@ impl eframe::App for LiveApp {
             .exact_size(300.0)
             .show(ui, |ui| self.panel_ui(ui));
         egui::CentralPanel::default()
-            .frame(egui::Frame::NONE.fill(egui::Color32::from_rgb(40, 43, 51)))
+            .frame(egui::Frame::NONE)
             .show(ui, |ui| self.view_ui(ui));
         ui.ctx().request_repaint();
     }

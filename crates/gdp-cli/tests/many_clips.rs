@@ -36,6 +36,15 @@ fn gdp(args: &[&str]) -> Output {
         .unwrap()
 }
 
+/// `gdp animate <inputs> --out-dir out <options>`.
+fn animate_into(inputs: &[PathBuf], out: &Path, options: &[&str]) -> Output {
+    let mut args: Vec<&str> = vec!["animate"];
+    args.extend(inputs.iter().map(|p| p.to_str().unwrap()));
+    args.extend(["--out-dir", out.to_str().unwrap()]);
+    args.extend(options);
+    gdp(&args)
+}
+
 fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).to_string()
 }
@@ -45,10 +54,7 @@ fn many_clips_write_what_single_runs_write_and_resume() {
     let dir = temp("resume");
     let inputs = clips(&dir, 3);
     let out = dir.join("out");
-    let mut args: Vec<&str> = vec!["animate"];
-    args.extend(inputs.iter().map(|p| p.to_str().unwrap()));
-    args.extend(["--out-dir", out.to_str().unwrap(), "--format", "json"]);
-    let first = gdp(&args);
+    let first = animate_into(&inputs, &out, &["--format", "json"]);
     assert!(first.status.success(), "{}", stderr(&first));
     assert!(
         stderr(&first).contains("3 clips animated (0 already done)"),
@@ -73,7 +79,7 @@ fn many_clips_write_what_single_runs_write_and_resume() {
     }
 
     std::fs::remove_file(out.join("clip1.json")).unwrap();
-    let again = gdp(&args);
+    let again = animate_into(&inputs, &out, &["--format", "json"]);
     assert!(again.status.success(), "{}", stderr(&again));
     assert!(
         stderr(&again).contains("1 clips animated (2 already done)"),
@@ -91,15 +97,7 @@ fn glb_outputs_of_many_clips_share_one_prepared_rig() {
     let dir = temp("glb");
     let inputs = clips(&dir, 2);
     let out = dir.join("out");
-    let o = gdp(&[
-        "animate",
-        inputs[0].to_str().unwrap(),
-        inputs[1].to_str().unwrap(),
-        "--out-dir",
-        out.to_str().unwrap(),
-        "--format",
-        "glb",
-    ]);
+    let o = animate_into(&inputs, &out, &["--format", "glb"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let single = dir.join("single.glb");
     assert!(gdp(&[
@@ -124,10 +122,7 @@ fn shards_split_the_clips_and_clashing_names_are_refused() {
     let dir = temp("shard");
     let inputs = clips(&dir, 4);
     let out = dir.join("out");
-    let mut args: Vec<&str> = vec!["animate"];
-    args.extend(inputs.iter().map(|p| p.to_str().unwrap()));
-    args.extend(["--out-dir", out.to_str().unwrap(), "--shard", "1/2"]);
-    let o = gdp(&args);
+    let o = animate_into(&inputs, &out, &["--shard", "1/2"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let mut written: Vec<String> = std::fs::read_dir(&out)
         .unwrap()
@@ -140,13 +135,7 @@ fn shards_split_the_clips_and_clashing_names_are_refused() {
     std::fs::create_dir_all(&other).unwrap();
     let twin = other.join("clip0.wav");
     std::fs::copy(&inputs[0], &twin).unwrap();
-    let o = gdp(&[
-        "animate",
-        inputs[0].to_str().unwrap(),
-        twin.to_str().unwrap(),
-        "--out-dir",
-        dir.join("clash").to_str().unwrap(),
-    ]);
+    let o = animate_into(&[inputs[0].clone(), twin], &dir.join("clash"), &[]);
     assert!(!o.status.success());
     assert!(stderr(&o).contains("would both write"), "{}", stderr(&o));
 }

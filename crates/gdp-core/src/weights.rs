@@ -54,6 +54,16 @@ impl Weights {
     pub fn open(path: impl AsRef<Path>) -> Result<Self> {
         let path = path.as_ref();
         let file = std::fs::File::open(path).map_err(|e| GdpError::io(path, e))?;
+        if !file
+            .metadata()
+            .map_err(|e| GdpError::io(path, e))?
+            .is_file()
+        {
+            return Err(GdpError::Weights {
+                path: path.to_path_buf(),
+                msg: "not a file".into(),
+            });
+        }
         // SAFETY: the map is only read. As with every memory-mapped model loader, a file truncated
         // by another process while it is mapped would fault; weight files are not written in place.
         let map = unsafe { memmap2::Mmap::map(&file) }.map_err(|e| GdpError::io(path, e))?;

@@ -156,6 +156,13 @@ fn truncated_and_corrupt_files_are_errors_not_panics() {
             "{name}: {e}"
         );
     }
+    let folder = dir.join(format!("gdp-folder-{}.safetensors", std::process::id()));
+    std::fs::create_dir_all(&folder).unwrap();
+    let e = GdpNet::load(&folder).unwrap_err().to_string();
+    assert!(
+        e.contains(&folder.display().to_string()) && e.contains("not a file"),
+        "{e}"
+    );
     let mut nan = good.clone();
     let n = nan.len();
     nan[n - 4..].copy_from_slice(&f32::NAN.to_le_bytes());

@@ -267,9 +267,18 @@ impl WhisperEncoder {
         let total = t_mel.div_ceil(2);
         let mut sum = Array2::<f32>::zeros((total, self.config.d_model));
         let mut weight = Array1::<f32>::zeros(total);
-        for (c, &start) in starts.iter().enumerate() {
-            let end = (start + max).min(t_mel);
-            let feats = self.encode_mel(mel.slice(s![start..end, ..]))?;
+        // Windows are encoded side by side, as many at once as the pool has threads (one window's
+        // layers are sequential and leave a second core partly idle), then cross-faded in order.
+        let group = rayon::current_num_threads().max(1);
+        let encoded = starts.chunks(group).flat_map(|starts| {
+            let feats: Vec<Result<Array2<f32>>> = starts
+                .par_iter()
+                .map(|&start| self.encode_mel(mel.slice(s![start..(start + max).min(t_mel), ..])))
+                .collect();
+            feats
+        });
+        for (c, (&start, feats)) in starts.iter().zip(encoded).enumerate() {
+            let feats = feats?;
             let first = start / 2;
             // Overlaps (in encoder frames) with the previous and the next chunk.
             let fade_in = if c > 0 {

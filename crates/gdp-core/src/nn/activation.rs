@@ -2,7 +2,7 @@
 
 use ndarray::ArrayViewMut2;
 
-use super::simd::map_in_place;
+use super::simd::map_view_in_place;
 
 /// The nonlinearity fused after a matrix product.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -69,10 +69,10 @@ impl Activation {
         // One loop per variant so each body is branch-free and vectorises (as wide as the CPU allows).
         match self {
             Activation::Identity => {}
-            Activation::Relu => map_rows(x, |v| v.max(0.0)),
-            Activation::Tanh => map_rows(x, tanh),
-            Activation::Sigmoid => map_rows(x, |v| 1.0 / (1.0 + fast_exp(-v))),
-            Activation::Gelu => map_rows(x, gelu),
+            Activation::Relu => map_view_in_place(x, |v| Activation::Relu.apply(v)),
+            Activation::Tanh => map_view_in_place(x, |v| Activation::Tanh.apply(v)),
+            Activation::Sigmoid => map_view_in_place(x, |v| Activation::Sigmoid.apply(v)),
+            Activation::Gelu => map_view_in_place(x, |v| Activation::Gelu.apply(v)),
         }
     }
 }
@@ -80,19 +80,6 @@ impl Activation {
 #[inline(always)]
 fn gelu(x: f32) -> f32 {
     0.5 * x * (1.0 + erf(x * std::f32::consts::FRAC_1_SQRT_2))
-}
-
-/// `f` on every element: whole contiguous blocks, else row by row.
-fn map_rows<F: Fn(f32) -> f32 + Copy>(mut x: ArrayViewMut2<f32>, f: F) {
-    if let Some(all) = x.as_slice_mut() {
-        return map_in_place(all, f);
-    }
-    for mut row in x.rows_mut() {
-        match row.as_slice_mut() {
-            Some(r) => map_in_place(r, f),
-            None => row.mapv_inplace(f),
-        }
-    }
 }
 
 #[cfg(test)]

@@ -5,7 +5,7 @@ use rayon::prelude::*;
 
 use super::activation::{fast_exp, Activation};
 use super::linear::matmul_into;
-use super::simd::map_in_place;
+use super::simd::map_view_in_place;
 
 /// `qkv` `[T, 3C]` (queries, keys, values side by side, as a fused projection emits them) →
 /// `[T, C]`, each of `heads` heads attending over all T positions (no mask).
@@ -30,10 +30,7 @@ pub fn self_attention(qkv: ArrayView2<f32>, heads: usize) -> Array2<f32> {
                 .into_par_iter()
                 .for_each(|mut row| {
                     let max = row.fold(f32::NEG_INFINITY, |a, &b| a.max(b));
-                    match row.as_slice_mut() {
-                        Some(r) => map_in_place(r, |x| fast_exp((x - max) * scale)),
-                        None => row.mapv_inplace(|x| fast_exp((x - max) * scale)),
-                    }
+                    map_view_in_place(row.view_mut(), |x| fast_exp((x - max) * scale));
                     let inv = 1.0 / row.sum();
                     row *= inv;
                 });

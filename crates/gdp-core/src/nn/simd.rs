@@ -42,21 +42,15 @@ unsafe fn map_avx2<F: Fn(f32) -> f32>(x: &mut [f32], f: F) {
     map_baseline(x, f);
 }
 
-/// ln(x) for finite x > 0 (relative error below 2e-7; not for 0, negatives, NaN or subnormals:
-/// callers clamp first), branch-free so that it vectorises: x = m · 2^e with m in [√½, √2), then
-/// ln m from the series of atanh((m − 1) / (m + 1)).
-#[inline(always)]
-pub fn fast_ln(x: f32) -> f32 {
-    const SQRT_HALF_BITS: i32 = 0x3f35_04f3; // √½
-    let bits = x.to_bits() as i32;
-    // Exponent relative to √½, so that the mantissa lands in [√½, √2).
-    let e = ((bits - SQRT_HALF_BITS) >> 23) as f32;
-    let m = f32::from_bits((bits - (((bits - SQRT_HALF_BITS) >> 23) << 23)) as u32);
-    let s = (m - 1.0) / (m + 1.0);
-    let s2 = s * s;
-    let series =
-        2.0 * s * (1.0 + s2 * (1.0 / 3.0 + s2 * (1.0 / 5.0 + s2 * (1.0 / 7.0 + s2 * (1.0 / 9.0)))));
-    series + e * std::f32::consts::LN_2
+/// `f` on every element of an array view: its slice when contiguous, else element by element.
+pub fn map_view_in_place<D: ndarray::Dimension, F: Fn(f32) -> f32 + Copy>(
+    mut x: ndarray::ArrayViewMut<f32, D>,
+    f: F,
+) {
+    match x.as_slice_mut() {
+        Some(all) => map_in_place(all, f),
+        None => x.mapv_inplace(f),
+    }
 }
 
 #[cfg(test)]
@@ -74,19 +68,5 @@ mod tests {
         let mut base = xs.clone();
         map_baseline(&mut base, |v| Activation::Gelu.apply(v));
         assert_eq!(base, want);
-    }
-
-    #[test]
-    fn fast_ln_is_accurate_from_tiny_to_huge() {
-        let mut x = 1e-30f32;
-        while x < 1e30 {
-            let (got, want) = (fast_ln(x) as f64, (x as f64).ln());
-            assert!(
-                (got - want).abs() <= 2e-7 * want.abs().max(1.0),
-                "ln({x}) = {got}, want {want}"
-            );
-            x *= 1.0137;
-        }
-        assert_eq!(fast_ln(1.0), 0.0);
     }
 }

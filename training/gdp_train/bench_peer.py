@@ -22,10 +22,11 @@ def ints(text: str) -> list[int]:
     return [int(x) for x in text.split(",") if x]
 
 
-def window_index(first: int, count: int, total: int, w: int) -> torch.Tensor:
-    """[count, W] source frames of the centred, edge-padded windows (as gdp_core::features::windows)."""
-    centres = torch.arange(first, first + count)[:, None]
-    return (centres - w // 2 + torch.arange(w)[None, :]).clamp(0, total - 1)
+def window_index(first: int, count: int, total: int, w: int, past: int) -> torch.Tensor:
+    """[count, W] source frames of the edge-padded windows of frames first..first+count, each
+    reaching `past` frames back (as gdp_core::model::windows)."""
+    frames = torch.arange(first, first + count)[:, None]
+    return (frames - past + torch.arange(w)[None, :]).clamp(0, total - 1)
 
 
 def animate(model: GdpNet, feats: torch.Tensor, style: torch.Tensor, batch: int) -> torch.Tensor:
@@ -33,7 +34,7 @@ def animate(model: GdpNet, feats: torch.Tensor, style: torch.Tensor, batch: int)
     out = torch.empty(total, 3 * model.cfg.num_vertices)
     for first in range(0, total, batch):
         count = min(batch, total - first)
-        win = feats[window_index(first, count, total, model.cfg.window_frames)]
+        win = feats[window_index(first, count, total, model.cfg.window_frames, model.cfg.past_frames)]
         out[first : first + count] = model(win, style.expand(count, -1))
     return out
 

@@ -164,23 +164,25 @@ def sequence_source(subject: dict, folder: Path) -> str:
     return subject.get("voice", "real")
 
 
-def window_index(n: int, window: int) -> np.ndarray:
-    """[n, W] source frames of the centred, edge-padded windows (as gdp_core::features::windows)."""
-    t = np.arange(n)[:, None] - window // 2 + np.arange(window)[None, :]
+def window_index(n: int, window: int, past: int | None = None) -> np.ndarray:
+    """[n, W] source frames of the edge-padded windows, frame t's being t - past .. t - past + W - 1
+    (past = W/2, the centred window, when None; as gdp_core::model::windows)."""
+    past = window // 2 if past is None else past
+    t = np.arange(n)[:, None] - past + np.arange(window)[None, :]
     return np.clip(t, 0, n - 1)
 
 
 class FrameData:
     """All frames of a split as tensors; batches are pairs of consecutive frames."""
 
-    def __init__(self, seqs: list[Sequence], window: int, num_subjects: int):
+    def __init__(self, seqs: list[Sequence], window: int, num_subjects: int, past: int | None = None):
         feats, disps, subj, pair_ok, groups = [], [], [], [], []
         names = sorted({s.name for s in seqs})
         self.offsets = []
         base = 0
         for s in seqs:
             n = len(s.features)
-            feats.append(s.features[window_index(n, window)])
+            feats.append(s.features[window_index(n, window, past)])
             disps.append(s.displacements)
             subj.append(np.full(n, s.subject))
             groups.append(np.full(n, names.index(s.name)))

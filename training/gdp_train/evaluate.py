@@ -23,7 +23,7 @@ from .model import load_gdpnet
 def predict(model, seq, style: int) -> np.ndarray:
     """[T, N, 3] displacements the model makes for one sequence conditioned on training subject `style`."""
     n = len(seq.features)
-    windows = torch.from_numpy(seq.features[window_index(n, model.cfg.window_frames)])
+    windows = torch.from_numpy(seq.features[window_index(n, model.cfg.window_frames, model.cfg.past_frames)])
     one_hot = torch.nn.functional.one_hot(torch.full((n,), style), model.cfg.num_subjects).float()
     with torch.inference_mode():
         return model(windows, one_hot).numpy().reshape(n, -1, 3)

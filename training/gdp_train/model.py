@@ -36,6 +36,9 @@ class GdpNetConfig:
     attention: bool = True
     constraint: str = "none"
     batch_norm_eps: float = 1e-5
+    # Animation frames after the animated one its window reads; None: the paper's centred window,
+    # W/2 - 1 (gdp_core::GdpNetConfig::window_future_frames).
+    window_future_frames: int | None = None
 
     @property
     def num_subjects(self) -> int:
@@ -47,8 +50,17 @@ class GdpNetConfig:
             return base + sum(self.conv_filters[:layer])
         return base if layer == 0 else self.conv_filters[layer - 1]
 
+    @property
+    def past_frames(self) -> int:
+        """Frames before the animated one in its window: W - 1 - future."""
+        future = self.window_frames // 2 - 1 if self.window_future_frames is None else self.window_future_frames
+        return self.window_frames - 1 - future
+
     def to_json(self) -> str:
-        return json.dumps(dataclasses.asdict(self))
+        fields = dataclasses.asdict(self)
+        if fields["window_future_frames"] is None:  # as files written before the field
+            del fields["window_future_frames"]
+        return json.dumps(fields)
 
     @classmethod
     def from_json(cls, text: str) -> "GdpNetConfig":

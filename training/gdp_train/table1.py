@@ -140,6 +140,13 @@ def table2_markdown(baseline: list[dict], gdpnet: list[dict]) -> str:
     return "\n".join(lines)
 
 
+def front_end_name(text: str) -> str:
+    """A front-end `gdp features` computes (the streaming one's window is checked there)."""
+    if text in ("whisper-tiny.en", "mfcc") or text.startswith("whisper-tiny.en-stream"):
+        return text
+    raise argparse.ArgumentTypeError(f"{text!r}: use whisper-tiny.en, mfcc or whisper-tiny.en-stream[-c<ms>-h<ms>-r<ms>]")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--corpus", type=Path, required=True)
@@ -150,7 +157,10 @@ def main() -> None:
     ap.add_argument("--region", default="mouth", choices=["mouth", "face"], help="vertices of an ICT corpus")
     ap.add_argument("--epochs", type=int, help="override [train] epochs")
     ap.add_argument("--threads", type=int, help="override [train] threads (1 per job when two jobs share 2 cores)")
-    ap.add_argument("--front-end", choices=["whisper-tiny.en", "whisper-tiny.en-stream", "mfcc"], help="override [data] front_end")
+    ap.add_argument("--front-end", type=front_end_name,
+                    help="override [data] front_end: whisper-tiny.en, mfcc, whisper-tiny.en-stream[-c<ms>-h<ms>-r<ms>]")
+    ap.add_argument("--window-future-frames", type=int,
+                    help="animation frames GdpNet's window reads ahead (sets [model] window_future_frames; default W/2 - 1)")
     ap.add_argument("--encoder-window", type=lambda t: [float(x) for x in t.split(",")],
                     help="window_s,overlap_s of the Whisper encoder in training (sets [data] encoder_window)")
     ap.add_argument("--real-speech", type=Path, help="real-speech corpus (gdp_train.corpus.real_speech) to score the variants on")
@@ -165,6 +175,8 @@ def main() -> None:
         base["data"]["front_end"] = args.front_end
     if args.encoder_window is not None:
         base["data"]["encoder_window"] = args.encoder_window
+    if args.window_future_frames is not None:
+        base["model"]["window_future_frames"] = args.window_future_frames
     args.out.mkdir(parents=True, exist_ok=True)
     variants = [v.strip() for v in args.variants.split(",") if v.strip()]
     unknown = [v for v in variants if v not in VARIANTS]

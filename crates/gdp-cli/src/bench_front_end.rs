@@ -83,11 +83,20 @@ pub fn run(args: BenchFrontEndArgs) -> Result<()> {
         "Whisper tiny.en front-end, best of 3, both in {:.0} s encoder windows; real-time factor = audio seconds / compute seconds",
         window.window_secs()
     );
+    // The encoder as loaded (bf16 products on AMX tiles where the CPU has them), and in f32 as
+    // ctranslate2 computes, so both ratios come from the same run.
+    let mut encoders = vec![("f32", encoder.clone().in_f32())];
+    if encoder.uses_bf16_tiles() {
+        encoders.push(("bf16 AMX", encoder));
+    }
     println!(
-        "{:>6} {:>7} {:>10} {:>10} {:>10} {:>12} {:>10} {:>9}",
-        "clip", "threads", "rust mel", "rust enc", "rust RTF", "ct2 encode", "ct2 RTF", "ratio"
+        "{:>6} {:>7} {:>9} {:>10} {:>10} {:>10} {:>12} {:>10} {:>9}",
+        "clip", "threads", "products", "rust mel", "rust enc", "rust RTF", "ct2 encode", "ct2 RTF", "ratio"
     );
-    for p in &peers {
+    for (p, (products, encoder)) in peers
+        .iter()
+        .flat_map(|p| encoders.iter().map(move |e| (p, e)))
+    {
         let clip = AudioClip::load(args.dir.join(format!("clip_{}s.wav", p.secs)))?;
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(p.threads)
@@ -107,9 +116,10 @@ pub fn run(args: BenchFrontEndArgs) -> Result<()> {
         let rust_rtf = p.secs / (mel_secs + enc_secs);
         let ct2_rtf = p.secs / p.encode_secs;
         println!(
-            "{:>5}s {:>7} {:>9.1}ms {:>9.1}ms {:>9.0}x {:>10.1}ms {:>9.0}x {:>8.2}x",
+            "{:>5}s {:>7} {:>9} {:>9.1}ms {:>9.1}ms {:>9.0}x {:>10.1}ms {:>9.0}x {:>8.2}x",
             p.secs,
             p.threads,
+            products,
             mel_secs * 1e3,
             enc_secs * 1e3,
             rust_rtf,
@@ -118,7 +128,7 @@ pub fn run(args: BenchFrontEndArgs) -> Result<()> {
             rust_rtf / ct2_rtf
         );
     }
-    println!("(ratio = Rust mel + encoder against ctranslate2's encoder alone, its mel not counted; the reference torch mel took {})",
+    println!("(ratio = Rust mel + encoder against ctranslate2's encoder alone (float32), its mel not counted; the reference torch mel took {})",
         peers.iter().map(|p| format!("{:.1} ms", p.mel_secs * 1e3)).collect::<Vec<_>>().join(" / "));
     Ok(())
 }

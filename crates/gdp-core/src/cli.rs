@@ -100,25 +100,34 @@ impl InputArgs {
 
 /// The streaming window (see `gdp_core::stream::StreamConfig`): how much speech the front-end sees
 /// around each hop. Longer right context or hops: closer to the offline animation, more look-ahead.
+/// Left out, the window is the one the streaming model was trained on.
 #[derive(clap::Args, Debug, Clone)]
 pub struct StreamWindowArgs {
-    /// Seconds of past speech each encoder pass sees.
-    #[arg(long, default_value_t = crate::stream::StreamConfig::DEFAULT.context_frames as f64 / 50.0)]
-    pub stream_context_s: f64,
-    /// Seconds of speech each encoder pass makes final.
-    #[arg(long, default_value_t = crate::stream::StreamConfig::DEFAULT.hop_frames as f64 / 50.0)]
-    pub stream_hop_s: f64,
-    /// Seconds of future speech each encoder pass sees (adds to the look-ahead).
-    #[arg(long, default_value_t = crate::stream::StreamConfig::DEFAULT.right_frames as f64 / 50.0)]
-    pub stream_right_s: f64,
+    /// Seconds of past speech each encoder pass sees [default: the model's; 0.5].
+    #[arg(long)]
+    pub stream_context_s: Option<f64>,
+    /// Seconds of speech each encoder pass makes final [default: the model's; 0.06].
+    #[arg(long)]
+    pub stream_hop_s: Option<f64>,
+    /// Seconds of future speech each encoder pass sees, adding to the look-ahead [default: the model's; 0].
+    #[arg(long)]
+    pub stream_right_s: Option<f64>,
 }
 
 impl StreamWindowArgs {
-    pub fn config(&self) -> Result<crate::stream::StreamConfig> {
+    /// The window asked for, `None` when no option was given; an option left out takes the
+    /// default window's value.
+    pub fn config(&self) -> Result<Option<crate::stream::StreamConfig>> {
+        let d = crate::stream::StreamConfig::DEFAULT;
+        let secs = |frames: usize| frames as f64 / crate::stream::config::FEATURE_FPS;
+        if self.stream_context_s.is_none() && self.stream_hop_s.is_none() && self.stream_right_s.is_none() {
+            return Ok(None);
+        }
         crate::stream::StreamConfig::from_secs(
-            self.stream_context_s,
-            self.stream_hop_s,
-            self.stream_right_s,
+            self.stream_context_s.unwrap_or(secs(d.context_frames)),
+            self.stream_hop_s.unwrap_or(secs(d.hop_frames)),
+            self.stream_right_s.unwrap_or(secs(d.right_frames)),
         )
+        .map(Some)
     }
 }

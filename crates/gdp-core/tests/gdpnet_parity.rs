@@ -237,7 +237,7 @@ fn sliding_clip_path_equals_explicit_windows() {
         let sliding = net.animate(&feats, &style).unwrap();
         let windowed = net
             .forward_windows(
-                gdp_core::model::windows::windows(frames.view(), 0, 90, 16).view(),
+                gdp_core::model::windows::windows(frames.view(), 0, 90, 16, 8).view(),
                 &style,
             )
             .unwrap();

@@ -8,7 +8,7 @@ use std::path::PathBuf;
 
 use gdp_core::features::{FrontEnd, WhisperEncoder};
 use gdp_core::rig::{BlendshapeSolver, SolverConfig};
-use gdp_core::stream::{StreamConfig, StreamFrame, StreamFrontEnd, Streamer};
+use gdp_core::stream::{StreamConfig, StreamFrame, StreamFrontEnd, Streamer, StreamingWhisper};
 use gdp_core::{AudioClip, GdpNet, Rig, Template};
 
 fn checkout() -> PathBuf {
@@ -45,6 +45,13 @@ fn streamer(config: StreamConfig) -> Streamer {
     streamer_of(STREAM_MODEL, config)
 }
 
+/// The window the shipped streaming model was trained on (its front-end's name says it).
+fn stream_model_window() -> StreamConfig {
+    let net = GdpNet::load(checkout().join(STREAM_MODEL)).unwrap();
+    StreamingWhisper::config_from_name(&net.config().front_end)
+        .expect("the streaming model reads streamed features")
+}
+
 fn run(samples: &[f32], chunk: usize, config: StreamConfig) -> (Vec<StreamFrame>, usize) {
     run_with(streamer(config), samples, chunk)
 }
@@ -79,7 +86,7 @@ fn largest_difference(a: &[StreamFrame], b: &[StreamFrame]) -> f32 {
 fn chunking_does_not_change_the_frames_and_memory_stays_bounded() {
     let clip = AudioClip::load(checkout().join("tests/data/speech/espeak_fox_16k.wav")).unwrap();
     let samples = clip.samples();
-    let config = StreamConfig::DEFAULT;
+    let config = stream_model_window();
     let (reference, _) = run(samples, 48_000, config);
     let offline_frames = ((samples.len() / 160).div_ceil(2) as f64 * 60.0 / 50.0).round() as usize;
     assert_eq!(
@@ -112,15 +119,11 @@ fn chunking_does_not_change_the_frames_and_memory_stays_bounded() {
 fn the_streaming_model_streams_what_it_animates_offline() {
     let clip = AudioClip::load(checkout().join("tests/data/speech/espeak_fox_16k.wav")).unwrap();
     let net = GdpNet::load(checkout().join(STREAM_MODEL)).unwrap();
-    assert_eq!(
-        net.config().front_end,
-        gdp_core::stream::StreamingWhisper::NAME,
-        "the streaming model reads streamed features"
-    );
+    let config = stream_model_window();
     let whisper =
         WhisperEncoder::load(checkout().join("assets/models/whisper-tiny.en-encoder.safetensors"))
             .unwrap();
-    let front_end = gdp_core::stream::StreamingWhisper::new(whisper, StreamConfig::DEFAULT);
+    let front_end = StreamingWhisper::new(whisper, config);
     let template = Template::load(checkout().join("assets/face/mediapipe_face.obj")).unwrap();
     let offline = net
         .animate_template(
@@ -129,7 +132,7 @@ fn the_streaming_model_streams_what_it_animates_offline() {
             &template,
         )
         .unwrap();
-    let (frames, _) = run(clip.samples(), 4_000, StreamConfig::DEFAULT);
+    let (frames, _) = run(clip.samples(), 4_000, config);
     assert_eq!(frames.len(), offline.num_frames());
     let mut largest = 0.0f32;
     for (f, o) in frames.iter().zip(offline.frames.outer_iter()) {
@@ -139,6 +142,30 @@ fn the_streaming_model_streams_what_it_animates_offline() {
     }
     eprintln!("streaming model, stream vs offline on the fox clip: largest coordinate difference {largest:e} mm");
     assert!(largest < 1e-3, "{largest} mm");
+}
+
+#[test]
+fn a_streaming_model_streams_only_with_the_window_it_was_trained_on() {
+    let model = checkout().join(STREAM_MODEL);
+    let load = |config| {
+        Streamer::load(
+            &model,
+            &checkout().join("assets/models/whisper-tiny.en-encoder.safetensors"),
+            &checkout().join("assets/face/mediapipe_face.obj"),
+            None,
+            "0",
+            config,
+        )
+    };
+    let trained = stream_model_window();
+    assert_eq!(load(None).unwrap().config(), trained);
+    assert_eq!(load(Some(trained)).unwrap().config(), trained);
+    let other = StreamConfig {
+        hop_frames: trained.hop_frames + 1,
+        ..trained
+    };
+    let err = load(Some(other)).err().expect("a different window is refused").to_string();
+    assert!(err.contains("gdpnet-stream.safetensors") && err.contains("cannot stream"), "{err}");
 }
 
 /// Not a test: the measurement behind `StreamConfig::DEFAULT` (run with `--ignored --nocapture`).
@@ -190,7 +217,7 @@ fn measure_stream_windows() {
         }
         eprintln!(
             "context {context} hop {hop} right {right}: look-ahead {:.0} ms, mean vertex distance from offline {:.4} mm, {:.2} s compute",
-            config.lookahead_secs(16, 60.0) * 1e3,
+            config.lookahead_secs(net.config().future_frames(), 60.0) * 1e3,
             sum / n as f64,
             secs
         );

@@ -14,7 +14,13 @@ fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
+/// The encoder with f32 products: what ctranslate2 computes (the bf16 tiles are checked apart).
 fn encoder() -> WhisperEncoder {
+    encoder_as_loaded().in_f32()
+}
+
+/// As `WhisperEncoder::load` gives it: bf16 products on AMX tiles where the CPU has them.
+fn encoder_as_loaded() -> WhisperEncoder {
     WhisperEncoder::load(root().join("assets/models/whisper-tiny.en-encoder.safetensors")).unwrap()
 }
 
@@ -78,6 +84,22 @@ fn encoder_matches_ctranslate2() {
         err < 1e-3,
         "encoder max abs error {err} against ctranslate2"
     );
+}
+
+#[test]
+fn bf16_tiles_stay_close_to_ctranslate2() {
+    let enc = encoder_as_loaded();
+    if !enc.uses_bf16_tiles() {
+        eprintln!("skipped: no AMX tiles on this CPU (or GDP_AMX=0)");
+        return;
+    }
+    let (mel_ref, feats_ref) = golden();
+    let feats = enc.encode_mel(mel_ref.view()).unwrap();
+    let cos = min_cosine(feats.view(), feats_ref.view());
+    let mean = (&feats - &feats_ref).mapv(f32::abs).mean().unwrap();
+    eprintln!("bf16 tiles vs ctranslate2 (f32): min per-frame cosine {cos:.6}, mean abs error {mean:.2e}");
+    // Measured: cosine 0.9992, mean error 4.8e-3 on features whose mean magnitude is 0.8.
+    assert!(cos >= 0.998 && mean < 0.01, "cosine {cos}, mean abs error {mean}");
 }
 
 #[test]

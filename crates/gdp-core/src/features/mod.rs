@@ -27,9 +27,10 @@ pub trait FrontEnd: Send + Sync {
     fn features(&self, clip: &AudioClip) -> Result<SpeechFeatures>;
 }
 
-/// The audio front-end a model's config names (`whisper-tiny.en`, `whisper-tiny.en-stream` or
-/// `mfcc`); Whisper's weights are read from `whisper_weights` and `whisper-tiny.en` cuts long clips
-/// into `window`s (`-stream` computes them as a live stream does, see `gdp_core::stream`).
+/// The audio front-end a model's config names (`whisper-tiny.en`, `whisper-tiny.en-stream[-c…-h…-r…]`
+/// or `mfcc`); Whisper's weights are read from `whisper_weights` and `whisper-tiny.en` cuts long
+/// clips into `window`s (`-stream` computes them as a live stream with that window does, see
+/// `gdp_core::stream::StreamingWhisper`).
 pub fn front_end_by_name(
     name: &str,
     whisper_weights: &std::path::Path,
@@ -37,10 +38,11 @@ pub fn front_end_by_name(
 ) -> Result<Box<dyn FrontEnd>> {
     match name {
         "whisper-tiny.en" => Ok(Box::new(WhisperEncoder::load(whisper_weights)?.with_window(window))),
-        crate::stream::StreamingWhisper::NAME => {
-            Ok(Box::new(crate::stream::StreamingWhisper::new(WhisperEncoder::load(whisper_weights)?, crate::stream::StreamConfig::DEFAULT)))
-        }
         "mfcc" => Ok(Box::new(Mfcc::default())),
+        streamed if crate::stream::StreamingWhisper::config_from_name(streamed).is_some() => {
+            let config = crate::stream::StreamingWhisper::config_from_name(streamed).expect("checked");
+            Ok(Box::new(crate::stream::StreamingWhisper::new(WhisperEncoder::load(whisper_weights)?, config)))
+        }
         other => Err(GdpError::Features {
             source_name: other.into(),
             msg: "this front-end cannot compute features from audio; pass precomputed features (--features F.npy)".into(),

@@ -131,15 +131,20 @@ fn layer_norm(w: &Weights, prefix: &str, d: usize) -> Result<LayerNorm> {
     })
 }
 
+/// A block's dense layer; its products run in bf16 on AMX tiles where the CPU has them (see
+/// `nn::amx`: 5× the f32 throughput there, the features within ~1e-2 of f32).
 fn linear(w: &Weights, prefix: &str, out: usize, inp: usize) -> Result<Linear> {
     Ok(Linear::from_torch(
         w.matrix(&format!("{prefix}.weight"), out, inp)?,
         Some(w.vector(&format!("{prefix}.bias"), out)?),
-    ))
+    )
+    .with_bf16_tiles())
 }
 
 impl WhisperEncoder {
     /// Loads `assets/models/whisper-tiny.en-encoder.safetensors` (see `training/gdp_train/whisper_convert.py`).
+    /// On a CPU with AMX the convolutions' and dense layers' products run in bf16 on its tiles
+    /// (`nn::amx`; [`WhisperEncoder::in_f32`] or `GDP_AMX=0` keeps them in f32).
     pub fn load(path: impl AsRef<Path>) -> Result<Self> {
         let w = Weights::open(path)?;
         let bad = |msg: String| GdpError::Weights {
@@ -165,7 +170,8 @@ impl WhisperEncoder {
                 w.vector(&format!("encoder.{name}.bias"), d)?,
                 stride,
                 1,
-            ))
+            )
+            .with_bf16_tiles())
         };
         // The layers' weights are converted (f16 → f32, transposed) in parallel.
         let blocks = (0..config.n_layers)
@@ -192,6 +198,24 @@ impl WhisperEncoder {
             config,
             window: EncoderWindow::DEFAULT,
         })
+    }
+
+    /// The same encoder with every product in f32 (see [`WhisperEncoder::load`]: bf16 on AMX tiles
+    /// where the CPU has them).
+    pub fn in_f32(mut self) -> Self {
+        self.conv1.drop_bf16_tiles();
+        self.conv2.drop_bf16_tiles();
+        for b in &mut self.blocks {
+            for layer in [&mut b.qkv, &mut b.attn_out, &mut b.ffn_in, &mut b.ffn_out] {
+                layer.drop_bf16_tiles();
+            }
+        }
+        self
+    }
+
+    /// Whether the dense layers' products run in bf16 on AMX tiles.
+    pub fn uses_bf16_tiles(&self) -> bool {
+        self.blocks.iter().any(|b| b.qkv.has_bf16_tiles())
     }
 
     /// The same encoder cutting clips into `window` (see [`EncoderWindow`]).

@@ -51,6 +51,12 @@ pub struct GdpNetConfig {
     pub constraint: Constraint,
     /// Epsilon of the input batch-norm.
     pub batch_norm_eps: f32,
+    /// Animation frames after the animated one that its window reads. The paper centres the window
+    /// on the frame; we read that as t − W/2 .. t + W/2 − 1, so W/2 − 1 future frames (the value
+    /// when absent, as in files written before this field). A streaming model reads fewer: each
+    /// frame fewer is 1/fps less look-ahead, the window then reaching further into the past.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub window_future_frames: Option<usize>,
 }
 
 impl GdpNetConfig {
@@ -58,6 +64,17 @@ impl GdpNetConfig {
 
     pub fn num_subjects(&self) -> usize {
         self.subject_names.len()
+    }
+
+    /// Frames after the animated one in its window (see `window_future_frames`).
+    pub fn future_frames(&self) -> usize {
+        self.window_future_frames
+            .unwrap_or(self.window_frames / 2 - 1)
+    }
+
+    /// Frames before the animated one in its window: W − 1 − future.
+    pub fn past_frames(&self) -> usize {
+        self.window_frames - 1 - self.future_frames()
     }
 
     pub fn from_json(json: &str) -> Result<Self> {
@@ -72,6 +89,13 @@ impl GdpNetConfig {
             return fail(format!(
                 "window_frames must be a positive multiple of 16, got {}",
                 self.window_frames
+            ));
+        }
+        if self.window_future_frames.is_some_and(|f| f >= self.window_frames) {
+            return fail(format!(
+                "window_future_frames must be below window_frames ({}), got {}",
+                self.window_frames,
+                self.future_frames()
             ));
         }
         if self.conv_filters.len() != 4 {

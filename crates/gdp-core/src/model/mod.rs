@@ -207,6 +207,7 @@ impl GdpNet {
                 first,
                 count,
                 self.config.window_frames,
+                self.config.past_frames(),
             );
             if block.nrows() != count {
                 block = Array2::zeros((count, 3 * self.config.num_vertices));

@@ -2,7 +2,7 @@
 
 use ndarray::{s, Array1, Array2, Array3, ArrayView3};
 
-use super::{activation::Activation, linear::matmul_into};
+use super::{activation::Activation, amx::PackedBf16, linear::matmul_with_tiles_into};
 
 /// A 1-D convolution on time-major, channel-last maps (`[B, L, C]`), zero padding on both sides.
 #[derive(Debug, Clone)]
@@ -14,6 +14,8 @@ pub struct Conv1d {
     pub kernel: usize,
     pub stride: usize,
     pub padding: usize,
+    /// `weight_cols` packed for bf16 products on AMX tiles ([`Conv1d::with_bf16_tiles`]).
+    tiles: Option<PackedBf16>,
 }
 
 impl Conv1d {
@@ -39,7 +41,22 @@ impl Conv1d {
             kernel,
             stride,
             padding,
+            tiles: None,
         }
+    }
+
+    /// The same convolution with its product in bf16 on AMX tiles where the CPU has them and the
+    /// sizes are whole tiles (see [`super::amx`]); elsewhere unchanged, in f32.
+    pub fn with_bf16_tiles(mut self) -> Self {
+        if super::amx::available() {
+            self.tiles = PackedBf16::pack(self.weight_cols.view());
+        }
+        self
+    }
+
+    /// Back to an f32 product.
+    pub fn drop_bf16_tiles(&mut self) {
+        self.tiles = None;
     }
 
     pub fn out_channels(&self) -> usize {
@@ -68,9 +85,10 @@ impl Conv1d {
             }
         }
         let mut out = Array2::zeros((batch * len_out, self.out_channels()));
-        matmul_into(
+        matmul_with_tiles_into(
             cols.view(),
             self.weight_cols.view(),
+            self.tiles.as_ref(),
             Some(&self.bias),
             act,
             out.view_mut(),

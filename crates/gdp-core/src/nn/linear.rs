@@ -92,6 +92,30 @@ pub fn matmul_into(
         };
         gemm_serial(x, w, out.view_mut(), parallelism);
     }
+    add_bias_and_activate(out, bias, act);
+}
+
+/// `out = act(x · w + bias)` as [`matmul_into`], or with the product in bf16 on AMX tiles when
+/// `tiles` holds `w` packed for them (see [`super::amx`]).
+pub fn matmul_with_tiles_into(
+    x: ArrayView2<f32>,
+    w: ArrayView2<f32>,
+    tiles: Option<&super::amx::PackedBf16>,
+    bias: Option<&Array1<f32>>,
+    act: Activation,
+    mut out: ArrayViewMut2<f32>,
+) {
+    match tiles {
+        Some(tiles) => {
+            super::amx::matmul(x, tiles, out.view_mut());
+            add_bias_and_activate(out, bias, act);
+        }
+        None => matmul_into(x, w, bias, act, out),
+    }
+}
+
+/// `out = act(out + bias)` in one parallel pass over row blocks.
+fn add_bias_and_activate(mut out: ArrayViewMut2<f32>, bias: Option<&Array1<f32>>, act: Activation) {
     if bias.is_none() && act == Activation::Identity {
         return;
     }
@@ -133,6 +157,8 @@ pub struct Linear {
     pub weight_t: Array2<f32>,
     /// `[out]`, absent for bias-free layers.
     pub bias: Option<Array1<f32>>,
+    /// The weight packed for bf16 products on AMX tiles ([`Linear::with_bf16_tiles`]).
+    tiles: Option<super::amx::PackedBf16>,
 }
 
 impl Linear {
@@ -141,7 +167,26 @@ impl Linear {
         Self {
             weight_t: transposed(weight.view()),
             bias,
+            tiles: None,
         }
+    }
+
+    /// The same layer computing its products in bf16 on AMX tiles where the CPU has them and the
+    /// sizes are whole tiles (see [`super::amx`]); elsewhere unchanged, in f32.
+    pub fn with_bf16_tiles(mut self) -> Self {
+        if super::amx::available() {
+            self.tiles = super::amx::PackedBf16::pack(self.weight_t.view());
+        }
+        self
+    }
+
+    /// Back to f32 products.
+    pub fn drop_bf16_tiles(&mut self) {
+        self.tiles = None;
+    }
+
+    pub fn has_bf16_tiles(&self) -> bool {
+        self.tiles.is_some()
     }
 
     pub fn in_dim(&self) -> usize {
@@ -155,9 +200,10 @@ impl Linear {
     /// `[B, in]` → `[B, out]`, with the activation fused into the same pass.
     pub fn forward(&self, x: ArrayView2<f32>, act: Activation) -> Array2<f32> {
         let mut out = Array2::zeros((x.nrows(), self.out_dim()));
-        matmul_into(
+        matmul_with_tiles_into(
             x,
             self.weight_t.view(),
+            self.tiles.as_ref(),
             self.bias.as_ref(),
             act,
             out.view_mut(),

@@ -4,6 +4,7 @@
 //! loops over rayon too.
 
 pub mod activation;
+pub mod amx;
 pub mod attention;
 pub mod conv1d;
 pub mod linear;

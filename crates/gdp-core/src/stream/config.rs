@@ -4,7 +4,8 @@
 //! `hop` of new feature frames is encoded in a window with `context` frames of the past before it
 //! and `right` frames of the future after it, and only the hop's frames are kept. The other
 //! waits are fixed by the model: the 50 → 60 fps interpolation reads one feature frame ahead, and
-//! GdpNet's window of W frames reads W/2 − 1 animation frames ahead of the frame it animates.
+//! GdpNet's window reads `GdpNetConfig::future_frames` animation frames ahead of the frame it
+//! animates (W/2 − 1 for the paper's centred window).
 
 use crate::error::{GdpError, Result};
 
@@ -33,6 +34,14 @@ impl StreamConfig {
         right_frames: 0,
     };
 
+    /// 0.5 s of context, 60 ms hops and 100 ms of right context: with a GdpNet window reading one
+    /// frame ahead, 197 ms of look-ahead, the encoder seeing 100 ms past the frames it makes final.
+    pub const RIGHT_100_MS: Self = Self {
+        context_frames: 25,
+        hop_frames: 3,
+        right_frames: 5,
+    };
+
     /// From seconds (rounded to 20 ms frames); errors unless hop > 0 and the window fits Whisper's 30 s.
     pub fn from_secs(context_s: f64, hop_s: f64, right_s: f64) -> Result<Self> {
         let frames = |s: f64| (s * FEATURE_FPS).round().max(0.0) as usize;
@@ -56,14 +65,15 @@ impl StreamConfig {
         (block_end + self.right_frames) * SAMPLES_PER_FEATURE
     }
 
-    /// The algorithmic look-ahead for a model of `window_frames` at `fps`: the most audio, in seconds,
-    /// that must have arrived after a frame's time before that frame can be emitted.
-    pub fn lookahead_secs(&self, window_frames: usize, fps: f64) -> f64 {
+    /// The algorithmic look-ahead for a model whose window reads `future_frames` animation frames
+    /// ahead at `fps`: the most audio, in seconds, that must have arrived after a frame's time
+    /// before that frame can be emitted.
+    pub fn lookahead_secs(&self, future_frames: usize, fps: f64) -> f64 {
         let step = FEATURE_FPS / fps;
         // One period of the 50/60 fps pattern and of the hop, in steady state (past the clip start).
         (600..1200)
             .map(|i| {
-                let last_anim = i + window_frames / 2 - 1;
+                let last_anim = i + future_frames;
                 let last_feature = (last_anim as f64 * step).floor() as usize + 1;
                 self.samples_for_feature(last_feature) as f64 / SAMPLE_RATE_HZ - i as f64 / fps
             })
@@ -83,7 +93,7 @@ mod tests {
 
     #[test]
     fn the_default_look_ahead_is_under_200_ms_for_gdpnet() {
-        let ms = StreamConfig::DEFAULT.lookahead_secs(16, 60.0) * 1e3;
+        let ms = StreamConfig::DEFAULT.lookahead_secs(7, 60.0) * 1e3;
         assert!(ms <= 200.0 && ms > 150.0, "{ms} ms");
         // A longer hop waits longer.
         assert!(
@@ -91,7 +101,7 @@ mod tests {
                 hop_frames: 5,
                 ..StreamConfig::DEFAULT
             }
-            .lookahead_secs(16, 60.0)
+            .lookahead_secs(7, 60.0)
                 * 1e3
                 > ms + 30.0
         );
@@ -100,5 +110,14 @@ mod tests {
             StreamConfig::from_secs(0.5, 0.06, 0.0).unwrap(),
             StreamConfig::DEFAULT
         );
+    }
+
+    #[test]
+    fn a_window_one_frame_ahead_leaves_100_ms_of_right_context_within_200_ms() {
+        let ms = StreamConfig::RIGHT_100_MS.lookahead_secs(1, 60.0) * 1e3;
+        assert!(ms <= 200.0 && ms > 180.0, "{ms} ms");
+        // Each future frame of GdpNet's window is one animation frame more.
+        let ms2 = StreamConfig::RIGHT_100_MS.lookahead_secs(2, 60.0) * 1e3;
+        assert!((ms2 - ms - 1e3 / 60.0).abs() < 20.0, "{ms} → {ms2} ms");
     }
 }

@@ -166,11 +166,14 @@ impl FeatureStream {
     }
 }
 
-/// Whisper tiny.en as a stream computes it ([`StreamConfig::DEFAULT`] windows), as an offline
-/// front-end: `whisper-tiny.en-stream`.
+/// Whisper tiny.en as a stream computes it, as an offline front-end, so a model can be trained on
+/// exactly the features a stream gives it. Its name carries the window: `whisper-tiny.en-stream` is
+/// [`StreamConfig::DEFAULT`], any other window is `whisper-tiny.en-stream-c<ms>-h<ms>-r<ms>`
+/// (context, hop, right context), e.g. `whisper-tiny.en-stream-c500-h60-r100`.
 pub struct StreamingWhisper {
     encoder: Arc<WhisperEncoder>,
     config: StreamConfig,
+    name: String,
 }
 
 impl StreamingWhisper {
@@ -179,14 +182,53 @@ impl StreamingWhisper {
     pub fn new(encoder: WhisperEncoder, config: StreamConfig) -> Self {
         Self {
             encoder: Arc::new(encoder),
+            name: Self::name_for(config),
             config,
         }
+    }
+
+    /// The front-end name of features streamed with `config`.
+    pub fn name_for(config: StreamConfig) -> String {
+        if config == StreamConfig::DEFAULT {
+            return Self::NAME.to_string();
+        }
+        let ms = |frames: usize| frames * 1000 / super::config::FEATURE_FPS as usize;
+        format!(
+            "{}-c{}-h{}-r{}",
+            Self::NAME,
+            ms(config.context_frames),
+            ms(config.hop_frames),
+            ms(config.right_frames)
+        )
+    }
+
+    /// The window a streaming front-end's name stands for; `None` for any other name (or a window
+    /// that is not whole 20 ms frames, or not a valid stream window).
+    pub fn config_from_name(name: &str) -> Option<StreamConfig> {
+        let rest = name.strip_prefix(Self::NAME)?;
+        if rest.is_empty() {
+            return Some(StreamConfig::DEFAULT);
+        }
+        let mut secs = [0.0; 3];
+        let mut parts = rest.strip_prefix('-')?.split('-');
+        for (slot, key) in secs.iter_mut().zip(['c', 'h', 'r']) {
+            let ms: u32 = parts.next()?.strip_prefix(key)?.parse().ok()?;
+            if ms % 20 != 0 {
+                return None;
+            }
+            *slot = f64::from(ms) / 1e3;
+        }
+        if parts.next().is_some() {
+            return None;
+        }
+        let config = StreamConfig::from_secs(secs[0], secs[1], secs[2]).ok()?;
+        (Self::name_for(config) == name).then_some(config)
     }
 }
 
 impl FrontEnd for StreamingWhisper {
     fn name(&self) -> &str {
-        Self::NAME
+        &self.name
     }
 
     fn dim(&self) -> usize {
@@ -207,5 +249,36 @@ impl FrontEnd for StreamingWhisper {
             super::config::FEATURE_FPS as f32,
             clip.source.display().to_string(),
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_streaming_front_end_name_carries_its_window() {
+        let name = StreamingWhisper::name_for(StreamConfig::RIGHT_100_MS);
+        assert_eq!(name, "whisper-tiny.en-stream-c500-h60-r100");
+        assert_eq!(
+            StreamingWhisper::config_from_name(&name),
+            Some(StreamConfig::RIGHT_100_MS)
+        );
+        assert_eq!(
+            StreamingWhisper::config_from_name(StreamingWhisper::NAME),
+            Some(StreamConfig::DEFAULT)
+        );
+        for bad in [
+            "whisper-tiny.en",
+            "whisper-tiny.en-stream-",
+            "whisper-tiny.en-stream-c500-h60",
+            "whisper-tiny.en-stream-c500-h0-r100",
+            "whisper-tiny.en-stream-c500-h60-r100-x",
+            "whisper-tiny.en-stream-c510-h60-r100",
+            "whisper-tiny.en-stream-h60-c500-r100",
+            "whisper-tiny.en-stream-c0500-h60-r100",
+        ] {
+            assert_eq!(StreamingWhisper::config_from_name(bad), None, "{bad}");
+        }
     }
 }

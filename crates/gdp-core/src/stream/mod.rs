@@ -130,28 +130,37 @@ impl Streamer {
 
     /// A stream from files: the model, Whisper's weights (for a Whisper model), the template, and a
     /// rig whose neutral is the template (frames then carry its weights; a rig that does not fit the
-    /// template is left out). `style` as [`GdpNet::style`] reads it.
+    /// template is left out). `style` as [`GdpNet::style`] reads it. `config` is the window; `None`
+    /// takes the one a streaming model was trained on (its front-end's name says it), or
+    /// [`StreamConfig::DEFAULT`] for a model trained on offline features.
     pub fn load(
         model: &Path,
         whisper: &Path,
         template: &Path,
         rig: Option<&Path>,
         style: &str,
-        config: StreamConfig,
+        config: Option<StreamConfig>,
     ) -> Result<Self> {
         let net = GdpNet::load(model)?;
-        let (front_end, config) = match net.config().front_end.as_str() {
-            "whisper-tiny.en" => (StreamFrontEnd::Whisper(Arc::new(WhisperEncoder::load(whisper)?)), config),
+        let front_end_name = net.config().front_end.as_str();
+        let (front_end, config) = match StreamingWhisper::config_from_name(front_end_name) {
             // A model trained on streamed features: its window is part of it.
-            StreamingWhisper::NAME if config != StreamConfig::DEFAULT => {
+            Some(trained) if config.is_some_and(|c| c != trained) => {
                 return Err(GdpError::Config(format!(
-                    "{}: the model was trained on features streamed with the default window ({:?}); it cannot stream with {config:?}",
+                    "{}: the model was trained on features streamed with {trained:?} ({front_end_name}); it cannot stream with {:?}",
                     model.display(),
-                    StreamConfig::DEFAULT
+                    config.expect("given")
                 )))
             }
-            StreamingWhisper::NAME => (StreamFrontEnd::Whisper(Arc::new(WhisperEncoder::load(whisper)?)), config),
-            other => (StreamFrontEnd::Clipwise(Arc::from(front_end_by_name(other, whisper, EncoderWindow::DEFAULT)?)), config),
+            Some(trained) => (StreamFrontEnd::Whisper(Arc::new(WhisperEncoder::load(whisper)?)), trained),
+            None if front_end_name == "whisper-tiny.en" => (
+                StreamFrontEnd::Whisper(Arc::new(WhisperEncoder::load(whisper)?)),
+                config.unwrap_or_default(),
+            ),
+            None => (
+                StreamFrontEnd::Clipwise(Arc::from(front_end_by_name(front_end_name, whisper, EncoderWindow::DEFAULT)?)),
+                config.unwrap_or_default(),
+            ),
         };
         let template = Template::load(template)?;
         let solver = match rig {
@@ -182,7 +191,7 @@ impl Streamer {
     /// The algorithmic look-ahead (see [`StreamConfig::lookahead_secs`]), in milliseconds.
     pub fn lookahead_ms(&self) -> f64 {
         self.config
-            .lookahead_secs(self.net.config().window_frames, self.fps())
+            .lookahead_secs(self.net.config().future_frames(), self.fps())
             * 1e3
     }
 
@@ -225,10 +234,8 @@ impl Streamer {
         let step = FEATURE_FPS / self.fps();
         self.features
             .forget_before((self.animation_features.len as f64 * step).floor() as usize);
-        self.animation_features.forget_before(
-            self.next_frame
-                .saturating_sub(self.net.config().window_frames / 2),
-        );
+        self.animation_features
+            .forget_before(self.next_frame.saturating_sub(self.net.config().past_frames()));
         Ok(frames)
     }
 
@@ -268,11 +275,12 @@ impl Streamer {
     /// GdpNet for every frame whose window has arrived, then the rig solve.
     fn animate_ready(&mut self) -> Result<Vec<StreamFrame>> {
         let w = self.net.config().window_frames;
+        let (past, future) = (self.net.config().past_frames(), self.net.config().future_frames());
         let available = self.animation_features.len;
         let ready = if self.finished {
             available
         } else {
-            available.saturating_sub(w / 2 - 1)
+            available.saturating_sub(future)
         };
         let mut out = Vec::new();
         while self.next_frame < ready {
@@ -281,7 +289,7 @@ impl Streamer {
             let dim = self.animation_features.dim;
             let mut rows = Array2::zeros((count + w - 1, dim));
             for (r, mut row) in rows.outer_iter_mut().enumerate() {
-                let index = (first + r).saturating_sub(w / 2).min(available - 1);
+                let index = (first + r).saturating_sub(past).min(available - 1);
                 row.assign(&ndarray::ArrayView1::from(
                     self.animation_features.row(index),
                 ));

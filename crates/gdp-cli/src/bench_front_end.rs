@@ -91,7 +91,15 @@ pub fn run(args: BenchFrontEndArgs) -> Result<()> {
     }
     println!(
         "{:>6} {:>7} {:>9} {:>10} {:>10} {:>10} {:>12} {:>10} {:>9}",
-        "clip", "threads", "products", "rust mel", "rust enc", "rust RTF", "ct2 encode", "ct2 RTF", "ratio"
+        "clip",
+        "threads",
+        "products",
+        "rust mel",
+        "rust enc",
+        "rust RTF",
+        "ct2 encode",
+        "ct2 RTF",
+        "ratio"
     );
     for (p, (products, encoder)) in peers
         .iter()

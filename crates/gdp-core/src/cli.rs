@@ -120,7 +120,10 @@ impl StreamWindowArgs {
     pub fn config(&self) -> Result<Option<crate::stream::StreamConfig>> {
         let d = crate::stream::StreamConfig::DEFAULT;
         let secs = |frames: usize| frames as f64 / crate::stream::config::FEATURE_FPS;
-        if self.stream_context_s.is_none() && self.stream_hop_s.is_none() && self.stream_right_s.is_none() {
+        if self.stream_context_s.is_none()
+            && self.stream_hop_s.is_none()
+            && self.stream_right_s.is_none()
+        {
             return Ok(None);
         }
         crate::stream::StreamConfig::from_secs(

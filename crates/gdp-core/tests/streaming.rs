@@ -164,8 +164,14 @@ fn a_streaming_model_streams_only_with_the_window_it_was_trained_on() {
         hop_frames: trained.hop_frames + 1,
         ..trained
     };
-    let err = load(Some(other)).err().expect("a different window is refused").to_string();
-    assert!(err.contains("gdpnet-stream.safetensors") && err.contains("cannot stream"), "{err}");
+    let err = load(Some(other))
+        .err()
+        .expect("a different window is refused")
+        .to_string();
+    assert!(
+        err.contains("gdpnet-stream.safetensors") && err.contains("cannot stream"),
+        "{err}"
+    );
 }
 
 /// Not a test: the measurement behind `StreamConfig::DEFAULT` (run with `--ignored --nocapture`).

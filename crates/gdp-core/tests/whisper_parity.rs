@@ -97,9 +97,14 @@ fn bf16_tiles_stay_close_to_ctranslate2() {
     let feats = enc.encode_mel(mel_ref.view()).unwrap();
     let cos = min_cosine(feats.view(), feats_ref.view());
     let mean = (&feats - &feats_ref).mapv(f32::abs).mean().unwrap();
-    eprintln!("bf16 tiles vs ctranslate2 (f32): min per-frame cosine {cos:.6}, mean abs error {mean:.2e}");
+    eprintln!(
+        "bf16 tiles vs ctranslate2 (f32): min per-frame cosine {cos:.6}, mean abs error {mean:.2e}"
+    );
     // Measured: cosine 0.9992, mean error 4.8e-3 on features whose mean magnitude is 0.8.
-    assert!(cos >= 0.998 && mean < 0.01, "cosine {cos}, mean abs error {mean}");
+    assert!(
+        cos >= 0.998 && mean < 0.01,
+        "cosine {cos}, mean abs error {mean}"
+    );
 }
 
 #[test]

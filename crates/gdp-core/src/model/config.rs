@@ -91,7 +91,10 @@ impl GdpNetConfig {
                 self.window_frames
             ));
         }
-        if self.window_future_frames.is_some_and(|f| f >= self.window_frames) {
+        if self
+            .window_future_frames
+            .is_some_and(|f| f >= self.window_frames)
+        {
             return fail(format!(
                 "window_future_frames must be below window_frames ({}), got {}",
                 self.window_frames,

@@ -79,7 +79,10 @@ pub fn matmul(x: ArrayView2<f32>, w: &PackedBf16, mut out: ArrayViewMut2<f32>) {
     let per_task = blocks.div_ceil(rayon::current_num_threads()).max(1) * BLOCK_ROWS;
     out.axis_chunks_iter_mut(ndarray::Axis(0), per_task)
         .into_par_iter()
-        .zip(x.axis_chunks_iter(ndarray::Axis(0), per_task).into_par_iter())
+        .zip(
+            x.axis_chunks_iter(ndarray::Axis(0), per_task)
+                .into_par_iter(),
+        )
         .for_each(|(o, xb)| tiles::matmul_serial(xb, w, o));
 }
 
@@ -137,8 +140,14 @@ mod tiles {
         let mut a = vec![0u16; m.div_ceil(BLOCK_ROWS) * BLOCK_ROWS * k];
         for (row, dst) in x.rows().into_iter().zip(a.chunks_exact_mut(k)) {
             match row.as_slice() {
-                Some(src) => dst.iter_mut().zip(src).for_each(|(d, &s)| *d = bf16_bits(s)),
-                None => dst.iter_mut().zip(row).for_each(|(d, &s)| *d = bf16_bits(s)),
+                Some(src) => dst
+                    .iter_mut()
+                    .zip(src)
+                    .for_each(|(d, &s)| *d = bf16_bits(s)),
+                None => dst
+                    .iter_mut()
+                    .zip(row)
+                    .for_each(|(d, &s)| *d = bf16_bits(s)),
             }
         }
         a
@@ -161,7 +170,13 @@ mod tiles {
             let (a_stride, b_stride, c_stride) = (2 * k, 64usize, 4 * n);
             for i in (0..m).step_by(BLOCK_ROWS) {
                 for j in (0..n).step_by(32) {
-                    asm!("tilezero tmm0", "tilezero tmm1", "tilezero tmm2", "tilezero tmm3", options(nostack));
+                    asm!(
+                        "tilezero tmm0",
+                        "tilezero tmm1",
+                        "tilezero tmm2",
+                        "tilezero tmm3",
+                        options(nostack)
+                    );
                     let b0 = w.data.as_ptr().add(j / 16 * k * 16);
                     let b1 = b0.add(k * 16);
                     for kk in (0..k).step_by(32) {
@@ -199,7 +214,9 @@ mod tiles {
                 }
                 let rows = (m - i).min(BLOCK_ROWS);
                 for (r, mut dst) in out.rows_mut().into_iter().skip(i).take(rows).enumerate() {
-                    dst.iter_mut().zip(&c[r * n..(r + 1) * n]).for_each(|(d, &s)| *d = s);
+                    dst.iter_mut()
+                        .zip(&c[r * n..(r + 1) * n])
+                        .for_each(|(d, &s)| *d = s);
                 }
             }
             asm!("tilerelease", options(nostack));
@@ -259,12 +276,18 @@ mod tests {
         let w = Array2::from_shape_fn((k, n), |(i, j)| ((i * 31 + j * 17) % 23) as f32 / 7.0 - 1.5);
         let packed = PackedBf16::pack(w.view()).unwrap();
         for m in [1usize, 31, 32, 33, 100] {
-            let x = Array2::from_shape_fn((m, k), |(i, j)| ((i * 13 + j * 5) % 19) as f32 / 3.0 - 3.0);
+            let x =
+                Array2::from_shape_fn((m, k), |(i, j)| ((i * 13 + j * 5) % 19) as f32 / 3.0 - 3.0);
             let reference = Array2::from_shape_fn((m, n), |(i, j)| {
-                (0..k).map(|t| bf16_value(x[[i, t]]) * bf16_value(w[[t, j]])).sum::<f64>()
+                (0..k)
+                    .map(|t| bf16_value(x[[i, t]]) * bf16_value(w[[t, j]]))
+                    .sum::<f64>()
             });
             for threads in [1, 2] {
-                let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .build()
+                    .unwrap();
                 let mut out = Array2::from_elem((m, n), f32::NAN);
                 pool.install(|| matmul(x.view(), &packed, out.view_mut()));
                 let err = out

@@ -234,8 +234,10 @@ impl Streamer {
         let step = FEATURE_FPS / self.fps();
         self.features
             .forget_before((self.animation_features.len as f64 * step).floor() as usize);
-        self.animation_features
-            .forget_before(self.next_frame.saturating_sub(self.net.config().past_frames()));
+        self.animation_features.forget_before(
+            self.next_frame
+                .saturating_sub(self.net.config().past_frames()),
+        );
         Ok(frames)
     }
 
@@ -275,7 +277,10 @@ impl Streamer {
     /// GdpNet for every frame whose window has arrived, then the rig solve.
     fn animate_ready(&mut self) -> Result<Vec<StreamFrame>> {
         let w = self.net.config().window_frames;
-        let (past, future) = (self.net.config().past_frames(), self.net.config().future_frames());
+        let (past, future) = (
+            self.net.config().past_frames(),
+            self.net.config().future_frames(),
+        );
         let available = self.animation_features.len;
         let ready = if self.finished {
             available

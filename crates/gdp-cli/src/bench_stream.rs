@@ -17,6 +17,9 @@ pub struct BenchStreamArgs {
     /// The clip to stream (default: the test clip of the checkout).
     #[arg(long)]
     pub clip: Option<PathBuf>,
+    /// The model to stream (default: the shipped streaming model).
+    #[arg(long)]
+    pub model: Option<PathBuf>,
     /// Thread counts.
     #[arg(long, value_delimiter = ',', default_value = "1,2")]
     pub threads: Vec<usize>,
@@ -54,7 +57,7 @@ pub fn run(args: BenchStreamArgs) -> Result<()> {
             .build()?;
         let rig = Shipped::FaceRig.or_default(None).ok();
         let mut streamer = Streamer::load(
-            &Shipped::StreamModel.or_default(None)?,
+            &Shipped::StreamModel.or_default(args.model.clone())?,
             &Shipped::Whisper.or_default(None)?,
             &Shipped::Template.or_default(None)?,
             rig.as_deref(),

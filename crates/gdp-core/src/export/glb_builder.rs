@@ -142,7 +142,7 @@ impl GlbBuilder {
     }
 
     fn align(&mut self) {
-        while self.bin.len() % 4 != 0 {
+        while !self.bin.len().is_multiple_of(4) {
             self.bin.push(0);
         }
     }

@@ -157,7 +157,7 @@ impl WhisperEncoder {
         let config: WhisperConfig =
             serde_json::from_str(&json).map_err(|e| bad(format!("whisper_config: {e}")))?;
         let d = config.d_model;
-        if config.n_heads == 0 || d % config.n_heads != 0 {
+        if config.n_heads == 0 || !d.is_multiple_of(config.n_heads) {
             return Err(bad(format!(
                 "d_model {d} does not split into {} heads",
                 config.n_heads

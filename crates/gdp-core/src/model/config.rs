@@ -85,7 +85,7 @@ impl GdpNetConfig {
 
     pub fn validate(&self) -> Result<()> {
         let fail = |m: String| Err(GdpError::Config(m));
-        if self.window_frames == 0 || self.window_frames % 16 != 0 {
+        if self.window_frames == 0 || !self.window_frames.is_multiple_of(16) {
             return fail(format!(
                 "window_frames must be a positive multiple of 16, got {}",
                 self.window_frames

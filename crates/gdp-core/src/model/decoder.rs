@@ -4,7 +4,7 @@
 use ndarray::{Array2, ArrayView2, ArrayViewMut2};
 
 use crate::error::Result;
-use crate::nn::{activation::Activation, matmul_into, Linear};
+use crate::nn::{activation::Activation, Linear};
 use crate::weights::Weights;
 
 use super::config::GdpNetConfig;
@@ -89,12 +89,7 @@ impl Decoder {
                 gate.apply(&mut x);
             }
         }
-        matmul_into(
-            x.view(),
-            self.output.weight_t.view(),
-            self.output.bias.as_ref(),
-            Activation::Identity,
-            out,
-        );
+        self.output
+            .forward_into(x.view(), Activation::Identity, out);
     }
 }

@@ -13,7 +13,7 @@ use ndarray::{concatenate, s, Array1, Array2, Array3, ArrayView2, ArrayView3, Ax
 use rayon::prelude::*;
 
 use crate::error::Result;
-use crate::nn::{activation::Activation, matmul_into, ChannelAffine, Conv1d, Linear};
+use crate::nn::{activation::Activation, ChannelAffine, Conv1d, Linear, Weight};
 use crate::weights::Weights;
 
 use super::config::GdpNetConfig;
@@ -43,7 +43,7 @@ struct ConvLayer {
 pub struct Encoder {
     window_frames: usize,
     /// `[D, K]`: batch-norm scale folded into every window-reading tap, all layers side by side.
-    frame_weights: Array2<f32>,
+    frame_weights: Weight,
     layers: Vec<ConvLayer>,
     fc_hidden: Linear,
     fc_latent: Linear,
@@ -127,7 +127,7 @@ impl Encoder {
         );
         Ok(Self {
             window_frames: cfg.window_frames,
-            frame_weights,
+            frame_weights: Weight::new(frame_weights),
             layers,
             fc_hidden,
             fc_latent,
@@ -145,14 +145,9 @@ impl Encoder {
         stride: usize,
         style: &[f32],
     ) -> Array2<f32> {
-        let mut products = Array2::zeros((rows.nrows(), self.frame_weights.ncols()));
-        matmul_into(
-            rows,
-            self.frame_weights.view(),
-            None,
-            Activation::Identity,
-            products.view_mut(),
-        );
+        let mut products = Array2::zeros((rows.nrows(), self.frame_weights.matrix().ncols()));
+        self.frame_weights
+            .matmul_into(rows, None, Activation::Identity, products.view_mut());
         let style_row = ndarray::ArrayView1::from(style);
 
         // Earlier conv outputs, all at the current length (dense), or just the last one.

@@ -2,20 +2,18 @@
 
 use ndarray::{s, Array1, Array2, Array3, ArrayView3};
 
-use super::{activation::Activation, amx::PackedBf16, linear::matmul_with_tiles_into};
+use super::{activation::Activation, weight::Weight};
 
 /// A 1-D convolution on time-major, channel-last maps (`[B, L, C]`), zero padding on both sides.
 #[derive(Debug, Clone)]
 pub struct Conv1d {
     /// `[K · C_in, C_out]`, row `k · C_in + c` holds tap `k` of input channel `c`.
-    pub weight_cols: Array2<f32>,
+    pub weight_cols: Weight,
     /// `[C_out]`
     pub bias: Array1<f32>,
     pub kernel: usize,
     pub stride: usize,
     pub padding: usize,
-    /// `weight_cols` packed for bf16 products on AMX tiles ([`Conv1d::with_bf16_tiles`]).
-    tiles: Option<PackedBf16>,
 }
 
 impl Conv1d {
@@ -36,31 +34,28 @@ impl Conv1d {
             }
         }
         Self {
-            weight_cols,
+            weight_cols: Weight::new(weight_cols),
             bias,
             kernel,
             stride,
             padding,
-            tiles: None,
         }
     }
 
     /// The same convolution with its product in bf16 on AMX tiles where the CPU has them and the
-    /// sizes are whole tiles (see [`super::amx`]); elsewhere unchanged, in f32.
+    /// sizes are whole tiles (see [`Weight::with_bf16_tiles`]); elsewhere unchanged, in f32.
     pub fn with_bf16_tiles(mut self) -> Self {
-        if super::amx::available() {
-            self.tiles = PackedBf16::pack(self.weight_cols.view());
-        }
+        self.weight_cols = self.weight_cols.with_bf16_tiles();
         self
     }
 
     /// Back to an f32 product.
     pub fn drop_bf16_tiles(&mut self) {
-        self.tiles = None;
+        self.weight_cols.drop_bf16_tiles();
     }
 
     pub fn out_channels(&self) -> usize {
-        self.weight_cols.ncols()
+        self.weight_cols.matrix().ncols()
     }
 
     pub fn out_len(&self, len: usize) -> usize {
@@ -85,14 +80,8 @@ impl Conv1d {
             }
         }
         let mut out = Array2::zeros((batch * len_out, self.out_channels()));
-        matmul_with_tiles_into(
-            cols.view(),
-            self.weight_cols.view(),
-            self.tiles.as_ref(),
-            Some(&self.bias),
-            act,
-            out.view_mut(),
-        );
+        self.weight_cols
+            .matmul_into(cols.view(), Some(&self.bias), act, out.view_mut());
         out.into_shape_with_order((batch, len_out, self.out_channels()))
             .expect("row-major reshape of a fresh array")
     }

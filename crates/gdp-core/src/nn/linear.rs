@@ -4,6 +4,7 @@ use ndarray::{Array1, Array2, ArrayView2, ArrayViewMut2, Axis};
 use rayon::prelude::*;
 
 use super::activation::Activation;
+use super::weight::Weight;
 
 /// Below this many multiply-adds a product runs on the calling thread.
 const PARALLEL_MIN_MACS: usize = 1 << 17;
@@ -57,7 +58,8 @@ fn gemm_serial(
 ///
 /// Shapes: `x` `[B, I]`, `w` `[I, O]`, `bias` `[O]`, `out` `[B, O]`; any strides. The product is
 /// the `gemm` crate's blocked kernel (AVX-512/AVX2/NEON chosen at run time) spread over the rayon
-/// pool; the bias and activation follow in one parallel pass over row blocks.
+/// pool; the bias and activation follow in one parallel pass over row blocks. A layer's constant
+/// weights go through [`super::weight::Weight`], which picks packed kernels where they pay.
 pub fn matmul_into(
     x: ArrayView2<f32>,
     w: ArrayView2<f32>,
@@ -95,27 +97,12 @@ pub fn matmul_into(
     add_bias_and_activate(out, bias, act);
 }
 
-/// `out = act(x · w + bias)` as [`matmul_into`], or with the product in bf16 on AMX tiles when
-/// `tiles` holds `w` packed for them (see [`super::amx`]).
-pub fn matmul_with_tiles_into(
-    x: ArrayView2<f32>,
-    w: ArrayView2<f32>,
-    tiles: Option<&super::amx::PackedBf16>,
+/// `out = act(out + bias)` in one parallel pass over row blocks.
+pub(super) fn add_bias_and_activate(
+    mut out: ArrayViewMut2<f32>,
     bias: Option<&Array1<f32>>,
     act: Activation,
-    mut out: ArrayViewMut2<f32>,
 ) {
-    match tiles {
-        Some(tiles) => {
-            super::amx::matmul(x, tiles, out.view_mut());
-            add_bias_and_activate(out, bias, act);
-        }
-        None => matmul_into(x, w, bias, act, out),
-    }
-}
-
-/// `out = act(out + bias)` in one parallel pass over row blocks.
-fn add_bias_and_activate(mut out: ArrayViewMut2<f32>, bias: Option<&Array1<f32>>, act: Activation) {
     if bias.is_none() && act == Activation::Identity {
         return;
     }
@@ -154,61 +141,54 @@ pub fn transposed(a: ArrayView2<f32>) -> Array2<f32> {
 #[derive(Debug, Clone)]
 pub struct Linear {
     /// `[in, out]` (PyTorch's `Linear.weight` is `[out, in]`; transposed on load).
-    pub weight_t: Array2<f32>,
+    pub weight: Weight,
     /// `[out]`, absent for bias-free layers.
     pub bias: Option<Array1<f32>>,
-    /// The weight packed for bf16 products on AMX tiles ([`Linear::with_bf16_tiles`]).
-    tiles: Option<super::amx::PackedBf16>,
 }
 
 impl Linear {
     /// From PyTorch's layout: `weight` `[out, in]`, `bias` `[out]`.
     pub fn from_torch(weight: Array2<f32>, bias: Option<Array1<f32>>) -> Self {
         Self {
-            weight_t: transposed(weight.view()),
+            weight: Weight::new(transposed(weight.view())),
             bias,
-            tiles: None,
         }
     }
 
-    /// The same layer computing its products in bf16 on AMX tiles where the CPU has them and the
-    /// sizes are whole tiles (see [`super::amx`]); elsewhere unchanged, in f32.
+    /// The same layer computing its products in bf16 on AMX tiles where the CPU has them (see
+    /// [`Weight::with_bf16_tiles`]).
     pub fn with_bf16_tiles(mut self) -> Self {
-        if super::amx::available() {
-            self.tiles = super::amx::PackedBf16::pack(self.weight_t.view());
-        }
+        self.weight = self.weight.with_bf16_tiles();
         self
     }
 
     /// Back to f32 products.
     pub fn drop_bf16_tiles(&mut self) {
-        self.tiles = None;
+        self.weight.drop_bf16_tiles();
     }
 
     pub fn has_bf16_tiles(&self) -> bool {
-        self.tiles.is_some()
+        self.weight.has_bf16_tiles()
     }
 
     pub fn in_dim(&self) -> usize {
-        self.weight_t.nrows()
+        self.weight.matrix().nrows()
     }
 
     pub fn out_dim(&self) -> usize {
-        self.weight_t.ncols()
+        self.weight.matrix().ncols()
     }
 
     /// `[B, in]` → `[B, out]`, with the activation fused into the same pass.
     pub fn forward(&self, x: ArrayView2<f32>, act: Activation) -> Array2<f32> {
         let mut out = Array2::zeros((x.nrows(), self.out_dim()));
-        matmul_with_tiles_into(
-            x,
-            self.weight_t.view(),
-            self.tiles.as_ref(),
-            self.bias.as_ref(),
-            act,
-            out.view_mut(),
-        );
+        self.forward_into(x, act, out.view_mut());
         out
+    }
+
+    /// [`Linear::forward`] into `out` `[B, out]`.
+    pub fn forward_into(&self, x: ArrayView2<f32>, act: Activation, out: ArrayViewMut2<f32>) {
+        self.weight.matmul_into(x, self.bias.as_ref(), act, out);
     }
 }
 
@@ -223,7 +203,7 @@ mod tests {
             for o in 0..l.out_dim() {
                 let mut acc = l.bias.as_ref().map_or(0.0, |b| b[o]);
                 for i in 0..l.in_dim() {
-                    acc += x[[b, i]] * l.weight_t[[i, o]];
+                    acc += x[[b, i]] * l.weight.matrix()[[i, o]];
                 }
                 y[[b, o]] = acc.tanh();
             }

@@ -1,5 +1,6 @@
 //! Neural-network building blocks on ndarray. Every layer's matrix product goes through
-//! `linear::matmul_into` (the `gemm` crate's kernel, rows split over the rayon pool). Outside nn,
+//! `linear::matmul_into` (the `gemm` crate's kernel, rows split over the rayon pool), or for a
+//! layer's constant weights `weight::Weight`, which adds packed kernels (`few_rows`, `amx`). Outside nn,
 //! the model's encoder (per-window assembly), the resampler and the mel spectrogram split their own
 //! loops over rayon too.
 
@@ -7,10 +8,13 @@ pub mod activation;
 pub mod amx;
 pub mod attention;
 pub mod conv1d;
+pub mod few_rows;
 pub mod linear;
 pub mod norm;
 pub mod simd;
+pub mod weight;
 
 pub use conv1d::Conv1d;
 pub use linear::{matmul_into, Linear};
 pub use norm::{ChannelAffine, LayerNorm};
+pub use weight::Weight;

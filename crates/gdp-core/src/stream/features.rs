@@ -213,7 +213,7 @@ impl StreamingWhisper {
         let mut parts = rest.strip_prefix('-')?.split('-');
         for (slot, key) in secs.iter_mut().zip(['c', 'h', 'r']) {
             let ms: u32 = parts.next()?.strip_prefix(key)?.parse().ok()?;
-            if ms % 20 != 0 {
+            if !ms.is_multiple_of(20) {
                 return None;
             }
             *slot = f64::from(ms) / 1e3;

@@ -1,0 +1,102 @@
+//! A layer's weight matrix with the packed layouts its products use, each made once.
+
+use std::sync::OnceLock;
+
+use ndarray::{Array1, Array2, ArrayView2, ArrayViewMut2};
+
+use super::activation::Activation;
+use super::amx::PackedBf16;
+use super::few_rows::{self, Panels};
+use super::linear::{add_bias_and_activate, matmul_into};
+
+/// `[in, out]`, row-major, multiplied from the left by `[B, in]` rows.
+///
+/// Which kernel a product takes: bf16 AMX tiles if the layer opted in ([`Weight::with_bf16_tiles`])
+/// and the CPU has them; else, for at most [`few_rows::MAX_ROWS`] rows on an AVX-512 CPU, the
+/// panels of [`few_rows`] (packed on the first such product, so layers that only ever see many
+/// rows never pay for them); else the `gemm` crate.
+#[derive(Debug, Clone)]
+pub struct Weight {
+    matrix: Array2<f32>,
+    panels: OnceLock<Option<Panels>>,
+    tiles: Option<PackedBf16>,
+}
+
+impl Weight {
+    pub fn new(matrix: Array2<f32>) -> Self {
+        Self {
+            matrix,
+            panels: OnceLock::new(),
+            tiles: None,
+        }
+    }
+
+    /// `[in, out]` in f32.
+    pub fn matrix(&self) -> &Array2<f32> {
+        &self.matrix
+    }
+
+    /// The same weight with its products in bf16 on AMX tiles where the CPU has them and the
+    /// sizes are whole tiles (see [`super::amx`]); elsewhere unchanged, in f32.
+    pub fn with_bf16_tiles(mut self) -> Self {
+        if super::amx::available() {
+            self.tiles = PackedBf16::pack(self.matrix.view());
+        }
+        self
+    }
+
+    /// Back to f32 products.
+    pub fn drop_bf16_tiles(&mut self) {
+        self.tiles = None;
+    }
+
+    pub fn has_bf16_tiles(&self) -> bool {
+        self.tiles.is_some()
+    }
+
+    /// `out = act(x · self + bias)`: `x` `[B, in]`, `bias` `[out]`, `out` `[B, out]`.
+    pub fn matmul_into(
+        &self,
+        x: ArrayView2<f32>,
+        bias: Option<&Array1<f32>>,
+        act: Activation,
+        mut out: ArrayViewMut2<f32>,
+    ) {
+        if let Some(tiles) = &self.tiles {
+            super::amx::matmul(x, tiles, out.view_mut());
+            return add_bias_and_activate(out, bias, act);
+        }
+        if x.nrows() <= few_rows::MAX_ROWS {
+            let panels = self.panels.get_or_init(|| Panels::pack(self.matrix.view()));
+            if let Some(panels) = panels {
+                if few_rows::matmul(x, panels, out.view_mut()) {
+                    return add_bias_and_activate(out, bias, act);
+                }
+            }
+        }
+        matmul_into(x, self.matrix.view(), bias, act, out);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ndarray::Array;
+
+    #[test]
+    fn every_kernel_gives_the_same_layer() {
+        let w = Array::from_shape_fn((70, 90), |(i, o)| {
+            ((i * 7 + o * 3) % 17) as f32 / 17.0 - 0.5
+        });
+        let bias = Array::from_shape_fn(90, |o| (o % 5) as f32 * 0.1);
+        let weight = Weight::new(w.clone());
+        for rows in [1, 4, few_rows::MAX_ROWS, few_rows::MAX_ROWS + 1, 100] {
+            let x = Array::from_shape_fn((rows, 70), |(r, i)| ((r + 2 * i) % 9) as f32 / 9.0 - 0.4);
+            let mut got = Array2::zeros((rows, 90));
+            weight.matmul_into(x.view(), Some(&bias), Activation::Tanh, got.view_mut());
+            let want = (x.dot(&w) + &bias).mapv(f32::tanh);
+            let err = (&got - &want).mapv(f32::abs).fold(0.0f32, |a, &v| a.max(v));
+            assert!(err < 1e-5, "{rows} rows: max error {err}");
+        }
+    }
+}

@@ -22,9 +22,9 @@ const K_BLOCK: usize = 96;
 /// cores' caches and bandwidth halve it) ...
 const PARALLEL_MIN_WEIGHT_BYTES: usize = 1 << 20;
 /// ... or it is at least this much work. A smaller product that fits in cache takes tens of µs,
-/// about what waking a sleeping worker costs on this machine kind (measured at batch 1, 2 threads:
-/// splitting the 16 × 384 × 576 frame products as well as the 3 MB output layer was 5–20 % slower
-/// per frame than splitting only the output layer).
+/// about what waking a sleeping worker costs on this machine kind (GdpNet at batch 1, 2 threads:
+/// 200–239 µs a frame splitting the 16 × 384 × 576 frame products as well as the 3 MB output
+/// layer, 182–192 µs splitting only the output layer).
 const PARALLEL_MIN_MACS: usize = 1 << 23;
 
 /// Whether this path exists on this CPU (AVX-512F), checked once.

@@ -36,14 +36,12 @@ pub fn front_end_by_name(
     whisper_weights: &std::path::Path,
     window: whisper::EncoderWindow,
 ) -> Result<Box<dyn FrontEnd>> {
-    match name {
-        "whisper-tiny.en" => Ok(Box::new(WhisperEncoder::load(whisper_weights)?.with_window(window))),
-        "mfcc" => Ok(Box::new(Mfcc::default())),
-        streamed if crate::stream::StreamingWhisper::config_from_name(streamed).is_some() => {
-            let config = crate::stream::StreamingWhisper::config_from_name(streamed).expect("checked");
-            Ok(Box::new(crate::stream::StreamingWhisper::new(WhisperEncoder::load(whisper_weights)?, config)))
-        }
-        other => Err(GdpError::Features {
+    use crate::stream::StreamingWhisper;
+    match (name, StreamingWhisper::config_from_name(name)) {
+        ("whisper-tiny.en", _) => Ok(Box::new(WhisperEncoder::load(whisper_weights)?.with_window(window))),
+        ("mfcc", _) => Ok(Box::new(Mfcc::default())),
+        (_, Some(config)) => Ok(Box::new(StreamingWhisper::new(WhisperEncoder::load(whisper_weights)?, config))),
+        (other, None) => Err(GdpError::Features {
             source_name: other.into(),
             msg: "this front-end cannot compute features from audio; pass precomputed features (--features F.npy)".into(),
         }),

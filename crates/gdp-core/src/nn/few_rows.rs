@@ -27,13 +27,10 @@ const PARALLEL_MIN_WEIGHT_BYTES: usize = 1 << 20;
 /// layer, 182–192 µs splitting only the output layer).
 const PARALLEL_MIN_MACS: usize = 1 << 23;
 
-/// Whether this path exists on this CPU (AVX-512F), checked once.
+/// Whether this path exists on this CPU (AVX-512F; std caches the detection).
 pub fn available() -> bool {
     #[cfg(target_arch = "x86_64")]
-    {
-        static AVX512: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
-        *AVX512.get_or_init(|| std::arch::is_x86_feature_detected!("avx512f"))
-    }
+    return std::arch::is_x86_feature_detected!("avx512f");
     #[cfg(not(target_arch = "x86_64"))]
     false
 }
@@ -120,20 +117,28 @@ fn matmul_serial(x: ArrayView2<f32>, w: &Panels, first_panel: usize, mut out: Ar
             let block = &panel[k0 * PANEL_COLS..(k0 + k_len) * PANEL_COLS];
             for r0 in (0..m).step_by(4) {
                 let r_count = m.min(r0 + 4) - r0;
-                let rows = &x[(r0 * k + k0).min(x.len())..];
+                let rows = &x[r0 * k + k0..];
                 #[cfg(target_arch = "x86_64")]
                 // SAFETY: `matmul` is only reached with AVX-512F (`Panels::pack` checked it).
                 // `rows` starts at (r0, k0) of the contiguous `x` and holds `r_count` rows of
                 // stride K from there, `block` holds `k_len` rows of 64, and the kernel touches
                 // `width` columns of `r_count` rows of `out` from (r0, c0), all inside the view.
                 unsafe {
-                    let op = out.as_mut_ptr().offset(r0 as isize * o_rs).add(c0);
-                    let args = (k_len, rows, k, block, width, op, o_rs, k0 > 0);
+                    let block = avx512::PanelBlock {
+                        k_len,
+                        x: rows,
+                        x_rs: k,
+                        panel: block,
+                        width,
+                        out: out.as_mut_ptr().offset(r0 as isize * o_rs).add(c0),
+                        o_rs,
+                        accumulate: k0 > 0,
+                    };
                     match r_count {
-                        4 => avx512::panel_product::<4>(args),
-                        3 => avx512::panel_product::<3>(args),
-                        2 => avx512::panel_product::<2>(args),
-                        _ => avx512::panel_product::<1>(args),
+                        4 => avx512::panel_product::<4>(block),
+                        3 => avx512::panel_product::<3>(block),
+                        2 => avx512::panel_product::<2>(block),
+                        _ => avx512::panel_product::<1>(block),
                     }
                 }
                 #[cfg(not(target_arch = "x86_64"))]
@@ -152,24 +157,33 @@ mod avx512 {
 
     use super::PANEL_COLS;
 
-    /// Rows `x`, `x + x_rs`, … (R of them, `k_len` values each) times a `[k_len, 64]` panel
-    /// block, into the first `width` columns of R rows of `out` (row stride `o_rs`): stored, or
-    /// added to what is there when `accumulate` (the same chain of fused multiply-adds as one
-    /// longer block).
-    pub(super) type PanelArgs<'a> = (
-        usize,
-        &'a [f32],
-        usize,
-        &'a [f32],
-        usize,
-        *mut f32,
-        isize,
-        bool,
-    );
+    /// One call's operands: R rows of `x` (`k_len` values each, row stride `x_rs`) times a
+    /// `[k_len, 64]` panel block, into the first `width` columns of R rows of `out` (row stride
+    /// `o_rs`): stored, or added to what is there when `accumulate` (the same chain of fused
+    /// multiply-adds as one longer block).
+    pub(super) struct PanelBlock<'a> {
+        pub k_len: usize,
+        pub x: &'a [f32],
+        pub x_rs: usize,
+        pub panel: &'a [f32],
+        pub width: usize,
+        pub out: *mut f32,
+        pub o_rs: isize,
+        pub accumulate: bool,
+    }
 
     #[target_feature(enable = "avx512f")]
     pub(super) unsafe fn panel_product<const R: usize>(
-        (k_len, x, x_rs, panel, width, out, o_rs, accumulate): PanelArgs,
+        PanelBlock {
+            k_len,
+            x,
+            x_rs,
+            panel,
+            width,
+            out,
+            o_rs,
+            accumulate,
+        }: PanelBlock,
     ) {
         debug_assert!(
             (R == 0 || k_len == 0 || x.len() >= (R - 1) * x_rs + k_len)

@@ -18,7 +18,8 @@ use crate::animation::Animation;
 use crate::error::{GdpError, Result};
 use crate::features::SpeechFeatures;
 use crate::mesh::Template;
-use crate::nn::ChannelAffine;
+use crate::nn::hot_workers::with_hot_workers;
+use crate::nn::{few_rows, ChannelAffine};
 use crate::style::Style;
 use crate::weights::Weights;
 use windows::window_rows;
@@ -193,10 +194,28 @@ impl GdpNet {
         frames: &SpeechFeatures,
         style: &Style,
         batch_frames: usize,
-        mut on_block: impl FnMut(usize, &Array2<f32>),
+        on_block: impl FnMut(usize, &Array2<f32>),
     ) -> Result<()> {
         let total = frames.num_frames();
         let batch_frames = batch_frames.max(1);
+        // Small blocks split only their largest product over the threads, tens of µs of work
+        // back to back with serial work: keep the other workers spinning through the loop, so
+        // each split starts at once instead of waiting for a sleeping worker (see hot_workers).
+        if batch_frames <= few_rows::MAX_ROWS && total > batch_frames {
+            with_hot_workers(|| self.animate_blocks_in_turn(frames, style, batch_frames, on_block))
+        } else {
+            self.animate_blocks_in_turn(frames, style, batch_frames, on_block)
+        }
+    }
+
+    fn animate_blocks_in_turn(
+        &self,
+        frames: &SpeechFeatures,
+        style: &Style,
+        batch_frames: usize,
+        mut on_block: impl FnMut(usize, &Array2<f32>),
+    ) -> Result<()> {
+        let total = frames.num_frames();
         let mut block = Array2::zeros((0, 3 * self.config.num_vertices));
         let mut first = 0;
         while first < total {

@@ -21,11 +21,12 @@ const K_BLOCK: usize = 96;
 /// stay in one core's L2 beside the rest of the network, so the product waits on memory and two
 /// cores' caches and bandwidth halve it) ...
 const PARALLEL_MIN_WEIGHT_BYTES: usize = 1 << 20;
-/// ... or it is at least this much work. A smaller product that fits in cache takes tens of µs,
-/// about what waking a sleeping worker costs on this machine kind (GdpNet at batch 1, 2 threads:
-/// 200–239 µs a frame splitting the 16 × 384 × 576 frame products as well as the 3 MB output
-/// layer, 182–192 µs splitting only the output layer).
-const PARALLEL_MIN_MACS: usize = 1 << 23;
+/// ... or it is at least this much work. Splitting costs a few µs when the other worker is awake
+/// (as [`super::hot_workers`] keeps it through a batch-1 loop) and tens of µs when it must be woken.
+/// GdpNet at batch 1, N = 5023, 2 threads, hot workers: 6.4–7.0k frames/s splitting only the 3 MB
+/// output layer, 7.5–8.9k also splitting the 16 × 384 × 576 frame products (3.5M MACs), no gain
+/// from splitting the sub-million-MAC products below those.
+const PARALLEL_MIN_MACS: usize = 1 << 21;
 
 /// Whether this path exists on this CPU (AVX-512F; std caches the detection).
 pub fn available() -> bool {

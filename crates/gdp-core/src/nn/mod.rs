@@ -9,6 +9,7 @@ pub mod amx;
 pub mod attention;
 pub mod conv1d;
 pub mod few_rows;
+pub mod hot_workers;
 pub mod linear;
 pub mod norm;
 pub mod simd;

@@ -15,8 +15,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 /// for work (stealing and running any split `f` makes). Costs one core per extra worker for as
 /// long as `f` runs: use it around loops that compute without pause, never around waits.
 ///
-/// Work `f` splits is found by the spinning workers only if `f` runs on a worker of the pool
-/// (inside `install`, or a rayon task); otherwise the splits are injected into the pool as usual.
+/// Called outside any pool, the helpers run on the global pool's workers, and the splits `f`
+/// makes (injected into that pool, as always from outside) are taken from there.
 pub fn with_hot_workers<R>(f: impl FnOnce() -> R) -> R {
     let helpers = rayon::current_num_threads().saturating_sub(1);
     if helpers == 0 {

@@ -188,7 +188,9 @@ impl GdpNet {
     }
 
     /// Streams displacements block by block: `on_block(first_frame, [B, 3N])`. `frames` must
-    /// already be at the model's fps (see [`GdpNet::animation_features`]).
+    /// already be at the model's fps (see [`GdpNet::animation_features`]). With blocks of at most
+    /// [`few_rows::MAX_ROWS`] frames the pool's other workers busy-wait for the whole call
+    /// ([`crate::nn::hot_workers`]), so keep `on_block` quick: no blocking I/O or waits in it.
     pub fn animate_blocks(
         &self,
         frames: &SpeechFeatures,

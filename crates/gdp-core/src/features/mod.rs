@@ -21,7 +21,7 @@ pub use whisper::WhisperEncoder;
 pub trait FrontEnd: Send + Sync {
     /// The name stored in a model's config (`front_end`).
     fn name(&self) -> &str;
-    /// Channels per frame [D].
+    /// Channels per frame (D).
     fn dim(&self) -> usize;
     /// `[T, D]` features of the clip.
     fn features(&self, clip: &AudioClip) -> Result<SpeechFeatures>;

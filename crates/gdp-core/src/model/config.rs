@@ -19,14 +19,14 @@ pub enum Constraint {
 /// Sizes and switches of GDPnet. Paper symbols in brackets.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct GdpNetConfig {
-    /// Speech frames in the window centred on each animation frame [W]; a multiple of 16 so the four
+    /// Speech frames in the window centred on each animation frame (W); a multiple of 16 so the four
     /// stride-2 convolutions and the 2× average pools of the dense connections divide it exactly.
     pub window_frames: usize,
-    /// Speech feature channels [D] (384 for Whisper tiny.en, 29 for DeepSpeech).
+    /// Speech feature channels (D) (384 for Whisper tiny.en, 29 for DeepSpeech).
     pub feature_dim: usize,
-    /// Training subject names; their count is the one-hot length [S].
+    /// Training subject names; their count is the one-hot length (S).
     pub subject_names: Vec<String>,
-    /// Mesh vertices [N]; the output layer predicts 3N displacements.
+    /// Mesh vertices (N); the output layer predicts 3N displacements.
     pub num_vertices: usize,
     /// Animation frame rate.
     pub fps: f32,
@@ -38,7 +38,7 @@ pub struct GdpNetConfig {
     pub conv_filters: Vec<usize>,
     /// Width of the encoder's tanh FC layer (128).
     pub encoder_hidden: usize,
-    /// Latent code r [64].
+    /// Latent code r (64).
     pub latent_dim: usize,
     /// Widths of the decoder's tanh FC layers (128, 50); the last is the PCA output basis size.
     pub decoder_hidden: Vec<usize>,

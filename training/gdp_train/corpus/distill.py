@@ -23,7 +23,7 @@ import numpy as np
 from ..data import Corpus
 from ..evaluate import predict
 from ..model import load_gdpnet
-from .layout import read_subjects, write_subjects
+from .layout import write_subjects
 
 
 def build(corpus_dir: Path, teacher_path: Path, out: Path, mix: float = 1.0) -> int:
@@ -35,25 +35,29 @@ def build(corpus_dir: Path, teacher_path: Path, out: Path, mix: float = 1.0) -> 
     if list(teacher.cfg.subject_names) != corpus.train_subjects:
         raise ValueError(f"{teacher_path}: teacher subjects {teacher.cfg.subject_names} are not "
                          f"{corpus_dir}'s training subjects {corpus.train_subjects}")
-    meta = read_subjects(corpus_dir)
+    meta = corpus.meta
+    subjects = {s["name"] for s in meta["subjects"]}
     out.mkdir(parents=True, exist_ok=True)
     for entry in corpus_dir.iterdir():
-        if entry.name not in {s["name"] for s in meta["subjects"]} and not entry.name.startswith("subjects.json"):
+        if entry.name not in subjects and not entry.name.startswith("subjects.json"):
             _link(entry, out / entry.name)  # alignments and other shared folders
+    templates = {}
+    for name in subjects:
+        (out / name / "sequences").mkdir(parents=True, exist_ok=True)
+        _link(corpus_dir / name / "template.npy", out / name / "template.npy")
+        templates[name] = np.load(corpus_dir / name / "template.npy")
     count = 0
     for split in sorted({s["split"] for s in meta["subjects"]}):
         for seq in corpus.sequences(split):
             src = seq.folder
             dst = out / seq.name / "sequences" / src.name
-            dst.mkdir(parents=True, exist_ok=True)
-            template = np.load(corpus_dir / seq.name / "template.npy")
-            _link(corpus_dir / seq.name / "template.npy", out / seq.name / "template.npy")
+            dst.mkdir(exist_ok=True)
             for f in src.iterdir():
                 if f.name != "verts.npy":
                     _link(f, dst / f.name)
             taught = predict(teacher, seq, seq.subject)  # [T', N, 3] mm
             rig = seq.displacements.reshape(taught.shape)
-            verts = template[None] + mix * taught + (1.0 - mix) * rig
+            verts = templates[seq.name][None] + mix * taught + (1.0 - mix) * rig
             tmp = dst / "verts.tmp.npy"
             np.save(tmp, verts.astype(np.float32))
             tmp.replace(dst / "verts.npy")

@@ -141,10 +141,10 @@ def table2_markdown(baseline: list[dict], gdpnet: list[dict]) -> str:
 
 
 def front_end_name(text: str) -> str:
-    """A front-end `gdp features` computes (the streaming one's window is checked there)."""
-    if text in ("whisper-tiny.en", "mfcc") or text.startswith("whisper-tiny.en-stream"):
+    """A front-end `gdp features` computes."""
+    if text in ("whisper-tiny.en", "mfcc"):
         return text
-    raise argparse.ArgumentTypeError(f"{text!r}: use whisper-tiny.en, mfcc or whisper-tiny.en-stream[-c<ms>-h<ms>-r<ms>]")
+    raise argparse.ArgumentTypeError(f"{text!r}: use whisper-tiny.en or mfcc")
 
 
 def main() -> None:
@@ -158,7 +158,7 @@ def main() -> None:
     ap.add_argument("--epochs", type=int, help="override [train] epochs")
     ap.add_argument("--threads", type=int, help="override [train] threads (1 per job when two jobs share 2 cores)")
     ap.add_argument("--front-end", type=front_end_name,
-                    help="override [data] front_end: whisper-tiny.en, mfcc, whisper-tiny.en-stream[-c<ms>-h<ms>-r<ms>]")
+                    help="override [data] front_end: whisper-tiny.en or mfcc")
     ap.add_argument("--window-future-frames", type=int,
                     help="animation frames GdpNet's window reads ahead (sets [model] window_future_frames; default W/2 - 1)")
     ap.add_argument("--encoder-window", type=lambda t: [float(x) for x in t.split(",")],

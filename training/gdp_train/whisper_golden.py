@@ -52,13 +52,10 @@ def slaney_mel_filters(sr: int = 16000, n_fft: int = 400, n_mels: int = 80) -> n
 
 def whisper_log_mel(audio: np.ndarray) -> np.ndarray:
     """openai-whisper's log_mel_spectrogram without the 30 s padding: [80, floor(len / 160)]."""
-    x = torch.from_numpy(audio)
-    stft = torch.stft(x, 400, 160, window=torch.hann_window(400), return_complex=True)
-    power = stft[..., :-1].abs() ** 2
-    mel = torch.from_numpy(slaney_mel_filters()) @ power
-    log = torch.clamp(mel, min=1e-10).log10()
-    log = torch.maximum(log, log.max() - 8.0)
-    return ((log + 4.0) / 4.0).numpy()
+    from .stream_encoder.whisper_encoder import log10_mel, normalise
+
+    log = log10_mel(torch.from_numpy(audio))
+    return normalise(log, log.max()).T.numpy()
 
 
 def ct2_encode(mel: np.ndarray, threads: int = 2) -> np.ndarray:

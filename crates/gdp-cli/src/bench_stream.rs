@@ -17,9 +17,12 @@ pub struct BenchStreamArgs {
     /// The clip to stream (default: the test clip of the checkout).
     #[arg(long)]
     pub clip: Option<PathBuf>,
-    /// The model to stream (default: the shipped streaming model).
+    /// The model to stream (default: the shipped model).
     #[arg(long)]
     pub model: Option<PathBuf>,
+    /// Whisper encoder weights (default: as `gdp stream`).
+    #[arg(long)]
+    pub whisper: Option<PathBuf>,
     /// Thread counts.
     #[arg(long, value_delimiter = ',', default_value = "1,2")]
     pub threads: Vec<usize>,
@@ -57,8 +60,8 @@ pub fn run(args: BenchStreamArgs) -> Result<()> {
             .build()?;
         let rig = Shipped::FaceRig.or_default(None).ok();
         let mut streamer = Streamer::load(
-            &Shipped::StreamModel.or_default(args.model.clone())?,
-            &Shipped::Whisper.or_default(None)?,
+            &Shipped::Model.or_default(args.model.clone())?,
+            args.whisper.as_deref(),
             &Shipped::Template.or_default(None)?,
             rig.as_deref(),
             "0",

@@ -57,11 +57,13 @@ pub struct StreamArgs {
     /// Speaking style: a subject name, its index, or a blend.
     #[arg(long, default_value = "0")]
     pub style: String,
-    /// Model weights. Default: the shipped streaming model (trained on streamed features).
+    /// Model weights. Default: the shipped model (the one `gdp animate` uses).
     #[arg(long)]
     pub model: Option<PathBuf>,
     #[arg(long)]
     pub template: Option<PathBuf>,
+    /// Whisper encoder weights. Default: the shipped conversion; an encoder fine-tuned to stream
+    /// (`python -m gdp_train.stream_encoder.train`) brings its window.
     #[arg(long)]
     pub whisper: Option<PathBuf>,
     #[command(flatten)]
@@ -110,8 +112,8 @@ pub fn run(args: StreamArgs) -> Result<()> {
     let template_path = Shipped::Template.or_default(args.template.clone())?;
     let rig = Shipped::FaceRig.or_default(None).ok();
     let mut streamer = Streamer::load(
-        &Shipped::StreamModel.or_default(args.model.clone())?,
-        &Shipped::Whisper.or_default(args.whisper.clone())?,
+        &Shipped::Model.or_default(args.model.clone())?,
+        args.whisper.as_deref(),
         &template_path,
         rig.as_deref(),
         &args.style,

@@ -98,18 +98,19 @@ impl InputArgs {
     }
 }
 
-/// The streaming window (see `gdp_core::stream::StreamConfig`): how much speech the front-end sees
-/// around each hop. Longer right context or hops: closer to the offline animation, more look-ahead.
-/// Left out, the window is the one the streaming model was trained on.
+/// The streaming window (see `gdp_core::stream::StreamConfig`): how much speech each encoder pass
+/// sees. More right context or longer hops: closer to the offline animation, more look-ahead. Left
+/// out, the window is `StreamConfig::DEFAULT`, or the one a fine-tuned encoder (`--whisper`) was
+/// tuned for, which then takes no other.
 #[derive(clap::Args, Debug, Clone)]
 pub struct StreamWindowArgs {
-    /// Seconds of past speech each encoder pass sees [default: the model's; 0.5].
+    /// Seconds of past speech each encoder pass sees [default: 1.0].
     #[arg(long)]
     pub stream_context_s: Option<f64>,
-    /// Seconds of speech each encoder pass makes final [default: the model's; 0.06].
+    /// Seconds between encoder passes [default: 0.04].
     #[arg(long)]
     pub stream_hop_s: Option<f64>,
-    /// Seconds of future speech each encoder pass sees, adding to the look-ahead [default: the model's; 0].
+    /// Seconds of speech a pass must reach past the last a frame reads, adding to the look-ahead [default: 0.02].
     #[arg(long)]
     pub stream_right_s: Option<f64>,
 }

@@ -15,9 +15,6 @@ use crate::error::{GdpError, Result};
 pub enum Shipped {
     /// The default GDPnet weights (trained on the MediaPipe-rig corpus, Whisper features).
     Model,
-    /// The default model for live streaming: the same network trained on streamed Whisper features
-    /// (`whisper-tiny.en-stream`), so `gdp stream` gives what `gdp animate --model` it gives.
-    StreamModel,
     /// The neutral MediaPipe face the default model animates.
     Template,
     /// The same face as a rig: its 19 ARKit morph targets, in glTF.
@@ -33,7 +30,6 @@ impl Shipped {
     pub fn relative(self) -> &'static str {
         match self {
             Self::Model => "models/gdpnet-default.safetensors",
-            Self::StreamModel => "models/gdpnet-stream.safetensors",
             Self::Template => "face/mediapipe_face.obj",
             Self::FaceRig => "face/mediapipe_face.glb",
             Self::Whisper => "models/whisper-tiny.en-encoder.safetensors",
@@ -59,7 +55,6 @@ impl Shipped {
     fn describe(self) -> (&'static str, &'static str) {
         match self {
             Self::Model => ("model", "--model"),
-            Self::StreamModel => ("streaming model", "--model"),
             Self::Template => ("template", "--template"),
             Self::FaceRig => ("rig", "--rig"),
             Self::Whisper => ("Whisper encoder", "--whisper"),

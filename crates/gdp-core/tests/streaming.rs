@@ -1,6 +1,7 @@
 //! The streaming path (`gdp_core::stream`): the same frames whatever the chunking, as many frames
-//! as the offline path, bounded memory, and — for the shipped streaming model, trained on streamed
-//! features — the same animation as `gdp animate` with that model.
+//! as the offline path, bounded memory, and the window rules of an encoder fine-tuned to stream. The trainer's twin of the stream is checked against it in
+//! `training/tests/test_stream_encoder.py`, and how close the stream comes to `gdp animate` on real
+//! speech in `training/tests/test_stream_vs_offline.py`.
 
 #![allow(clippy::unwrap_used)]
 
@@ -8,22 +9,21 @@ use std::path::PathBuf;
 
 use gdp_core::features::{FrontEnd, WhisperEncoder};
 use gdp_core::rig::{BlendshapeSolver, SolverConfig};
-use gdp_core::stream::{StreamConfig, StreamFrame, StreamFrontEnd, Streamer, StreamingWhisper};
+use gdp_core::stream::{StreamConfig, StreamFrame, StreamFrontEnd, Streamer};
 use gdp_core::{AudioClip, GdpNet, Rig, Template};
 
 fn checkout() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
-const STREAM_MODEL: &str = "assets/models/gdpnet-stream.safetensors";
 const DEFAULT_MODEL: &str = "assets/models/gdpnet-default.safetensors";
+const WHISPER: &str = "assets/models/whisper-tiny.en-encoder.safetensors";
 
-/// A stream of `model` (relative to the checkout) with the shipped face's rig.
-fn streamer_of(model: &str, config: StreamConfig) -> Streamer {
-    let net = GdpNet::load(checkout().join(model)).unwrap();
-    let whisper =
-        WhisperEncoder::load(checkout().join("assets/models/whisper-tiny.en-encoder.safetensors"))
-            .unwrap();
+/// A stream of the default model through `whisper` (both relative to the checkout) with the
+/// shipped face's rig.
+fn streamer_of(whisper: &str, config: StreamConfig) -> Streamer {
+    let net = GdpNet::load(checkout().join(DEFAULT_MODEL)).unwrap();
+    let whisper = WhisperEncoder::load(checkout().join(whisper)).unwrap();
     let template = Template::load(checkout().join("assets/face/mediapipe_face.obj")).unwrap();
     let rig = Rig::load(checkout().join("assets/face/mediapipe_face.glb"))
         .unwrap()
@@ -42,14 +42,24 @@ fn streamer_of(model: &str, config: StreamConfig) -> Streamer {
 }
 
 fn streamer(config: StreamConfig) -> Streamer {
-    streamer_of(STREAM_MODEL, config)
+    streamer_of(WHISPER, config)
 }
 
-/// The window the shipped streaming model was trained on (its front-end's name says it).
-fn stream_model_window() -> StreamConfig {
-    let net = GdpNet::load(checkout().join(STREAM_MODEL)).unwrap();
-    StreamingWhisper::config_from_name(&net.config().front_end)
-        .expect("the streaming model reads streamed features")
+/// A copy of Whisper's weights at `path` whose metadata says they were fine-tuned to stream with
+/// `window` (what `gdp_train.stream_encoder.train` writes beside its weights).
+fn tuned_copy(path: &std::path::Path, window: StreamConfig) {
+    let bytes = std::fs::read(checkout().join(WHISPER)).unwrap();
+    let len = u64::from_le_bytes(bytes[..8].try_into().unwrap()) as usize;
+    let mut header: serde_json::Value = serde_json::from_slice(&bytes[8..8 + len]).unwrap();
+    header["__metadata__"]["stream_window"] = serde_json::Value::String(window.name());
+    let mut text = serde_json::to_vec(&header).unwrap();
+    while text.len() % 8 != 0 {
+        text.push(b' ');
+    }
+    let mut out = (text.len() as u64).to_le_bytes().to_vec();
+    out.extend_from_slice(&text);
+    out.extend_from_slice(&bytes[8 + len..]);
+    std::fs::write(path, out).unwrap();
 }
 
 fn run(samples: &[f32], chunk: usize, config: StreamConfig) -> (Vec<StreamFrame>, usize) {
@@ -86,7 +96,7 @@ fn largest_difference(a: &[StreamFrame], b: &[StreamFrame]) -> f32 {
 fn chunking_does_not_change_the_frames_and_memory_stays_bounded() {
     let clip = AudioClip::load(checkout().join("tests/data/speech/espeak_fox_16k.wav")).unwrap();
     let samples = clip.samples();
-    let config = stream_model_window();
+    let config = StreamConfig::DEFAULT;
     let (reference, _) = run(samples, 48_000, config);
     let offline_frames = ((samples.len() / 160).div_ceil(2) as f64 * 60.0 / 50.0).round() as usize;
     assert_eq!(
@@ -98,7 +108,8 @@ fn chunking_does_not_change_the_frames_and_memory_stays_bounded() {
         .iter()
         .enumerate()
         .all(|(i, f)| f.index == i && f.weights.len() == 19));
-    let window = (config.context_frames + config.hop_frames + config.right_frames) * 320;
+    // One pass's audio and the next hop (the last pass is kept for the stream's end).
+    let window = (config.window_frames() + config.hop_frames) * 320;
     for chunk in [1usize, 17, 1_000, 7_919] {
         let (frames, most_buffered) = run(samples, chunk, config);
         assert_eq!(frames.len(), reference.len(), "chunks of {chunk}");
@@ -116,65 +127,52 @@ fn chunking_does_not_change_the_frames_and_memory_stays_bounded() {
 }
 
 #[test]
-fn the_streaming_model_streams_what_it_animates_offline() {
-    let clip = AudioClip::load(checkout().join("tests/data/speech/espeak_fox_16k.wav")).unwrap();
-    let net = GdpNet::load(checkout().join(STREAM_MODEL)).unwrap();
-    let config = stream_model_window();
-    let whisper =
-        WhisperEncoder::load(checkout().join("assets/models/whisper-tiny.en-encoder.safetensors"))
-            .unwrap();
-    let front_end = StreamingWhisper::new(whisper, config);
-    let template = Template::load(checkout().join("assets/face/mediapipe_face.obj")).unwrap();
-    let offline = net
-        .animate_template(
-            &front_end.features(&clip).unwrap(),
-            &net.style("0").unwrap(),
-            &template,
-        )
-        .unwrap();
-    let (frames, _) = run(clip.samples(), 4_000, config);
-    assert_eq!(frames.len(), offline.num_frames());
-    let mut largest = 0.0f32;
-    for (f, o) in frames.iter().zip(offline.frames.outer_iter()) {
-        for (p, q) in f.vertices.iter().zip(o.outer_iter()) {
-            largest = (0..3).map(|c| (p[c] - q[c]).abs()).fold(largest, f32::max);
-        }
-    }
-    eprintln!("streaming model, stream vs offline on the fox clip: largest coordinate difference {largest:e} mm");
-    assert!(largest < 1e-3, "{largest} mm");
-}
-
-#[test]
-fn a_streaming_model_streams_only_with_the_window_it_was_trained_on() {
-    let model = checkout().join(STREAM_MODEL);
-    let load = |config| {
+fn an_encoder_tuned_for_a_window_streams_only_with_it() {
+    let tuned_path =
+        std::env::temp_dir().join(format!("gdp-tuned-{}.safetensors", std::process::id()));
+    let tuned = StreamConfig {
+        context_frames: 25,
+        ..StreamConfig::DEFAULT
+    };
+    tuned_copy(&tuned_path, tuned);
+    let load = |whisper: Option<&std::path::Path>, config| {
         Streamer::load(
-            &model,
-            &checkout().join("assets/models/whisper-tiny.en-encoder.safetensors"),
+            &checkout().join(DEFAULT_MODEL),
+            whisper,
             &checkout().join("assets/face/mediapipe_face.obj"),
             None,
             "0",
             config,
         )
     };
-    let trained = stream_model_window();
-    assert_eq!(load(None).unwrap().config(), trained);
-    assert_eq!(load(Some(trained)).unwrap().config(), trained);
-    let other = StreamConfig {
-        hop_frames: trained.hop_frames + 1,
-        ..trained
-    };
-    let err = load(Some(other))
+    // Whisper's own weights (the default): any window, and with none named, the default one.
+    let own = load(None, None).unwrap();
+    assert_eq!(own.config(), StreamConfig::DEFAULT);
+    assert!(
+        own.lookahead_ms() <= 200.0,
+        "look-ahead {} ms",
+        own.lookahead_ms()
+    );
+    assert_eq!(load(None, Some(tuned)).unwrap().config(), tuned);
+    // A tuned encoder brings its window, and refuses another.
+    assert_eq!(load(Some(&tuned_path), None).unwrap().config(), tuned);
+    assert_eq!(
+        load(Some(&tuned_path), Some(tuned)).unwrap().config(),
+        tuned
+    );
+    let err = load(Some(&tuned_path), Some(StreamConfig::DEFAULT))
         .err()
         .expect("a different window is refused")
         .to_string();
+    std::fs::remove_file(&tuned_path).unwrap();
     assert!(
-        err.contains("gdpnet-stream.safetensors") && err.contains("cannot stream"),
+        err.contains("gdp-tuned-") && err.contains("cannot stream"),
         "{err}"
     );
 }
 
-/// Not a test: the measurement behind `StreamConfig::DEFAULT` (run with `--ignored --nocapture`).
+/// Not a test: the measurement behind `StreamConfig::DEFAULT` (run with `--ignored --nocapture`;
+/// `GDP_STREAM_CLIP` picks the clip, `GDP_STREAM_WHISPER` the encoder, Whisper's own by default).
 #[test]
 #[ignore]
 fn measure_stream_windows() {
@@ -185,9 +183,7 @@ fn measure_stream_windows() {
     )
     .unwrap();
     let net = GdpNet::load(checkout().join(DEFAULT_MODEL)).unwrap();
-    let whisper =
-        WhisperEncoder::load(checkout().join("assets/models/whisper-tiny.en-encoder.safetensors"))
-            .unwrap();
+    let whisper = WhisperEncoder::load(checkout().join(WHISPER)).unwrap();
     let template = Template::load(checkout().join("assets/face/mediapipe_face.obj")).unwrap();
     let offline = net
         .animate_template(
@@ -197,12 +193,12 @@ fn measure_stream_windows() {
         )
         .unwrap();
     for (context, hop, right) in [
-        (50, 3, 0),
-        (75, 3, 0),
+        (25, 2, 1),
         (50, 2, 1),
-        (75, 2, 1),
+        (100, 2, 1),
+        (50, 3, 0),
+        (50, 1, 2),
         (50, 5, 5),
-        (50, 10, 25),
     ] {
         let config = StreamConfig {
             context_frames: context,
@@ -210,7 +206,8 @@ fn measure_stream_windows() {
             right_frames: right,
         };
         let started = std::time::Instant::now();
-        let (frames, _) = run_with(streamer_of(DEFAULT_MODEL, config), clip.samples(), 4_000);
+        let whisper = std::env::var("GDP_STREAM_WHISPER").unwrap_or_else(|_| WHISPER.to_string());
+        let (frames, _) = run_with(streamer_of(&whisper, config), clip.samples(), 4_000);
         let secs = started.elapsed().as_secs_f64();
         let (mut sum, mut n) = (0.0f64, 0usize);
         for (f, o) in frames.iter().zip(offline.frames.outer_iter()) {

@@ -126,10 +126,10 @@ fn run_live(args: &Args) -> Result<()> {
     use gdp_viewer::live::{Live, LiveSource};
     let template_path = args.input.template_path()?;
     let rig = Shipped::FaceRig.or_default(None).ok();
-    let model = Shipped::StreamModel.or_default(args.input.model.clone())?;
+    let model = Shipped::Model.or_default(args.input.model.clone())?;
     let streamer = gdp_core::stream::Streamer::load(
         &model,
-        &args.input.whisper_path()?,
+        args.input.whisper.as_deref(),
         &template_path,
         rig.as_deref(),
         &args.style,

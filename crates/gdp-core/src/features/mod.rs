@@ -27,21 +27,17 @@ pub trait FrontEnd: Send + Sync {
     fn features(&self, clip: &AudioClip) -> Result<SpeechFeatures>;
 }
 
-/// The audio front-end a model's config names (`whisper-tiny.en`, `whisper-tiny.en-stream[-c…-h…-r…]`
-/// or `mfcc`); Whisper's weights are read from `whisper_weights` and `whisper-tiny.en` cuts long
-/// clips into `window`s (`-stream` computes them as a live stream with that window does, see
-/// `gdp_core::stream::StreamingWhisper`).
+/// The audio front-end a model's config names (`whisper-tiny.en` or `mfcc`); Whisper's weights are
+/// read from `whisper_weights`, and long clips are cut into `window`s.
 pub fn front_end_by_name(
     name: &str,
     whisper_weights: &std::path::Path,
     window: whisper::EncoderWindow,
 ) -> Result<Box<dyn FrontEnd>> {
-    use crate::stream::StreamingWhisper;
-    match (name, StreamingWhisper::config_from_name(name)) {
-        ("whisper-tiny.en", _) => Ok(Box::new(WhisperEncoder::load(whisper_weights)?.with_window(window))),
-        ("mfcc", _) => Ok(Box::new(Mfcc::default())),
-        (_, Some(config)) => Ok(Box::new(StreamingWhisper::new(WhisperEncoder::load(whisper_weights)?, config))),
-        (other, None) => Err(GdpError::Features {
+    match name {
+        "whisper-tiny.en" => Ok(Box::new(WhisperEncoder::load(whisper_weights)?.with_window(window))),
+        "mfcc" => Ok(Box::new(Mfcc::default())),
+        other => Err(GdpError::Features {
             source_name: other.into(),
             msg: "this front-end cannot compute features from audio; pass precomputed features (--features F.npy)".into(),
         }),

@@ -121,6 +121,9 @@ pub struct WhisperEncoder {
     blocks: Vec<Block>,
     final_norm: LayerNorm,
     window: EncoderWindow,
+    /// The stream window these weights were fine-tuned for (`stream_window` metadata, a
+    /// `whisper-tiny.en-stream-c…-h…-r…` name; `training/gdp_train/stream_encoder`), if any.
+    stream_window: Option<String>,
 }
 
 fn layer_norm(w: &Weights, prefix: &str, d: usize) -> Result<LayerNorm> {
@@ -156,6 +159,7 @@ impl WhisperEncoder {
         })?;
         let config: WhisperConfig =
             serde_json::from_str(&json).map_err(|e| bad(format!("whisper_config: {e}")))?;
+        let stream_window = w.metadata().remove("stream_window");
         let d = config.d_model;
         if config.n_heads == 0 || !d.is_multiple_of(config.n_heads) {
             return Err(bad(format!(
@@ -197,7 +201,14 @@ impl WhisperEncoder {
             final_norm: layer_norm(&w, "encoder.layer_norm", d)?,
             config,
             window: EncoderWindow::DEFAULT,
+            stream_window,
         })
+    }
+
+    /// The front-end name of the stream window these weights were fine-tuned for (e.g.
+    /// `whisper-tiny.en-stream-c500-h40-r20`), or `None` for Whisper's own weights.
+    pub fn stream_window(&self) -> Option<&str> {
+        self.stream_window.as_deref()
     }
 
     /// The same encoder with every product in f32 (see [`WhisperEncoder::load`]: bf16 on AMX tiles

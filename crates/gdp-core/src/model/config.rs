@@ -53,8 +53,8 @@ pub struct GdpNetConfig {
     pub batch_norm_eps: f32,
     /// Animation frames after the animated one that its window reads. The paper centres the window
     /// on the frame; we read that as t − W/2 .. t + W/2 − 1, so W/2 − 1 future frames (the value
-    /// when absent, as in files written before this field). A streaming model reads fewer: each
-    /// frame fewer is 1/fps less look-ahead, the window then reaching further into the past.
+    /// when absent, as in files written before this field). A model meant for streaming may read
+    /// fewer: each frame fewer is 1/fps less look-ahead, the window reaching further into the past.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub window_future_frames: Option<usize>,
 }

@@ -1,11 +1,13 @@
 //! How the stream cuts the speech for the front-end, and the look-ahead that follows from it.
 //!
 //! Whisper's encoder attends over its whole input, so a live stream cannot encode "the clip": every
-//! `hop` of new feature frames is encoded in a window with `context` frames of the past before it
-//! and `right` frames of the future after it, and only the hop's frames are kept. The other
-//! waits are fixed by the model: the 50 → 60 fps interpolation reads one feature frame ahead, and
-//! GdpNet's window reads `GdpNetConfig::future_frames` animation frames ahead of the frame it
-//! animates (W/2 − 1 for the paper's centred window).
+//! `hop` feature frames it encodes the last `context + hop + right` frames of audio (one *pass*),
+//! and an animation frame is made from the first pass that reaches `right` frames past the last
+//! feature its GdpNet window reads — every row of the window from that one pass, so each frame's
+//! features are the freshest encoding of them. The other waits are fixed by the model: the
+//! 50 → 60 fps interpolation reads one feature frame ahead, and GdpNet's window reads
+//! `GdpNetConfig::future_frames` animation frames ahead of the frame it animates (W/2 − 1 for the
+//! paper's centred window).
 
 use crate::error::{GdpError, Result};
 
@@ -16,31 +18,26 @@ pub const FEATURE_FPS: f64 = 50.0;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct StreamConfig {
-    /// Past feature frames each encoder window sees before its hop.
+    /// Feature frames of each pass before its hop.
     pub context_frames: usize,
-    /// Feature frames made final per encoder pass.
+    /// Feature frames between passes.
     pub hop_frames: usize,
-    /// Future feature frames each encoder window sees after its hop.
+    /// Feature frames a pass must reach past the last one a frame's window reads.
     pub right_frames: usize,
 }
 
 impl StreamConfig {
-    /// 0.5 s of context, 60 ms hops, no right context: 197 ms of look-ahead for a W = 16 model, and
-    /// an encoder pass of 0.56 s per 60 ms of speech (docs/results.md, "Streaming", has the
-    /// measurements). The default model is trained on features computed exactly so.
+    /// 1 s of context, 40 ms hops, 20 ms of right context: 197 ms of look-ahead for the default
+    /// model's W = 16 window (seven frames ahead), an encoder pass over 1.06 s of audio every 40 ms.
+    /// The shipped streaming encoder is fine-tuned for it (docs/results.md, "Streaming").
     pub const DEFAULT: Self = Self {
-        context_frames: 25,
-        hop_frames: 3,
-        right_frames: 0,
+        context_frames: 50,
+        hop_frames: 2,
+        right_frames: 1,
     };
 
-    /// 0.5 s of context, 60 ms hops and 100 ms of right context: with a GdpNet window reading one
-    /// frame ahead, 197 ms of look-ahead, the encoder seeing 100 ms past the frames it makes final.
-    pub const RIGHT_100_MS: Self = Self {
-        context_frames: 25,
-        hop_frames: 3,
-        right_frames: 5,
-    };
+    /// Front-end names of stream windows start so (`whisper-tiny.en-stream-c1000-h40-r20`).
+    pub const NAME_PREFIX: &'static str = "whisper-tiny.en-stream";
 
     /// From seconds (rounded to 20 ms frames); errors unless hop > 0 and the window fits Whisper's 30 s.
     pub fn from_secs(context_s: f64, hop_s: f64, right_s: f64) -> Result<Self> {
@@ -51,7 +48,7 @@ impl StreamConfig {
             right_frames: frames(right_s),
         };
         let finite = context_s.is_finite() && hop_s.is_finite() && right_s.is_finite();
-        if !finite || c.hop_frames == 0 || c.context_frames + c.hop_frames + c.right_frames > 1500 {
+        if !finite || c.hop_frames == 0 || c.window_frames() > 1500 {
             return Err(GdpError::Config(format!(
                 "stream window: context {context_s} s, hop {hop_s} s, right {right_s} s: need a hop of at least 20 ms and a window of at most 30 s"
             )));
@@ -59,10 +56,47 @@ impl StreamConfig {
         Ok(c)
     }
 
-    /// The last audio sample (exclusive, 16 kHz) the encoder pass that makes feature `j` final reads.
-    pub fn samples_for_feature(&self, j: usize) -> usize {
-        let block_end = (j / self.hop_frames + 1) * self.hop_frames;
-        (block_end + self.right_frames) * SAMPLES_PER_FEATURE
+    /// `whisper-tiny.en-stream-c<ms>-h<ms>-r<ms>` (context, hop, right context).
+    pub fn name(&self) -> String {
+        let ms = |frames: usize| frames * 1000 / FEATURE_FPS as usize;
+        format!(
+            "{}-c{}-h{}-r{}",
+            Self::NAME_PREFIX,
+            ms(self.context_frames),
+            ms(self.hop_frames),
+            ms(self.right_frames)
+        )
+    }
+
+    /// The window a [`StreamConfig::name`] stands for; `None` for any other text (or a window that
+    /// is not whole 20 ms frames, or not a valid stream window).
+    pub fn from_name(name: &str) -> Option<Self> {
+        let rest = name.strip_prefix(Self::NAME_PREFIX)?.strip_prefix('-')?;
+        let mut secs = [0.0; 3];
+        let mut parts = rest.split('-');
+        for (slot, key) in secs.iter_mut().zip(['c', 'h', 'r']) {
+            let ms: u32 = parts.next()?.strip_prefix(key)?.parse().ok()?;
+            if !ms.is_multiple_of(20) {
+                return None;
+            }
+            *slot = f64::from(ms) / 1e3;
+        }
+        if parts.next().is_some() {
+            return None;
+        }
+        let config = Self::from_secs(secs[0], secs[1], secs[2]).ok()?;
+        (config.name() == name).then_some(config)
+    }
+
+    /// Feature frames one pass encodes (once the stream is that long).
+    pub fn window_frames(&self) -> usize {
+        self.context_frames + self.hop_frames + self.right_frames
+    }
+
+    /// The end (exclusive, in feature frames) of the first pass that reaches `right` frames past
+    /// feature `last` (passes end every `hop` frames).
+    pub fn pass_end(&self, last: usize) -> usize {
+        (last + 1 + self.right_frames).div_ceil(self.hop_frames) * self.hop_frames
     }
 
     /// The algorithmic look-ahead for a model whose window reads `future_frames` animation frames
@@ -73,9 +107,9 @@ impl StreamConfig {
         // One period of the 50/60 fps pattern and of the hop, in steady state (past the clip start).
         (600..1200)
             .map(|i| {
-                let last_anim = i + future_frames;
-                let last_feature = (last_anim as f64 * step).floor() as usize + 1;
-                self.samples_for_feature(last_feature) as f64 / SAMPLE_RATE_HZ - i as f64 / fps
+                let last_feature = ((i + future_frames) as f64 * step).floor() as usize + 1;
+                (self.pass_end(last_feature) * SAMPLES_PER_FEATURE) as f64 / SAMPLE_RATE_HZ
+                    - i as f64 / fps
             })
             .fold(0.0, f64::max)
     }
@@ -95,29 +129,63 @@ mod tests {
     fn the_default_look_ahead_is_under_200_ms_for_gdpnet() {
         let ms = StreamConfig::DEFAULT.lookahead_secs(7, 60.0) * 1e3;
         assert!(ms <= 200.0 && ms > 150.0, "{ms} ms");
-        // A longer hop waits longer.
+        // A longer hop waits longer, and so does more right context.
+        let longer = |c: StreamConfig| c.lookahead_secs(7, 60.0) * 1e3;
+        let hop5 = StreamConfig {
+            hop_frames: 5,
+            ..StreamConfig::DEFAULT
+        };
+        assert!(longer(hop5) > ms + 30.0);
+        let right3 = StreamConfig {
+            right_frames: 3,
+            ..StreamConfig::DEFAULT
+        };
+        assert!((longer(right3) - ms - 40.0).abs() < 1e-6);
+        // Each future frame of GdpNet's window is one animation frame more (hop rounding aside).
+        let ahead6 = StreamConfig::DEFAULT.lookahead_secs(6, 60.0) * 1e3;
         assert!(
-            StreamConfig {
-                hop_frames: 5,
-                ..StreamConfig::DEFAULT
-            }
-            .lookahead_secs(7, 60.0)
-                * 1e3
-                > ms + 30.0
+            (ms - ahead6 - 1e3 / 60.0).abs() < 20.0,
+            "{ahead6} → {ms} ms"
         );
         assert!(StreamConfig::from_secs(1.0, 0.0, 0.02).is_err());
         assert_eq!(
-            StreamConfig::from_secs(0.5, 0.06, 0.0).unwrap(),
+            StreamConfig::from_secs(1.0, 0.04, 0.02).unwrap(),
             StreamConfig::DEFAULT
         );
     }
 
     #[test]
-    fn a_window_one_frame_ahead_leaves_100_ms_of_right_context_within_200_ms() {
-        let ms = StreamConfig::RIGHT_100_MS.lookahead_secs(1, 60.0) * 1e3;
-        assert!(ms <= 200.0 && ms > 180.0, "{ms} ms");
-        // Each future frame of GdpNet's window is one animation frame more.
-        let ms2 = StreamConfig::RIGHT_100_MS.lookahead_secs(2, 60.0) * 1e3;
-        assert!((ms2 - ms - 1e3 / 60.0).abs() < 20.0, "{ms} → {ms2} ms");
+    fn a_pass_reaches_right_frames_past_the_last_feature_read() {
+        let c = StreamConfig::DEFAULT;
+        assert_eq!(c.pass_end(0), 2);
+        assert_eq!(c.pass_end(1), 4);
+        assert_eq!(c.pass_end(2), 4);
+        for last in 0..100 {
+            let end = c.pass_end(last);
+            assert!(
+                end >= last + 1 + c.right_frames && end < last + 1 + c.right_frames + c.hop_frames
+            );
+            assert_eq!(end % c.hop_frames, 0);
+        }
+    }
+
+    #[test]
+    fn a_stream_window_name_carries_its_window() {
+        let name = StreamConfig::DEFAULT.name();
+        assert_eq!(name, "whisper-tiny.en-stream-c1000-h40-r20");
+        assert_eq!(StreamConfig::from_name(&name), Some(StreamConfig::DEFAULT));
+        for bad in [
+            "whisper-tiny.en",
+            "whisper-tiny.en-stream",
+            "whisper-tiny.en-stream-",
+            "whisper-tiny.en-stream-c500-h60",
+            "whisper-tiny.en-stream-c500-h0-r100",
+            "whisper-tiny.en-stream-c500-h60-r100-x",
+            "whisper-tiny.en-stream-c510-h60-r100",
+            "whisper-tiny.en-stream-h60-c500-r100",
+            "whisper-tiny.en-stream-c0500-h60-r100",
+        ] {
+            assert_eq!(StreamConfig::from_name(bad), None, "{bad}");
+        }
     }
 }

@@ -2,19 +2,25 @@
 //! fixed, stated look-ahead ([`StreamConfig::lookahead_secs`]).
 //!
 //! ```text
-//! PCM 16 kHz ─(every hop: the window [hop − context, hop + right])→ front-end → features of the hop @ 50 fps
-//!   ─(linear, one frame ahead)→ @ 60 fps ─(GdpNet's W-frame windows)→ displacements ─(solve)→ rig weights
+//! PCM 16 kHz ─(every hop: the last context + hop + right frames of audio)→ front-end → one pass of rows @ 50 fps
+//!   ─(each frame: its window's rows from the first pass reaching `right` past them, linear 50 → 60 fps)
+//!   → GdpNet's W-frame window → displacements ─(solve)→ rig weights
 //! ```
+//!
+//! Every row of a frame's window comes from one pass, the freshest that was due for it, so each
+//! frame sees its features encoded with as much of the future as the look-ahead allows (an earlier
+//! design kept each feature row from the pass that first made it, and lost a third of the lips'
+//! closures on real speech; docs/results.md, "Streaming").
 //!
 //! Every step is a function of absolute sample and frame positions, never of how the audio was cut
 //! into chunks: pushing one sample at a time or three seconds at a time gives the same frames.
-//! Memory is bounded: only the context the next steps read is kept.
+//! Memory is bounded: only the audio of the next pass is kept.
 
 pub mod config;
 pub mod features;
 
 pub use config::StreamConfig;
-pub use features::{FeatureStream, StreamFrontEnd, StreamingWhisper};
+pub use features::{EncoderPass, PassStream, StreamFrontEnd};
 
 use ndarray::{Array2, ArrayView2};
 
@@ -23,6 +29,7 @@ use crate::features::whisper::EncoderWindow;
 use crate::features::{front_end_by_name, WhisperEncoder};
 use crate::mesh::Template;
 use crate::rig::{BlendshapeSolver, Rig, SolverConfig};
+use crate::shipped::Shipped;
 use crate::{GdpNet, Style};
 use config::FEATURE_FPS;
 use std::path::Path;
@@ -40,55 +47,14 @@ pub struct StreamFrame {
     pub weights: Vec<f32>,
 }
 
-/// Rows at absolute indices, the oldest dropped once no step reads them.
-#[derive(Debug, Clone, Default)]
-struct RowBuffer {
-    data: Vec<f32>,
-    dim: usize,
-    /// Absolute index of the first row held.
-    offset: usize,
-    /// Rows made so far (absolute count).
-    len: usize,
-}
-
-impl RowBuffer {
-    fn new(dim: usize) -> Self {
-        Self {
-            dim,
-            ..Self::default()
-        }
-    }
-
-    fn push(&mut self, row: &[f32]) {
-        self.data.extend_from_slice(row);
-        self.len += 1;
-    }
-
-    fn row(&self, index: usize) -> &[f32] {
-        let i = index - self.offset;
-        &self.data[i * self.dim..(i + 1) * self.dim]
-    }
-
-    /// Drops rows before `index`.
-    fn forget_before(&mut self, index: usize) {
-        let index = index.clamp(self.offset, self.len);
-        self.data.drain(..(index - self.offset) * self.dim);
-        self.offset = index;
-    }
-}
-
 pub struct Streamer {
     net: GdpNet,
-    features_in: FeatureStream,
+    passes: PassStream,
     template: Template,
     style: Style,
     solver: Option<BlendshapeSolver>,
     config: StreamConfig,
     finished: bool,
-    /// Front-end frames (50 fps) made final.
-    features: RowBuffer,
-    /// Features at the animation rate.
-    animation_features: RowBuffer,
     next_frame: usize,
     previous_weights: Option<Vec<f32>>,
 }
@@ -112,30 +78,31 @@ impl Streamer {
                 net.config().feature_dim
             )));
         }
-        let dim = front_end.dim();
         Ok(Self {
             net,
-            features_in: FeatureStream::new(front_end, config),
+            passes: PassStream::new(front_end, config),
             template,
             style,
             solver,
             config,
             finished: false,
-            features: RowBuffer::new(dim),
-            animation_features: RowBuffer::new(dim),
             next_frame: 0,
             previous_weights: None,
         })
     }
 
-    /// A stream from files: the model, Whisper's weights (for a Whisper model), the template, and a
-    /// rig whose neutral is the template (frames then carry its weights; a rig that does not fit the
-    /// template is left out). `style` as [`GdpNet::style`] reads it. `config` is the window; `None`
-    /// takes the one a streaming model was trained on (its front-end's name says it), or
-    /// [`StreamConfig::DEFAULT`] for a model trained on offline features.
+    /// A stream from files: the model, the template, and a rig whose neutral is the template
+    /// (frames then carry its weights; a rig that does not fit the template is left out). `style`
+    /// as [`GdpNet::style`] reads it.
+    ///
+    /// `whisper`: the encoder's weights for a Whisper model, Whisper's own ([`Shipped::Whisper`])
+    /// when `None`, or an encoder fine-tuned to stream (`training/gdp_train/stream_encoder`, its
+    /// window in its metadata). `config`: the window; `None` takes the one the encoder was
+    /// fine-tuned for, else [`StreamConfig::DEFAULT`]; another window than a fine-tuned encoder's
+    /// is an error.
     pub fn load(
         model: &Path,
-        whisper: &Path,
+        whisper: Option<&Path>,
         template: &Path,
         rig: Option<&Path>,
         style: &str,
@@ -143,24 +110,21 @@ impl Streamer {
     ) -> Result<Self> {
         let net = GdpNet::load(model)?;
         let front_end_name = net.config().front_end.as_str();
-        let (front_end, config) = match StreamingWhisper::config_from_name(front_end_name) {
-            // A model trained on streamed features: its window is part of it.
-            Some(trained) if config.is_some_and(|c| c != trained) => {
-                return Err(GdpError::Config(format!(
-                    "{}: the model was trained on features streamed with {trained:?} ({front_end_name}); it cannot stream with {:?}",
-                    model.display(),
-                    config.expect("given")
-                )))
-            }
-            Some(trained) => (StreamFrontEnd::Whisper(Arc::new(WhisperEncoder::load(whisper)?)), trained),
-            None if front_end_name == "whisper-tiny.en" => (
-                StreamFrontEnd::Whisper(Arc::new(WhisperEncoder::load(whisper)?)),
+        let (front_end, config) = if front_end_name == "whisper-tiny.en" {
+            let path = Shipped::Whisper.or_default(whisper.map(Path::to_path_buf))?;
+            let encoder = WhisperEncoder::load(&path)?;
+            let config = Self::encoder_window(&path, &encoder, config)?;
+            (StreamFrontEnd::Whisper(Arc::new(encoder)), config)
+        } else {
+            let whisper = Shipped::Whisper.or_default(whisper.map(Path::to_path_buf))?;
+            (
+                StreamFrontEnd::Clipwise(Arc::from(front_end_by_name(
+                    front_end_name,
+                    &whisper,
+                    EncoderWindow::DEFAULT,
+                )?)),
                 config.unwrap_or_default(),
-            ),
-            None => (
-                StreamFrontEnd::Clipwise(Arc::from(front_end_by_name(front_end_name, whisper, EncoderWindow::DEFAULT)?)),
-                config.unwrap_or_default(),
-            ),
+            )
         };
         let template = Template::load(template)?;
         let solver = match rig {
@@ -174,6 +138,29 @@ impl Streamer {
         };
         let style = net.style(style)?;
         Self::new(net, front_end, template, style, solver, config)
+    }
+
+    /// The window for an encoder loaded from `path`: the one it was fine-tuned to stream with (an
+    /// error if `asked` is another), else `asked`, else [`StreamConfig::DEFAULT`].
+    fn encoder_window(
+        path: &Path,
+        encoder: &WhisperEncoder,
+        asked: Option<StreamConfig>,
+    ) -> Result<StreamConfig> {
+        let Some(name) = encoder.stream_window() else {
+            return Ok(asked.unwrap_or_default());
+        };
+        let tuned = StreamConfig::from_name(name).ok_or_else(|| GdpError::Weights {
+            path: path.to_path_buf(),
+            msg: format!("stream_window `{name}` is not a stream window (whisper-tiny.en-stream-c<ms>-h<ms>-r<ms>)"),
+        })?;
+        match asked {
+            Some(c) if c != tuned => Err(GdpError::Config(format!(
+                "{}: the encoder was fine-tuned to stream with {tuned:?} ({name}); it cannot stream with {c:?} (pass Whisper's own weights with --whisper for another window)",
+                path.display()
+            ))),
+            _ => Ok(tuned),
+        }
     }
 
     /// The names of the weights frames carry (the rig's targets; empty without a rig).
@@ -205,13 +192,16 @@ impl Streamer {
 
     /// Samples held now (bounded by the context, whatever the stream's length).
     pub fn buffered_samples(&self) -> usize {
-        self.features_in.buffered_samples()
+        self.passes.buffered_samples()
     }
 
     /// Adds 16 kHz mono samples; returns the frames that became final.
     pub fn push(&mut self, samples: &[f32]) -> Result<Vec<StreamFrame>> {
-        let rows = self.features_in.push(samples)?;
-        self.advance(rows)
+        let mut frames = Vec::new();
+        for pass in self.passes.push(samples)? {
+            frames.extend(self.animate_from(&pass)?);
+        }
+        Ok(frames)
     }
 
     /// Ends the stream: the frames still owed, the end of the audio standing in for the future.
@@ -219,86 +209,72 @@ impl Streamer {
         if self.finished {
             return Ok(Vec::new());
         }
-        let rows = self.features_in.finish()?;
+        let last = self.passes.finish()?;
         self.finished = true;
-        self.advance(rows)
+        self.animate_from(&last)
     }
 
-    fn advance(&mut self, rows: Array2<f32>) -> Result<Vec<StreamFrame>> {
-        for row in rows.outer_iter() {
-            self.features.push(row.as_slice().expect("row-major rows"));
-        }
-        self.resample_ready();
-        let frames = self.animate_ready()?;
-        // Forget what no later step reads.
-        let step = FEATURE_FPS / self.fps();
-        self.features
-            .forget_before((self.animation_features.len as f64 * step).floor() as usize);
-        self.animation_features.forget_before(
-            self.next_frame
-                .saturating_sub(self.net.config().past_frames()),
+    /// Animation frames in the whole stream, once it has ended (as many as `gdp animate` makes).
+    fn total_frames(&self) -> Option<(usize, usize)> {
+        self.passes.total_features().map(|n| {
+            let frames = ((n as f64 * self.fps() / FEATURE_FPS).round() as usize).max(1);
+            (n, frames)
+        })
+    }
+
+    /// The last feature frame frame `t`'s window reads (the 50 → 60 fps interpolation's upper row).
+    fn last_feature_read(&self, t: usize) -> usize {
+        let step = FEATURE_FPS as f32 as f64 / self.fps() as f32 as f64;
+        ((t + self.net.config().future_frames()) as f64 * step).floor() as usize + 1
+    }
+
+    /// The window rows (at the animation rate, frames `first − past ..= last + future`, clamped to
+    /// the stream) from one pass: linear between the two feature frames around each, exactly as
+    /// `SpeechFeatures::resample` (the last repeated past the end).
+    fn window_rows(&self, pass: &EncoderPass, first: usize, count: usize) -> Array2<f32> {
+        let (past, w) = (
+            self.net.config().past_frames(),
+            self.net.config().window_frames,
         );
-        Ok(frames)
-    }
-
-    /// 50 → 60 fps, exactly as `SpeechFeatures::resample`: frame j at time j / fps, linear between
-    /// the two feature frames around it (the last repeated past the end).
-    fn resample_ready(&mut self) {
-        let fps = self.fps();
-        let step = FEATURE_FPS as f32 as f64 / fps as f32 as f64;
-        let total_out = self
-            .features_in
-            .total_features()
-            .map(|n| ((n as f64 * fps / FEATURE_FPS).round() as usize).max(1));
-        loop {
-            let j = self.animation_features.len;
-            let n_in = self.features.len;
+        let step = FEATURE_FPS as f32 as f64 / self.fps() as f32 as f64;
+        let total = self.total_frames();
+        let mut rows = Array2::zeros((count + w - 1, pass.rows.ncols()));
+        for (r, mut row) in rows.outer_iter_mut().enumerate() {
+            let mut j = (first + r).saturating_sub(past);
             let mut pos = j as f64 * step;
-            match total_out {
-                Some(t) if j >= t => return,
-                Some(_) => pos = pos.min((n_in - 1) as f64),
-                None if pos.floor() as usize + 1 >= n_in => return,
-                None => {}
+            if let Some((n_feat, n_frames)) = total {
+                j = j.min(n_frames - 1);
+                pos = (j as f64 * step).min((n_feat - 1) as f64);
             }
             let lo = pos.floor() as usize;
-            let hi = (lo + 1).min(n_in - 1);
+            let hi = total.map_or(lo + 1, |(n_feat, _)| (lo + 1).min(n_feat - 1));
             let frac = (pos - lo as f64) as f32;
-            let row: Vec<f32> = self
-                .features
-                .row(lo)
-                .iter()
-                .zip(self.features.row(hi))
-                .map(|(a, b)| a * (1.0 - frac) + b * frac)
-                .collect();
-            self.animation_features.push(&row);
+            let (a, b) = (pass.row(lo), pass.row(hi));
+            ndarray::Zip::from(&mut row)
+                .and(&a)
+                .and(&b)
+                .for_each(|o, &a, &b| *o = a * (1.0 - frac) + b * frac);
         }
+        rows
     }
 
-    /// GdpNet for every frame whose window has arrived, then the rig solve.
-    fn animate_ready(&mut self) -> Result<Vec<StreamFrame>> {
-        let w = self.net.config().window_frames;
-        let (past, future) = (
-            self.net.config().past_frames(),
-            self.net.config().future_frames(),
-        );
-        let available = self.animation_features.len;
-        let ready = if self.finished {
-            available
-        } else {
-            available.saturating_sub(future)
-        };
+    /// GdpNet for every frame `pass` is the one due for (all the rest, for the stream's last
+    /// pass), then the rig solve.
+    fn animate_from(&mut self, pass: &EncoderPass) -> Result<Vec<StreamFrame>> {
+        let mut ready = self.next_frame;
+        match self.total_frames() {
+            Some((_, n_frames)) if pass.last => ready = n_frames,
+            _ => {
+                while self.config.pass_end(self.last_feature_read(ready)) <= pass.end {
+                    ready += 1;
+                }
+            }
+        }
         let mut out = Vec::new();
         while self.next_frame < ready {
             let first = self.next_frame;
             let count = (ready - first).min(crate::model::DEFAULT_BATCH_FRAMES);
-            let dim = self.animation_features.dim;
-            let mut rows = Array2::zeros((count + w - 1, dim));
-            for (r, mut row) in rows.outer_iter_mut().enumerate() {
-                let index = (first + r).saturating_sub(past).min(available - 1);
-                row.assign(&ndarray::ArrayView1::from(
-                    self.animation_features.row(index),
-                ));
-            }
+            let rows = self.window_rows(pass, first, count);
             let displacements = self
                 .net
                 .forward_window_rows(rows.view(), count, &self.style)?;

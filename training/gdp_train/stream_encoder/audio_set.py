@@ -1,0 +1,96 @@
+"""The speech the streaming encoder is fine-tuned on, and its targets: 16 kHz WAVs (one folder per
+clip, `<name>/audio.wav`) and, beside each, the offline encoder's features of the whole clip (`gdp features`, the default 5 s windows: what
+the offline model reads), the teacher the stream's windows are trained to match.
+
+    python -m gdp_train.stream_encoder.audio_set --out ../data/stream-encoder-audio \
+        --real ../../shared/data/real_speech_train/ljspeech ../data/sphinx-testdata
+
+Real recordings (public domain LJ Speech, pocketsphinx-testdata) are written as they are and in
+`--copies` perturbed copies (speed 0.9-1.1, gain, faint noise); TTS sentences (flite, espeak-ng,
+festival voices, random speaking rates) add phonetic variety. `--val-real` real clips (the first
+ones, unperturbed) and every 20th sentence are held out. Writes train.txt / val.txt (one WAV per
+line, relative to `--out`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import random
+from pathlib import Path
+
+import numpy as np
+
+from ..audio_io import read_wav_mono, resample_fft, write_wav
+from ..corpus.sentences import make_sentences
+from ..corpus.tts import VOICE_SETS, synthesize
+from ..features import ensure_features
+
+RATE = 16_000
+OFFLINE_FRONT_END = "whisper-tiny.en"
+
+
+def perturb(audio: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """Speed (pitch with it) 0.9-1.1x, gain -12..+6 dB, white noise 35-50 dB below the speech."""
+    speed = rng.uniform(0.9, 1.1)
+    x = resample_fft(audio, RATE, int(round(RATE / speed)))
+    x = x * 10 ** (rng.uniform(-12, 6) / 20)
+    rms = float(np.sqrt(np.mean(x**2))) + 1e-9
+    x = x + rng.normal(0, rms * 10 ** (-rng.uniform(35, 50) / 20), len(x))
+    peak = np.abs(x).max()
+    return (x / peak * 0.99 if peak > 0.99 else x).astype(np.float32)
+
+
+def write_clip(folder: Path, audio: np.ndarray) -> Path:
+    """`folder/audio.wav` (the feature cache goes beside it, one per folder)."""
+    folder.mkdir(parents=True, exist_ok=True)
+    write_wav(folder / "audio.wav", audio)
+    return folder / "audio.wav"
+
+
+def real_clips(folders: list[Path]) -> list[Path]:
+    clips = sorted(p for f in folders for p in f.glob("*.wav"))
+    if not clips:
+        raise SystemExit(f"no .wav files in {', '.join(map(str, folders))}")
+    return clips
+
+
+def build(out: Path, real: list[Path], copies: int, val_real: int, tts_sentences: int, seed: int) -> tuple[list[Path], list[Path]]:
+    rng = np.random.default_rng(seed)
+    out.mkdir(parents=True, exist_ok=True)
+    train, val = [], []
+    for i, src in enumerate(real_clips(real)):
+        audio, rate = read_wav_mono(src)
+        audio = resample_fft(audio, rate, RATE)
+        name = f"{src.parent.name}_{src.stem}"
+        (val if i < val_real else train).append(write_clip(out / name, audio))
+        if i >= val_real:
+            train += [write_clip(out / f"{name}_p{c}", perturb(audio, rng)) for c in range(copies)]
+    voices = [v for vs in VOICE_SETS.values() for v in vs]
+    pick = random.Random(seed)
+    for i, text in enumerate(make_sentences(tts_sentences, seed)):
+        wav = out / f"tts_{i:04d}" / "audio.wav"
+        wav.parent.mkdir(exist_ok=True)
+        if not wav.exists():
+            synthesize(voices[i % len(voices)], text, wav, stretch=pick.uniform(0.8, 1.25))
+        (val if i % 20 == 0 else train).append(wav)
+    ensure_features(train + val, OFFLINE_FRONT_END)
+    (out / "train.txt").write_text("".join(f"{p.relative_to(out)}\n" for p in train))
+    (out / "val.txt").write_text("".join(f"{p.relative_to(out)}\n" for p in val))
+    return train, val
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--out", type=Path, required=True)
+    ap.add_argument("--real", type=Path, nargs="+", required=True, help="folders of real recordings (.wav)")
+    ap.add_argument("--copies", type=int, default=6, help="perturbed copies of each training recording")
+    ap.add_argument("--val-real", type=int, default=4, help="real recordings held out for validation")
+    ap.add_argument("--tts-sentences", type=int, default=400)
+    ap.add_argument("--seed", type=int, default=0)
+    a = ap.parse_args()
+    train, val = build(a.out, a.real, a.copies, a.val_real, a.tts_sentences, a.seed)
+    print(f"{len(train)} training and {len(val)} validation clips in {a.out}")
+
+
+if __name__ == "__main__":
+    main()

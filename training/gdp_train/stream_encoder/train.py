@@ -1,0 +1,242 @@
+"""Fine-tunes Whisper tiny.en's encoder for a stream, so that the offline model streams as it is.
+
+Each training example is one animation frame as `gdp_core::stream` makes it (`windows.py`): the one
+encoder pass it is made from (the last `context + hop + right` feature frames of audio up to
+`right` frames past the last feature its GdpNet window reads, log-mel normalised to the running
+peak) and its window's rows interpolated from that pass. The loss is how far the frozen offline
+model's output for that window (in a random training style) is from its output for the window
+`gdp animate` builds from the offline encoder's features of the whole clip (`audio_set.py`), in
+mm²; plus the same for the inner-lip pairs' vertical gaps (whether the lips meet is what a viewer
+sees first, and a few vertices of 468 weigh little in the whole face's mean), and a small term on
+the window's feature rows themselves (each channel scaled by its spread). The encoder starts from
+Whisper's own weights.
+
+Why: Whisper attends over its whole input, and frames near the end of a short window differ from
+the same frames encoded with the future around them (docs/results.md, "Streaming"). The features
+alone are a poor guide: halving their error moved the animation *away* from the offline one on a
+real recording (0.19 -> 0.22 mm), the network being far more sensitive to some directions of the
+384 channels than to others; so the loss is the animation's.
+
+    python -m gdp_train.stream_encoder.train --audio ../data/stream-encoder-audio \
+        --window whisper-tiny.en-stream-c1000-h40-r20 \
+        --out ../assets/models/whisper-tiny.en-stream-encoder.safetensors
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import random
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from ..audio_io import read_wav_mono
+from ..features import cache_path
+from .audio_set import OFFLINE_FRONT_END
+from .whisper_encoder import WhisperEncoder, log10_mel, normalise
+from .windows import SAMPLES_PER_FEATURE, GdpNetWindowing, StreamWindow, offline_windows, running_peak, stream_windows
+
+ROOT = Path(__file__).resolve().parents[3]
+BASE_WEIGHTS = ROOT / "assets/models/whisper-tiny.en-encoder.safetensors"
+OFFLINE_MODEL = ROOT / "assets/models/gdpnet-default.safetensors"
+
+
+class Clip:
+    """audio [N] at 16 kHz, target [T, D] offline features, peak [T_mel + 1] running log-mel peak."""
+
+    def __init__(self, wav: Path):
+        audio, rate = read_wav_mono(wav)
+        if rate != 16_000:
+            raise ValueError(f"{wav}: {rate} Hz; the audio set is written at 16 kHz")
+        self.name = wav.parent.name
+        self.audio = torch.from_numpy(audio.astype(np.float32))
+        self.target = torch.from_numpy(np.load(cache_path(wav, OFFLINE_FRONT_END)))
+        self.peak = running_peak(self.audio)
+
+
+def load_clips(audio_dir: Path, split: str) -> list[Clip]:
+    names = (audio_dir / f"{split}.txt").read_text().split()
+    if not names:
+        raise SystemExit(f"{audio_dir / f'{split}.txt'}: no clips")
+    return [Clip(audio_dir / n) for n in names]
+
+
+class AnimationLoss:
+    """The offline model (frozen) on GdpNet windows as the stream builds them vs as `gdp animate`
+    builds them from the offline features."""
+
+    def __init__(self, model_path: Path, window: StreamWindow):
+        from ..model import load_gdpnet
+
+        self.model = load_gdpnet(str(model_path))
+        for p in self.model.parameters():
+            p.requires_grad_(False)
+        cfg = self.model.cfg
+        self.net = GdpNetWindowing(cfg.window_frames, cfg.past_frames, cfg.fps, cfg.feature_fps)
+        self.subjects = cfg.num_subjects
+        self.window = window
+        from ..corpus.rig import load_mediapipe
+
+        rig = load_mediapipe()
+        if len(rig.neutral) != cfg.num_vertices:
+            raise SystemExit(f"{model_path}: {cfg.num_vertices} vertices; the lip term needs the MediaPipe face's {len(rig.neutral)}")
+        self.upper, self.lower = torch.from_numpy(rig.upper_lip), torch.from_numpy(rig.lower_lip)
+        # The first animation frame made from a pass with its whole context.
+        far = 10 * window.frames
+        self.first_whole_pass_frame = next(
+            t for t in range(far) if window.pass_end(int(self.net.rows(t, far, far)[1].max()), far) >= window.frames)
+
+    def sample(self, clips: list[Clip], size: int, rng: random.Random, start_prob: float):
+        """A batch of frames, each with the one pass it is made from: (mel [B, T_mel, 80], lo and
+        hi [B, W] into the pass's rows, frac [B, W], offline windows [B, W, D], lo and hi into the
+        offline features, one-hot styles [B, S]). Mostly passes with their whole context, the
+        stream's last pass among them (each clip cut to whole 20 ms frames, so that all passes are
+        as long); with `start_prob` a batch of frames at one time near the start (a stream's first,
+        shorter passes)."""
+        win = self.window
+        # A frame early enough that its pass starts at the stream's start, the same for the whole batch.
+        early = rng.randrange(0, self.first_whole_pass_frame) if rng.random() < start_prob else None
+        weights = [len(c.target) for c in clips]
+        segs, peaks, picks, targets = [], [], [], []
+        while len(segs) < size:
+            clip = rng.choices(clips, weights)[0]
+            n_feat = len(clip.audio) // SAMPLES_PER_FEATURE
+            n_feat, n_anim = self.net.counts(n_feat * SAMPLES_PER_FEATURE)
+            t = early if early is not None else rng.randrange(0, n_anim)
+            lo, hi, frac = self.net.rows(t, n_feat, n_anim)
+            end = win.pass_end(int(hi.max()), n_feat)
+            if n_feat <= win.frames or (early is None) != (end >= win.frames):
+                continue  # too short a clip, or a pass of another length than the batch's
+            start = max(end - win.frames, 0)
+            segs.append(clip.audio[start * SAMPLES_PER_FEATURE:end * SAMPLES_PER_FEATURE])
+            peaks.append(clip.peak[min(end * SAMPLES_PER_FEATURE // 160, len(clip.peak) - 1)])
+            picks.append((lo - start, hi - start, frac))
+            f = torch.from_numpy(frac)[:, None]
+            targets.append((clip.target[lo] * (1 - f) + clip.target[hi] * f, clip.target[lo], clip.target[hi]))
+        log = log10_mel(torch.stack(segs))
+        peak = torch.maximum(torch.stack(peaks), log.amax(dim=(1, 2)))[:, None, None]
+        lo, hi, frac = (torch.from_numpy(np.stack(x)) for x in zip(*picks))
+        want, want_lo, want_hi = (torch.stack(x) for x in zip(*targets))
+        styles = torch.nn.functional.one_hot(torch.tensor([rng.randrange(self.subjects) for _ in segs]), self.subjects).float()
+        return normalise(log, peak), lo, hi, frac, want, want_lo, want_hi, styles
+
+    def lip_gaps(self, displacements: torch.Tensor) -> torch.Tensor:
+        """[B, 3N] -> [B, pairs]: how much each inner-lip pair's vertical gap opens (mm)."""
+        d = displacements.reshape(len(displacements), -1, 3)[..., 1]
+        return d[:, self.upper] - d[:, self.lower]
+
+    def __call__(self, encoder: WhisperEncoder, batch, scale: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """(mean squared vertex difference in mm², mean squared inner-lip gap difference in mm²,
+        the window rows' scaled feature error)."""
+        mel, lo, hi, frac, want, want_lo, want_hi, styles = batch
+        rows = encoder(mel)
+        take = lambda idx: torch.gather(rows, 1, idx[..., None].expand(-1, -1, rows.shape[-1]))
+        got_lo, got_hi = take(lo), take(hi)
+        streamed = got_lo * (1 - frac[..., None]) + got_hi * frac[..., None]
+        with torch.no_grad():
+            target = self.model(want, styles)
+        got = self.model(streamed, styles)
+        anim = ((got - target) ** 2).mean()
+        lips = ((self.lip_gaps(got) - self.lip_gaps(target)) ** 2).mean()
+        return anim, lips, 0.5 * (scaled_mse(got_lo, want_lo, scale) + scaled_mse(got_hi, want_hi, scale))
+
+    @torch.no_grad()
+    def validate(self, encoder: WhisperEncoder, clips: list[Clip]) -> float:
+        """Mean vertex distance (mm) of the offline model's animation of whole validation clips,
+        streamed vs offline, in style 0 (what `gdp stream` shows by default)."""
+        encoder.eval()
+        total = frames = 0.0
+        for c in clips:
+            streamed = stream_windows(encoder, c.audio, self.window, self.net)
+            offline = offline_windows(c.target, len(c.audio), self.net)
+            style = torch.nn.functional.one_hot(torch.zeros(len(offline), dtype=torch.long), self.subjects).float()
+            a, b = (self.model(x, style).reshape(len(x), -1, 3) for x in (streamed, offline))
+            total += float((a - b).norm(dim=-1).mean()) * len(a)
+            frames += len(a)
+        encoder.train()
+        return total / frames
+
+
+def channel_scale(clips: list[Clip]) -> torch.Tensor:
+    """[D]: 1 / each channel's standard deviation over the training targets."""
+    allf = torch.cat([c.target for c in clips])
+    return 1.0 / allf.std(dim=0).clamp_min(1e-3)
+
+
+def scaled_mse(pred: torch.Tensor, target: torch.Tensor, scale: torch.Tensor) -> torch.Tensor:
+    return (((pred - target) * scale) ** 2).mean()
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--audio", type=Path, required=True, help="an audio set (`python -m gdp_train.stream_encoder.audio_set`)")
+    ap.add_argument("--window", type=StreamWindow.from_name, required=True, help="whisper-tiny.en-stream-c<ms>-h<ms>-r<ms>")
+    ap.add_argument("--out", type=Path, required=True)
+    ap.add_argument("--base", type=Path, default=BASE_WEIGHTS)
+    ap.add_argument("--model", type=Path, default=OFFLINE_MODEL, help="the offline model the stream must reproduce")
+    ap.add_argument("--feature-weight", type=float, default=0.1,
+                    help="the feature term's share of the loss at the start")
+    ap.add_argument("--lip-weight", type=float, default=0.4,
+                    help="the inner-lip gap term's share of the loss at the start (the whole face's is the rest)")
+    ap.add_argument("--steps", type=int, default=3000)
+    ap.add_argument("--batch", type=int, default=24, help="frames (each with its encoder pass) per step")
+    ap.add_argument("--lr", type=float, default=5e-5)
+    ap.add_argument("--start-prob", type=float, default=0.25)
+    ap.add_argument("--validate-every", type=int, default=250)
+    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--seed", type=int, default=0)
+    a = ap.parse_args()
+    torch.manual_seed(a.seed)
+    torch.set_num_threads(a.threads)
+    rng = random.Random(a.seed)
+    encoder = WhisperEncoder.load(a.base)
+    train, val = load_clips(a.audio, "train"), load_clips(a.audio, "val")
+    scale = channel_scale(train)
+    animation = AnimationLoss(a.model, a.window)
+    base_error = animation.validate(encoder, val)
+    print(f"{len(train)} training / {len(val)} validation clips; {a.window.name}; "
+          f"validation: Whisper as it is streams {base_error:.4f} mm from the offline animation", flush=True)
+    with torch.no_grad():  # the two terms' sizes for Whisper as it is, to weigh them
+        anim0, lips0, feat0 = np.mean([[x.item() for x in animation(encoder, animation.sample(train, a.batch, rng, a.start_prob), scale)]
+                                       for _ in range(4)], axis=0)
+    face_share = 1 - a.feature_weight - a.lip_weight
+    feature_weight, lip_weight = a.feature_weight / face_share * anim0 / feat0, a.lip_weight / face_share * anim0 / lips0
+    opt = torch.optim.AdamW(encoder.parameters(), lr=a.lr, weight_decay=0.0)
+    warmup = max(1, min(100, a.steps // 10))
+    sched = torch.optim.lr_scheduler.LambdaLR(
+        opt, lambda s: min(1.0, (s + 1) / warmup) * (0.1 + 0.9 * 0.5 * (1 + math.cos(math.pi * min(s, a.steps) / a.steps))))
+    best, best_step, t0, running = base_error, 0, time.time(), None
+    for step in range(1, a.steps + 1):
+        anim, lips, feat = animation(encoder, animation.sample(train, a.batch, rng, a.start_prob), scale)
+        loss = anim + lip_weight * lips + feature_weight * feat
+        opt.zero_grad()
+        loss.backward()
+        torch.nn.utils.clip_grad_norm_(encoder.parameters(), 1.0)
+        opt.step()
+        sched.step()
+        now = np.array([anim.item(), lips.item(), feat.item()])
+        running = now if running is None else 0.98 * running + 0.02 * now
+        if step % a.validate_every == 0 or step == a.steps:
+            err = animation.validate(encoder, val)
+            print(f"step {step}: train {running[0]:.4f} mm² / lips {running[1]:.4f} mm² / features {running[2]:.4f} "
+                  f"(at the start {anim0:.4f} / {lips0:.4f} / {feat0:.4f}); "
+                  f"validation {err:.4f} mm (Whisper as it is {base_error:.4f}), {time.time() - t0:.0f} s", flush=True)
+            if err < best:
+                best, best_step = err, step
+                a.out.parent.mkdir(parents=True, exist_ok=True)
+                encoder.save(a.out, {
+                    "stream_window": a.window.name,
+                    "source": "Whisper tiny.en's encoder (" + encoder.source_metadata.get("source", str(a.base)) + "), fine-tuned by gdp_train.stream_encoder.train",
+                    "license": encoder.source_metadata.get("license", ""),
+                    "training": json.dumps({"command": " ".join(sys.argv[1:]), "step": step, "validation_mm": err, "base_validation_mm": base_error}),
+                })
+    print(f"best validation {best:.4f} mm at step {best_step} (Whisper as it is {base_error:.4f} mm) -> {a.out}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,132 @@
+"""The encoder passes a stream makes, as gdp-core's `stream` does them, and the GdpNet windows it
+builds from them (the Python twin of `gdp_core::stream::Streamer`, for training and scoring the
+streaming encoder).
+
+Every `hop` feature frames (20 ms each) the stream encodes the last `context + hop + right` frames
+of audio (fewer at its start), its log-mel normalised to the loudest value heard so far. An
+animation frame is made from the first pass that reaches `right` frames past the last feature its
+GdpNet window reads (the stream's end standing in for the future at the end), and every row of its
+window comes from that one pass: each frame's features are the freshest encoding of them, seen with
+as much future as the look-ahead allows.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+from .whisper_encoder import WhisperEncoder, log10_mel, normalise
+
+SAMPLES_PER_FEATURE = 320  # 16 kHz, 50 fps
+NAME = re.compile(r"^whisper-tiny\.en-stream-c(\d+)-h(\d+)-r(\d+)$")
+
+
+@dataclass(frozen=True)
+class StreamWindow:
+    """Feature frames (20 ms) of past context, hop and right context per encoder pass."""
+    context: int
+    hop: int
+    right: int
+
+    @classmethod
+    def from_name(cls, name: str) -> "StreamWindow":
+        """`whisper-tiny.en-stream-c<ms>-h<ms>-r<ms>`, as gdp-core names stream windows."""
+        m = NAME.match(name)
+        if not m or any(int(v) % 20 for v in m.groups()):
+            raise ValueError(f"{name!r}: expected whisper-tiny.en-stream-c<ms>-h<ms>-r<ms> in multiples of 20 ms")
+        c, h, r = (int(v) // 20 for v in m.groups())
+        if h == 0:
+            raise ValueError(f"{name!r}: the hop must be at least 20 ms")
+        return cls(c, h, r)
+
+    @property
+    def name(self) -> str:
+        return f"whisper-tiny.en-stream-c{self.context * 20}-h{self.hop * 20}-r{self.right * 20}"
+
+    @property
+    def frames(self) -> int:
+        """Feature frames one pass encodes (once the stream is that long)."""
+        return self.context + self.hop + self.right
+
+    def pass_end(self, last_feature: int, n_features: int) -> int:
+        """The end (exclusive, in feature frames) of the first pass that reaches `right` frames past
+        `last_feature`; the last pass ends with the stream."""
+        return min(self.hop * math.ceil((last_feature + 1 + self.right) / self.hop), n_features)
+
+
+@dataclass(frozen=True)
+class GdpNetWindowing:
+    """How GdpNet's windows read the features: W frames, `past` of them before the animated one,
+    at `fps` from features at `feature_fps` (linear interpolation, as `SpeechFeatures::resample`)."""
+    w: int
+    past: int
+    fps: float
+    feature_fps: float = 50.0
+
+    @property
+    def step(self) -> float:
+        return float(np.float32(self.feature_fps)) / float(np.float32(self.fps))
+
+    def counts(self, n_samples: int) -> tuple[int, int]:
+        """(feature frames, animation frames) of a clip of `n_samples` at 16 kHz."""
+        n_feat = -(-(n_samples // 160) // 2)
+        return n_feat, max(1, round(n_feat * self.fps / self.feature_fps))
+
+    def rows(self, t: int, n_feat: int, n_anim: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Frame t's window: (lo, hi, frac) [W] into the features."""
+        j = np.clip(np.arange(t - self.past, t - self.past + self.w), 0, n_anim - 1)
+        pos = np.minimum(j * self.step, n_feat - 1)
+        lo = np.floor(pos).astype(np.int64)
+        return lo, np.minimum(lo + 1, n_feat - 1), (pos - lo).astype(np.float32)
+
+
+def pass_mel(audio: torch.Tensor, window: StreamWindow, end: int, peak_log: torch.Tensor) -> tuple[int, torch.Tensor]:
+    """(first feature frame, normalised log-mel [T_mel, 80]) of the pass ending at feature `end`;
+    `peak_log[i]` is the loudest log10 mel value of the clip's first i mel frames (the stream's
+    running peak up to the pass's end)."""
+    start = max(end - window.frames, 0)
+    s0, s1 = start * SAMPLES_PER_FEATURE, min(end * SAMPLES_PER_FEATURE, len(audio))
+    log = log10_mel(audio[s0:s1])
+    return start, normalise(log, torch.maximum(peak_log[min(s1 // 160, len(peak_log) - 1)], log.max()))
+
+
+def running_peak(audio: torch.Tensor) -> torch.Tensor:
+    """[T_mel + 1]: the loudest log10 mel value of the first i frames of the whole clip's mel."""
+    log = log10_mel(audio).amax(dim=1)
+    return torch.cat([torch.tensor([-torch.inf]), torch.cummax(log, 0).values])
+
+
+@torch.no_grad()
+def stream_windows(encoder: WhisperEncoder, audio: torch.Tensor, window: StreamWindow, net: GdpNetWindowing) -> torch.Tensor:
+    """[T, W, D]: every animation frame's GdpNet window as the stream builds it."""
+    n_feat, n_anim = net.counts(len(audio))
+    peak = running_peak(audio)
+    passes: dict[int, tuple[int, torch.Tensor]] = {}
+    out = []
+    for t in range(n_anim):
+        lo, hi, frac = net.rows(t, n_feat, n_anim)
+        end = window.pass_end(int(hi.max()), n_feat)
+        if end not in passes:
+            start, mel = pass_mel(audio, window, end, peak)
+            passes = {end: (start, encoder(mel[None])[0])}  # earlier passes are never read again
+        start, feats = passes[end]
+        f = torch.from_numpy(frac)[:, None]
+        row = lambda i: feats[torch.from_numpy(np.clip(i - start, 0, len(feats) - 1))]
+        out.append(row(lo) * (1 - f) + row(hi) * f)
+    return torch.stack(out)
+
+
+def offline_windows(features: torch.Tensor, n_samples: int, net: GdpNetWindowing) -> torch.Tensor:
+    """[T, W, D]: the windows `gdp animate` builds from whole-clip features [T_f, D]."""
+    n_feat, n_anim = net.counts(n_samples)
+    n_feat = min(n_feat, len(features))
+    out = []
+    for t in range(n_anim):
+        lo, hi, frac = net.rows(t, n_feat, n_anim)
+        f = torch.from_numpy(frac)[:, None]
+        out.append(features[lo] * (1 - f) + features[hi] * f)
+    return torch.stack(out)

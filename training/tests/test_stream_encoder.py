@@ -1,0 +1,86 @@
+"""The streaming encoder's trainer (`gdp_train.stream_encoder`): its PyTorch Whisper encoder is the
+Rust one, its twin of the stream makes the frames `gdp stream` makes, and a short run writes weights
+`gdp stream` loads, with the window they were tuned for."""
+
+import subprocess
+import sys
+
+import numpy as np
+import torch
+
+from gdp_train.audio_io import read_wav_mono, write_wav
+from gdp_train.features import ROOT, gdp_binary
+from gdp_train.model import load_gdpnet
+from gdp_train.stream_encoder import audio_set, train
+from gdp_train.stream_encoder.whisper_encoder import WhisperEncoder, log10_mel, normalise
+from gdp_train.stream_encoder.windows import GdpNetWindowing, StreamWindow, stream_windows
+
+FOX = ROOT / "tests/data/speech/espeak_fox_16k.wav"
+WHISPER = ROOT / "assets/models/whisper-tiny.en-encoder.safetensors"
+MODEL = ROOT / "assets/models/gdpnet-default.safetensors"
+TEMPLATE = ROOT / "assets/face/mediapipe_face.obj"
+
+
+def fox() -> np.ndarray:
+    audio, rate = read_wav_mono(FOX)
+    assert rate == 16_000
+    return audio.astype(np.float32)
+
+
+def test_the_torch_encoder_is_the_rust_one(tmp_path):
+    clip = tmp_path / "fox4s.wav"
+    write_wav(clip, fox()[: 4 * 16_000])  # under the 5 s window: one pass in Rust too
+    out = tmp_path / "f.npy"
+    subprocess.run([str(gdp_binary()), "features", str(clip), "-o", str(out)], check=True, capture_output=True,
+                   env={"GDP_AMX": "0", "PATH": "/usr/bin:/bin"})
+    audio = torch.from_numpy(read_wav_mono(clip)[0].astype(np.float32))
+    log = log10_mel(audio)
+    with torch.no_grad():
+        mine = WhisperEncoder.load(WHISPER)(normalise(log, log.max())[None])[0].numpy()
+    theirs = np.load(out)
+    assert mine.shape == theirs.shape
+    assert np.abs(mine - theirs).mean() < 1e-3, np.abs(mine - theirs).mean()
+
+
+def test_the_twin_streams_what_gdp_stream_does(tmp_path):
+    window = StreamWindow.from_name("whisper-tiny.en-stream-c1000-h40-r20")
+    net = load_gdpnet(str(MODEL))
+    cfg = net.cfg
+    windows = stream_windows(WhisperEncoder.load(WHISPER), torch.from_numpy(fox()), window,
+                             GdpNetWindowing(cfg.window_frames, cfg.past_frames, cfg.fps, cfg.feature_fps))
+    style = torch.nn.functional.one_hot(torch.zeros(len(windows), dtype=torch.long), cfg.num_subjects).float()
+    with torch.no_grad():
+        twin = net(windows, style).numpy().reshape(len(windows), -1, 3)
+    out = tmp_path / "stream.npy"
+    pcm = (np.clip(fox(), -1, 1) * 32767).astype("<i2").tobytes()
+    done = subprocess.run([str(gdp_binary()), "stream", "--whisper", str(WHISPER), "--out", str(out),
+                           "--stream-context-s", "1", "--stream-hop-s", "0.04", "--stream-right-s", "0.02"],
+                          input=pcm, capture_output=True, check=True, env={"GDP_AMX": "0", "PATH": "/usr/bin:/bin"})
+    assert b"look-ahead 197 ms" in done.stderr, done.stderr
+    rust = np.load(out)
+    rest = np.array([[float(x) for x in line.split()[1:4]] for line in TEMPLATE.read_text().splitlines() if line.startswith("v ")])
+    assert rust.shape == twin.shape
+    # The twin normalises each pass's log-mel to the whole clip's running peak, the stream to the
+    # peak of the passes so far: a few hundredths of a mm at most.
+    gap = np.linalg.norm(rust - (rest + twin), axis=-1)
+    print(f"twin vs gdp stream: mean {gap.mean():.4f} mm, max {gap.max():.4f} mm")
+    assert gap.mean() < 0.01 and gap.max() < 0.1, (gap.mean(), gap.max())
+
+
+def test_a_short_run_writes_weights_gdp_stream_loads(tmp_path):
+    real = tmp_path / "real"
+    real.mkdir()
+    write_wav(real / "fox.wav", fox())
+    audio = tmp_path / "audio"
+    trained, held_out = audio_set.build(audio, [real], copies=1, val_real=0, tts_sentences=2, seed=0)
+    assert len(trained) == 3 and len(held_out) == 1  # fox, its perturbed copy, one sentence; one sentence
+    out = tmp_path / "enc.safetensors"
+    subprocess.run([sys.executable, "-m", "gdp_train.stream_encoder.train", "--audio", str(audio), "--out", str(out),
+                    "--window", "whisper-tiny.en-stream-c500-h40-r20", "--steps", "2", "--validate-every", "1",
+                    "--batch", "2", "--threads", "1"], check=True, cwd=ROOT / "training")
+    assert WhisperEncoder.load(out).source_metadata["stream_window"] == "whisper-tiny.en-stream-c500-h40-r20"
+    pcm = (np.clip(fox(), -1, 1) * 32767).astype("<i2").tobytes()
+    done = subprocess.run([str(gdp_binary()), "stream", "--whisper", str(out)], input=pcm, capture_output=True, check=True)
+    assert b"500 ms of context, 40 ms hops, 20 ms of right context" in done.stderr, done.stderr
+    wrong = subprocess.run([str(gdp_binary()), "stream", "--whisper", str(out), "--stream-hop-s", "0.06"], input=pcm, capture_output=True)
+    assert wrong.returncode != 0 and b"cannot stream" in wrong.stderr, wrong.stderr

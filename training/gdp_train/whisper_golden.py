@@ -1,7 +1,7 @@
 """Golden Whisper front-end outputs for gdp-core's parity test, from the reference stack: the
 log-mel computed as openai-whisper's `log_mel_spectrogram` does (torch.stft + librosa-style Slaney
-filters, written out here), and the encoder run by PyPI `ctranslate2` on the same `model.bin` the
-Rust weights were converted from.
+filters, written out here and in `stream_encoder/whisper_encoder.py`), and the encoder run by PyPI
+`ctranslate2` on the same `model.bin` the Rust weights were converted from.
 
     python -m gdp_train.whisper_golden     # writes tests/data/whisper/espeak_fox_golden.safetensors
 """

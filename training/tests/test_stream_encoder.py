@@ -1,6 +1,6 @@
 """The streaming encoder's trainer (`gdp_train.stream_encoder`): its PyTorch Whisper encoder is the
-Rust one, its twin of the stream makes the frames `gdp stream` makes, and a short run writes weights
-`gdp stream` loads, with the window they were tuned for."""
+Rust one, its twin of the stream makes the frames `gdp stream` makes, and a short run tunes only
+what `--tune` names and writes weights `gdp stream` loads, with the window they were tuned for."""
 
 import subprocess
 import sys
@@ -77,8 +77,12 @@ def test_a_short_run_writes_weights_gdp_stream_loads(tmp_path):
     out = tmp_path / "enc.safetensors"
     subprocess.run([sys.executable, "-m", "gdp_train.stream_encoder.train", "--audio", str(audio), "--out", str(out),
                     "--window", "whisper-tiny.en-stream-c500-h40-r20", "--steps", "2", "--validate-every", "1",
-                    "--batch", "2", "--threads", "1"], check=True, cwd=ROOT / "training")
-    assert WhisperEncoder.load(out).source_metadata["stream_window"] == "whisper-tiny.en-stream-c500-h40-r20"
+                    "--batch", "2", "--threads", "1", "--tune", "blocks.3,final_norm"], check=True, cwd=ROOT / "training")
+    tuned, base = WhisperEncoder.load(out), WhisperEncoder.load(WHISPER)
+    assert tuned.source_metadata["stream_window"] == "whisper-tiny.en-stream-c500-h40-r20"
+    # --tune: only the last block and the final norm move (after two steps, not every f16 weight has).
+    moved = {name for name, p in tuned.state_dict().items() if not torch.equal(p, base.state_dict()[name])}
+    assert moved and all(name.startswith(("blocks.3.", "final_norm.")) for name in moved), moved
     pcm = (np.clip(fox(), -1, 1) * 32767).astype("<i2").tobytes()
     done = subprocess.run([str(gdp_binary()), "stream", "--whisper", str(out)], input=pcm, capture_output=True, check=True)
     assert b"500 ms of context, 40 ms hops, 20 ms of right context" in done.stderr, done.stderr

@@ -62,8 +62,9 @@ pub struct StreamArgs {
     pub model: Option<PathBuf>,
     #[arg(long)]
     pub template: Option<PathBuf>,
-    /// Whisper encoder weights. Default: the shipped conversion; an encoder fine-tuned to stream
-    /// (`python -m gdp_train.stream_encoder.train`) brings its window.
+    /// Whisper encoder weights. Default: the shipped streaming encoder
+    /// (assets/models/whisper-tiny.en-stream-encoder.safetensors), fine-tuned for the default model;
+    /// Whisper's own (whisper-tiny.en-encoder.safetensors) streams with any window.
     #[arg(long)]
     pub whisper: Option<PathBuf>,
     #[command(flatten)]

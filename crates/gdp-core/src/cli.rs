@@ -100,8 +100,8 @@ impl InputArgs {
 
 /// The streaming window (see `gdp_core::stream::StreamConfig`): how much speech each encoder pass
 /// sees. More right context or longer hops: closer to the offline animation, more look-ahead. Left
-/// out, the window is `StreamConfig::DEFAULT`, or the one a fine-tuned encoder (`--whisper`) was
-/// tuned for, which then takes no other.
+/// out, the window is the one the streaming encoder was fine-tuned for (`StreamConfig::DEFAULT` for
+/// the shipped one), which then takes no other; Whisper's own weights (`--whisper`) take any.
 #[derive(clap::Args, Debug, Clone)]
 pub struct StreamWindowArgs {
     /// Seconds of past speech each encoder pass sees [default: 1.0].

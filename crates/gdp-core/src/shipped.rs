@@ -21,6 +21,9 @@ pub enum Shipped {
     FaceRig,
     /// Whisper tiny.en's encoder, converted to safetensors.
     Whisper,
+    /// The same encoder fine-tuned to stream the default model (`training/gdp_train/stream_encoder`;
+    /// its window in its metadata): what `gdp stream` and the live viewer run.
+    StreamWhisper,
     /// Six TTS voices talking at once, for babble noise.
     Babble,
 }
@@ -33,6 +36,7 @@ impl Shipped {
             Self::Template => "face/mediapipe_face.obj",
             Self::FaceRig => "face/mediapipe_face.glb",
             Self::Whisper => "models/whisper-tiny.en-encoder.safetensors",
+            Self::StreamWhisper => "models/whisper-tiny.en-stream-encoder.safetensors",
             Self::Babble => "noise/babble.wav",
         }
     }
@@ -58,6 +62,7 @@ impl Shipped {
             Self::Template => ("template", "--template"),
             Self::FaceRig => ("rig", "--rig"),
             Self::Whisper => ("Whisper encoder", "--whisper"),
+            Self::StreamWhisper => ("streaming Whisper encoder", "--whisper"),
             Self::Babble => ("babble clip", "--noise with another kind"),
         }
     }
@@ -120,6 +125,7 @@ mod tests {
             Shipped::Model,
             Shipped::Template,
             Shipped::Whisper,
+            Shipped::StreamWhisper,
             Shipped::Babble,
         ] {
             assert!(

@@ -1,5 +1,6 @@
 //! The streaming path (`gdp_core::stream`): the same frames whatever the chunking, as many frames
-//! as the offline path, bounded memory, and the window rules of an encoder fine-tuned to stream. The trainer's twin of the stream is checked against it in
+//! as the offline path, bounded memory, and the window rules of the shipped streaming encoder and
+//! of any encoder fine-tuned to stream. The trainer's twin of the stream is checked against it in
 //! `training/tests/test_stream_encoder.py`, and how close the stream comes to `gdp animate` on real
 //! speech in `training/tests/test_stream_vs_offline.py`.
 
@@ -41,8 +42,10 @@ fn streamer_of(whisper: &str, config: StreamConfig) -> Streamer {
     .unwrap()
 }
 
+const STREAM_WHISPER: &str = "assets/models/whisper-tiny.en-stream-encoder.safetensors";
+
 fn streamer(config: StreamConfig) -> Streamer {
-    streamer_of(WHISPER, config)
+    streamer_of(STREAM_WHISPER, config)
 }
 
 /// A copy of Whisper's weights at `path` whose metadata says they were fine-tuned to stream with
@@ -145,15 +148,22 @@ fn an_encoder_tuned_for_a_window_streams_only_with_it() {
             config,
         )
     };
-    // Whisper's own weights (the default): any window, and with none named, the default one.
-    let own = load(None, None).unwrap();
-    assert_eq!(own.config(), StreamConfig::DEFAULT);
+    // The shipped streaming encoder (the default) was tuned for the default window.
+    let shipped = load(None, None).unwrap();
+    assert_eq!(shipped.config(), StreamConfig::DEFAULT);
     assert!(
-        own.lookahead_ms() <= 200.0,
+        shipped.lookahead_ms() <= 200.0,
         "look-ahead {} ms",
-        own.lookahead_ms()
+        shipped.lookahead_ms()
     );
-    assert_eq!(load(None, Some(tuned)).unwrap().config(), tuned);
+    assert!(load(None, Some(tuned)).is_err());
+    // Whisper's own weights: any window, and with none named, the default one.
+    let own = checkout().join(WHISPER);
+    assert_eq!(
+        load(Some(&own), None).unwrap().config(),
+        StreamConfig::DEFAULT
+    );
+    assert_eq!(load(Some(&own), Some(tuned)).unwrap().config(), tuned);
     // A tuned encoder brings its window, and refuses another.
     assert_eq!(load(Some(&tuned_path), None).unwrap().config(), tuned);
     assert_eq!(

@@ -17,9 +17,13 @@ alone are a poor guide: halving their error moved the animation *away* from the 
 real recording (0.19 -> 0.22 mm), the network being far more sensitive to some directions of the
 384 channels than to others; so the loss is the animation's.
 
+Tuning the whole encoder lost more of the real recordings' lip closures than it gained elsewhere;
+the shipped encoder tunes only the last block and the final LayerNorm (docs/results.md, "Streaming"):
+
     python -m gdp_train.stream_encoder.train --audio ../data/stream-encoder-audio \
         --window whisper-tiny.en-stream-c1000-h40-r20 \
-        --out ../assets/models/whisper-tiny.en-stream-encoder.safetensors
+        --out ../assets/models/whisper-tiny.en-stream-encoder.safetensors \
+        --steps 500 --lr 5e-5 --tune blocks.3,final_norm --validate-every 100 --threads 1
 """
 
 from __future__ import annotations
@@ -188,6 +192,8 @@ def main() -> None:
     ap.add_argument("--lr", type=float, default=5e-5)
     ap.add_argument("--start-prob", type=float, default=0.25)
     ap.add_argument("--validate-every", type=int, default=250)
+    ap.add_argument("--tune", default="",
+                    help="comma-separated parameter-name prefixes to train, e.g. blocks.3,final_norm (default: all)")
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--seed", type=int, default=0)
     a = ap.parse_args()
@@ -206,7 +212,13 @@ def main() -> None:
                                        for _ in range(4)], axis=0)
     face_share = 1 - a.feature_weight - a.lip_weight
     feature_weight, lip_weight = a.feature_weight / face_share * anim0 / feat0, a.lip_weight / face_share * anim0 / lips0
-    opt = torch.optim.AdamW(encoder.parameters(), lr=a.lr, weight_decay=0.0)
+    prefixes = [p for p in a.tune.split(",") if p]
+    for name, p in encoder.named_parameters():
+        p.requires_grad_(not prefixes or any(name.startswith(x) for x in prefixes))
+    tuned = [p for p in encoder.parameters() if p.requires_grad]
+    if not tuned:
+        raise SystemExit(f"--tune {a.tune}: no parameter of the encoder starts so")
+    opt = torch.optim.AdamW(tuned, lr=a.lr, weight_decay=0.0)
     warmup = max(1, min(100, a.steps // 10))
     sched = torch.optim.lr_scheduler.LambdaLR(
         opt, lambda s: min(1.0, (s + 1) / warmup) * (0.1 + 0.9 * 0.5 * (1 + math.cos(math.pi * min(s, a.steps) / a.steps))))
@@ -216,7 +228,7 @@ def main() -> None:
         loss = anim + lip_weight * lips + feature_weight * feat
         opt.zero_grad()
         loss.backward()
-        torch.nn.utils.clip_grad_norm_(encoder.parameters(), 1.0)
+        torch.nn.utils.clip_grad_norm_(tuned, 1.0)
         opt.step()
         sched.step()
         now = np.array([anim.item(), lips.item(), feat.item()])

@@ -95,11 +95,11 @@ impl Streamer {
     /// (frames then carry its weights; a rig that does not fit the template is left out). `style`
     /// as [`GdpNet::style`] reads it.
     ///
-    /// `whisper`: the encoder's weights for a Whisper model, Whisper's own ([`Shipped::Whisper`])
-    /// when `None`, or an encoder fine-tuned to stream (`training/gdp_train/stream_encoder`, its
-    /// window in its metadata). `config`: the window; `None` takes the one the encoder was
-    /// fine-tuned for, else [`StreamConfig::DEFAULT`]; another window than a fine-tuned encoder's
-    /// is an error.
+    /// `whisper`: the encoder's weights for a Whisper model; `None` takes the shipped streaming
+    /// encoder ([`Shipped::StreamWhisper`]: Whisper's fine-tuned so that the default model's frames
+    /// from its passes match its offline animation; `training/gdp_train/stream_encoder`).
+    /// `config`: the window; `None` takes the one the encoder was fine-tuned for (its metadata),
+    /// else [`StreamConfig::DEFAULT`]; another window than a fine-tuned encoder's is an error.
     pub fn load(
         model: &Path,
         whisper: Option<&Path>,
@@ -111,7 +111,7 @@ impl Streamer {
         let net = GdpNet::load(model)?;
         let front_end_name = net.config().front_end.as_str();
         let (front_end, config) = if front_end_name == "whisper-tiny.en" {
-            let path = Shipped::Whisper.or_default(whisper.map(Path::to_path_buf))?;
+            let path = Shipped::StreamWhisper.or_default(whisper.map(Path::to_path_buf))?;
             let encoder = WhisperEncoder::load(&path)?;
             let config = Self::encoder_window(&path, &encoder, config)?;
             (StreamFrontEnd::Whisper(Arc::new(encoder)), config)

@@ -51,18 +51,17 @@ fn streamer(config: StreamConfig) -> Streamer {
 /// A copy of Whisper's weights at `path` whose metadata says they were fine-tuned to stream with
 /// `window` (what `gdp_train.stream_encoder.train` writes beside its weights).
 fn tuned_copy(path: &std::path::Path, window: StreamConfig) {
+    use safetensors::SafeTensors;
     let bytes = std::fs::read(checkout().join(WHISPER)).unwrap();
-    let len = u64::from_le_bytes(bytes[..8].try_into().unwrap()) as usize;
-    let mut header: serde_json::Value = serde_json::from_slice(&bytes[8..8 + len]).unwrap();
-    header["__metadata__"]["stream_window"] = serde_json::Value::String(window.name());
-    let mut text = serde_json::to_vec(&header).unwrap();
-    while !text.len().is_multiple_of(8) {
-        text.push(b' ');
-    }
-    let mut out = (text.len() as u64).to_le_bytes().to_vec();
-    out.extend_from_slice(&text);
-    out.extend_from_slice(&bytes[8 + len..]);
-    std::fs::write(path, out).unwrap();
+    let (_, header) = SafeTensors::read_metadata(&bytes).unwrap();
+    let mut metadata = header.metadata().clone().unwrap_or_default();
+    metadata.insert("stream_window".into(), window.name());
+    let tensors = SafeTensors::deserialize(&bytes).unwrap().tensors();
+    std::fs::write(
+        path,
+        safetensors::serialize(tensors, Some(metadata)).unwrap(),
+    )
+    .unwrap();
 }
 
 fn run(samples: &[f32], chunk: usize, config: StreamConfig) -> (Vec<StreamFrame>, usize) {

@@ -42,8 +42,8 @@ import torch
 from ..audio_io import read_wav_mono
 from ..features import cache_path
 from .audio_set import OFFLINE_FRONT_END
-from .whisper_encoder import WhisperEncoder, log10_mel, normalise
-from .windows import SAMPLES_PER_FEATURE, GdpNetWindowing, StreamWindow, offline_windows, running_peak, stream_windows
+from .whisper_encoder import WhisperEncoder
+from .windows import SAMPLES_PER_FEATURE, GdpNetWindowing, StreamWindow, offline_windows, pass_mel, running_peak, stream_windows
 
 ROOT = Path(__file__).resolve().parents[3]
 BASE_WEIGHTS = ROOT / "assets/models/whisper-tiny.en-encoder.safetensors"
@@ -57,7 +57,6 @@ class Clip:
         audio, rate = read_wav_mono(wav)
         if rate != 16_000:
             raise ValueError(f"{wav}: {rate} Hz; the audio set is written at 16 kHz")
-        self.name = wav.parent.name
         self.audio = torch.from_numpy(audio.astype(np.float32))
         self.target = torch.from_numpy(np.load(cache_path(wav, OFFLINE_FRONT_END)))
         self.peak = running_peak(self.audio)
@@ -106,8 +105,8 @@ class AnimationLoss:
         # A frame early enough that its pass starts at the stream's start, the same for the whole batch.
         early = rng.randrange(0, self.first_whole_pass_frame) if rng.random() < start_prob else None
         weights = [len(c.target) for c in clips]
-        segs, peaks, picks, targets = [], [], [], []
-        while len(segs) < size:
+        mels, picks, targets = [], [], []
+        while len(mels) < size:
             clip = rng.choices(clips, weights)[0]
             n_feat = len(clip.audio) // SAMPLES_PER_FEATURE
             n_feat, n_anim = self.net.counts(n_feat * SAMPLES_PER_FEATURE)
@@ -116,18 +115,15 @@ class AnimationLoss:
             end = win.pass_end(int(hi.max()), n_feat)
             if n_feat <= win.frames or (early is None) != (end >= win.frames):
                 continue  # too short a clip, or a pass of another length than the batch's
-            start = max(end - win.frames, 0)
-            segs.append(clip.audio[start * SAMPLES_PER_FEATURE:end * SAMPLES_PER_FEATURE])
-            peaks.append(clip.peak[min(end * SAMPLES_PER_FEATURE // 160, len(clip.peak) - 1)])
+            start, mel = pass_mel(clip.audio, win, end, clip.peak)
+            mels.append(mel)
             picks.append((lo - start, hi - start, frac))
             f = torch.from_numpy(frac)[:, None]
             targets.append((clip.target[lo] * (1 - f) + clip.target[hi] * f, clip.target[lo], clip.target[hi]))
-        log = log10_mel(torch.stack(segs))
-        peak = torch.maximum(torch.stack(peaks), log.amax(dim=(1, 2)))[:, None, None]
         lo, hi, frac = (torch.from_numpy(np.stack(x)) for x in zip(*picks))
         want, want_lo, want_hi = (torch.stack(x) for x in zip(*targets))
-        styles = torch.nn.functional.one_hot(torch.tensor([rng.randrange(self.subjects) for _ in segs]), self.subjects).float()
-        return normalise(log, peak), lo, hi, frac, want, want_lo, want_hi, styles
+        styles = torch.nn.functional.one_hot(torch.tensor([rng.randrange(self.subjects) for _ in mels]), self.subjects).float()
+        return torch.stack(mels), lo, hi, frac, want, want_lo, want_hi, styles
 
     def lip_gaps(self, displacements: torch.Tensor) -> torch.Tensor:
         """[B, 3N] -> [B, pairs]: how much each inner-lip pair's vertical gap opens (mm)."""

@@ -9,7 +9,6 @@ log-mel [B, T_mel, 80] -> conv1 (k3, GELU) -> conv2 (k3, stride 2, GELU) -> + si
 from __future__ import annotations
 
 import json
-import math
 from pathlib import Path
 
 import torch

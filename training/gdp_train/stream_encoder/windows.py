@@ -105,15 +105,14 @@ def stream_windows(encoder: WhisperEncoder, audio: torch.Tensor, window: StreamW
     """[T, W, D]: every animation frame's GdpNet window as the stream builds it."""
     n_feat, n_anim = net.counts(len(audio))
     peak = running_peak(audio)
-    passes: dict[int, tuple[int, torch.Tensor]] = {}
+    end_encoded, start, feats = None, 0, None  # the latest pass (frames come in order: none earlier is read again)
     out = []
     for t in range(n_anim):
         lo, hi, frac = net.rows(t, n_feat, n_anim)
         end = window.pass_end(int(hi.max()), n_feat)
-        if end not in passes:
+        if end != end_encoded:
             start, mel = pass_mel(audio, window, end, peak)
-            passes = {end: (start, encoder(mel[None])[0])}  # earlier passes are never read again
-        start, feats = passes[end]
+            end_encoded, feats = end, encoder(mel[None])[0]
         f = torch.from_numpy(frac)[:, None]
         row = lambda i: feats[torch.from_numpy(np.clip(i - start, 0, len(feats) - 1))]
         out.append(row(lo) * (1 - f) + row(hi) * f)

@@ -103,17 +103,32 @@ impl SpeechFeatures {
         }
         let n_in = self.num_frames();
         let n_out = ((n_in as f64 * target_fps as f64 / self.fps as f64).round() as usize).max(1);
-        let step = self.fps as f64 / target_fps as f64;
+        let step = resample_step(self.fps, target_fps);
         let mut out = Array2::zeros((n_out, self.dim()));
         for (j, mut row) in out.rows_mut().into_iter().enumerate() {
-            let pos = (j as f64 * step).min((n_in - 1) as f64);
-            let lo = pos.floor() as usize;
-            let hi = (lo + 1).min(n_in - 1);
-            let frac = (pos - lo as f64) as f32;
+            let (lo, hi, frac) = resample_position(j, step, Some(n_in));
             row.assign(&(&self.frames.row(lo) * (1.0 - frac) + &self.frames.row(hi) * frac));
         }
         SpeechFeatures::new(out, target_fps, self.source_name.clone())
     }
+}
+
+/// Input frames per output frame when resampling from `from_fps` to `to_fps`.
+pub fn resample_step(from_fps: f32, to_fps: f32) -> f64 {
+    from_fps as f64 / to_fps as f64
+}
+
+/// Where output frame `j` reads in the input: the two frames around `j * step` and the weight of
+/// the later one. With the input's length `n_in` known, past its end the last frame repeats; a
+/// stream that has not ended yet passes `None`.
+pub fn resample_position(j: usize, step: f64, n_in: Option<usize>) -> (usize, usize, f32) {
+    let mut pos = j as f64 * step;
+    if let Some(n) = n_in {
+        pos = pos.min((n - 1) as f64);
+    }
+    let lo = pos.floor() as usize;
+    let hi = n_in.map_or(lo + 1, |n| (lo + 1).min(n - 1));
+    (lo, hi, (pos - lo as f64) as f32)
 }
 
 #[cfg(test)]

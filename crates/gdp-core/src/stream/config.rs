@@ -10,6 +10,7 @@
 //! paper's centred window).
 
 use crate::error::{GdpError, Result};
+use crate::features::{resample_position, resample_step};
 
 /// Audio samples per front-end frame (16 kHz, 50 fps).
 pub const SAMPLES_PER_FEATURE: usize = 320;
@@ -103,16 +104,22 @@ impl StreamConfig {
     /// ahead at `fps`: the most audio, in seconds, that must have arrived after a frame's time
     /// before that frame can be emitted.
     pub fn lookahead_secs(&self, future_frames: usize, fps: f64) -> f64 {
-        let step = FEATURE_FPS / fps;
         // One period of the 50/60 fps pattern and of the hop, in steady state (past the clip start).
         (600..1200)
             .map(|i| {
-                let last_feature = ((i + future_frames) as f64 * step).floor() as usize + 1;
-                (self.pass_end(last_feature) * SAMPLES_PER_FEATURE) as f64 / SAMPLE_RATE_HZ
-                    - i as f64 / fps
+                let last = last_feature_read(i, future_frames, fps);
+                (self.pass_end(last) * SAMPLES_PER_FEATURE) as f64 / SAMPLE_RATE_HZ - i as f64 / fps
             })
             .fold(0.0, f64::max)
     }
+}
+
+/// The last feature frame (50 fps) that animation frame `frame`'s window reads, for a model at `fps`
+/// whose window reads `future_frames` ahead: the upper row of the 50 → `fps` interpolation
+/// (`features::resample_position`) at its newest frame.
+pub fn last_feature_read(frame: usize, future_frames: usize, fps: f64) -> usize {
+    let step = resample_step(FEATURE_FPS as f32, fps as f32);
+    resample_position(frame + future_frames, step, None).1
 }
 
 impl Default for StreamConfig {

@@ -9,12 +9,12 @@
 //!
 //! Every row of a frame's window comes from one pass, the freshest that was due for it, so each
 //! frame sees its features encoded with as much of the future as the look-ahead allows (an earlier
-//! design kept each feature row from the pass that first made it, and lost a third of the lips'
-//! closures on real speech; docs/results.md, "Streaming").
+//! design kept each feature row from the pass that first made it, and the offline model streamed
+//! so missed closures of the lips on real speech; docs/results.md, "Streaming").
 //!
 //! Every step is a function of absolute sample and frame positions, never of how the audio was cut
 //! into chunks: pushing one sample at a time or three seconds at a time gives the same frames.
-//! Memory is bounded: only the audio of the next pass is kept.
+//! Memory is bounded: only the audio of the last pass and the next hop is kept.
 
 pub mod config;
 pub mod features;
@@ -27,11 +27,12 @@ use ndarray::{Array2, ArrayView2};
 use crate::error::{GdpError, Result};
 use crate::features::whisper::EncoderWindow;
 use crate::features::{front_end_by_name, WhisperEncoder};
+use crate::features::{resample_position, resample_step};
 use crate::mesh::Template;
 use crate::rig::{BlendshapeSolver, Rig, SolverConfig};
 use crate::shipped::Shipped;
 use crate::{GdpNet, Style};
-use config::FEATURE_FPS;
+use config::{last_feature_read, FEATURE_FPS};
 use std::path::Path;
 use std::sync::Arc;
 
@@ -54,6 +55,7 @@ pub struct Streamer {
     style: Style,
     solver: Option<BlendshapeSolver>,
     config: StreamConfig,
+    /// `finish` has run (and succeeded); the pass stream's own flag is set even when it fails.
     finished: bool,
     next_frame: usize,
     previous_weights: Option<Vec<f32>>,
@@ -222,12 +224,6 @@ impl Streamer {
         })
     }
 
-    /// The last feature frame frame `t`'s window reads (the 50 → 60 fps interpolation's upper row).
-    fn last_feature_read(&self, t: usize) -> usize {
-        let step = FEATURE_FPS as f32 as f64 / self.fps() as f32 as f64;
-        ((t + self.net.config().future_frames()) as f64 * step).floor() as usize + 1
-    }
-
     /// The window rows (at the animation rate, frames `first − past ..= last + future`, clamped to
     /// the stream) from one pass: linear between the two feature frames around each, exactly as
     /// `SpeechFeatures::resample` (the last repeated past the end).
@@ -236,19 +232,15 @@ impl Streamer {
             self.net.config().past_frames(),
             self.net.config().window_frames,
         );
-        let step = FEATURE_FPS as f32 as f64 / self.fps() as f32 as f64;
+        let step = resample_step(FEATURE_FPS as f32, self.net.config().fps);
         let total = self.total_frames();
         let mut rows = Array2::zeros((count + w - 1, pass.rows.ncols()));
         for (r, mut row) in rows.outer_iter_mut().enumerate() {
             let mut j = (first + r).saturating_sub(past);
-            let mut pos = j as f64 * step;
-            if let Some((n_feat, n_frames)) = total {
+            if let Some((_, n_frames)) = total {
                 j = j.min(n_frames - 1);
-                pos = (j as f64 * step).min((n_feat - 1) as f64);
             }
-            let lo = pos.floor() as usize;
-            let hi = total.map_or(lo + 1, |(n_feat, _)| (lo + 1).min(n_feat - 1));
-            let frac = (pos - lo as f64) as f32;
+            let (lo, hi, frac) = resample_position(j, step, total.map(|(n_feat, _)| n_feat));
             let (a, b) = (pass.row(lo), pass.row(hi));
             ndarray::Zip::from(&mut row)
                 .and(&a)
@@ -265,7 +257,12 @@ impl Streamer {
         match self.total_frames() {
             Some((_, n_frames)) if pass.last => ready = n_frames,
             _ => {
-                while self.config.pass_end(self.last_feature_read(ready)) <= pass.end {
+                let future = self.net.config().future_frames();
+                while self
+                    .config
+                    .pass_end(last_feature_read(ready, future, self.fps()))
+                    <= pass.end
+                {
                     ready += 1;
                 }
             }

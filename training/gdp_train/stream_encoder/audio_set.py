@@ -9,7 +9,10 @@ Real recordings (public domain LJ Speech, pocketsphinx-testdata) are written as 
 `--copies` perturbed copies (speed 0.9-1.1, gain, faint noise); TTS sentences (flite, espeak-ng,
 festival voices, random speaking rates) add phonetic variety. `--val-real` real clips (the first
 ones, unperturbed) and every 20th sentence are held out. Writes train.txt / val.txt (one WAV per
-line, relative to `--out`).
+line, relative to `--out`) and, beside each validation WAV, its phones (`phones.tsv`: the TTS
+engine's own timing, or pocketsphinx's forced alignment of a real clip's `.lab` transcript where
+its dictionary has every word), so that
+training can keep only checkpoints that still close the lips on p/b/m.
 """
 
 from __future__ import annotations
@@ -21,12 +24,15 @@ from pathlib import Path
 import numpy as np
 
 from ..audio_io import read_wav_mono, resample_fft, write_wav
+from ..corpus.alignments import write_phones_tsv
+from ..corpus.real_voices import align
 from ..corpus.sentences import make_sentences
 from ..corpus.tts import VOICE_SETS, synthesize
 from ..features import ensure_features
 
 RATE = 16_000
 OFFLINE_FRONT_END = "whisper-tiny.en"
+PHONES = "phones.tsv"
 
 
 def perturb(audio: np.ndarray, rng: np.random.Generator) -> np.ndarray:
@@ -63,6 +69,11 @@ def build(out: Path, real: list[Path], copies: int, val_real: int, tts_sentences
         audio = resample_fft(audio, rate, RATE)
         name = f"{src.parent.name}_{src.stem}"
         (val if i < val_real else train).append(write_clip(out / name, audio))
+        if i < val_real and not (out / name / PHONES).exists():
+            try:
+                write_phones_tsv(out / name / PHONES, align(src, out / name / "alignment")[1])
+            except RuntimeError as e:  # a word outside pocketsphinx's dictionary
+                print(f"{src}: no phones (pocketsphinx: {e}); its lip sync is not validated")
         if i >= val_real:
             train += [write_clip(out / f"{name}_p{c}", perturb(audio, rng)) for c in range(copies)]
     voices = [v for vs in VOICE_SETS.values() for v in vs]
@@ -70,8 +81,10 @@ def build(out: Path, real: list[Path], copies: int, val_real: int, tts_sentences
     for i, text in enumerate(make_sentences(tts_sentences, seed)):
         wav = out / f"tts_{i:04d}" / "audio.wav"
         wav.parent.mkdir(exist_ok=True)
-        if not wav.exists():
-            synthesize(voices[i % len(voices)], text, wav, stretch=pick.uniform(0.8, 1.25))
+        stretch = pick.uniform(0.8, 1.25)
+        if not wav.exists() or (i % 20 == 0 and not (wav.parent / PHONES).exists()):
+            phones = synthesize(voices[i % len(voices)], text, wav, stretch=stretch)
+            write_phones_tsv(wav.parent / PHONES, phones)
         (val if i % 20 == 0 else train).append(wav)
     ensure_features(train + val, OFFLINE_FRONT_END)
     (out / "train.txt").write_text("".join(f"{p.relative_to(out)}\n" for p in train))

@@ -9,7 +9,9 @@ model's output for that window (in a random training style) is from its output f
 mm²; plus the same for the inner-lip pairs' vertical gaps (whether the lips meet is what a viewer
 sees first, and a few vertices of 468 weigh little in the whole face's mean), and a small term on
 the window's feature rows themselves (each channel scaled by its spread). The encoder starts from
-Whisper's own weights.
+Whisper's own weights. A checkpoint is kept only if, streamed, it closes as many of the validation
+clips' p/b/m as the stream with Whisper's own weights does (or as the offline animation, if fewer;
+`gdp_train.lipsync`); of those, the one closest to the offline animation.
 
 Why: Whisper attends over its whole input, and frames near the end of a short window differ from
 the same frames encoded with the future around them (docs/results.md, "Streaming"). The features
@@ -39,9 +41,11 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from .. import lipsync
 from ..audio_io import read_wav_mono
+from ..corpus.alignments import read_phones_tsv
 from ..features import cache_path
-from .audio_set import OFFLINE_FRONT_END
+from .audio_set import OFFLINE_FRONT_END, PHONES
 from .whisper_encoder import WhisperEncoder
 from .windows import SAMPLES_PER_FEATURE, GdpNetWindowing, StreamWindow, offline_windows, pass_mel, running_peak, stream_windows
 
@@ -51,7 +55,8 @@ OFFLINE_MODEL = ROOT / "assets/models/gdpnet-default.safetensors"
 
 
 class Clip:
-    """audio [N] at 16 kHz, target [T, D] offline features, peak [T_mel + 1] running log-mel peak."""
+    """audio [N] at 16 kHz, target [T, D] offline features, peak [T_mel + 1] running log-mel peak,
+    phones [(arpabet, start_s, end_s)] where the audio set has them (validation clips)."""
 
     def __init__(self, wav: Path):
         audio, rate = read_wav_mono(wav)
@@ -60,6 +65,8 @@ class Clip:
         self.audio = torch.from_numpy(audio.astype(np.float32))
         self.target = torch.from_numpy(np.load(cache_path(wav, OFFLINE_FRONT_END)))
         self.peak = running_peak(self.audio)
+        phones = wav.parent / PHONES
+        self.phones = read_phones_tsv(phones) if phones.exists() else None
 
 
 def load_clips(audio_dir: Path, split: str) -> list[Clip]:
@@ -89,6 +96,7 @@ class AnimationLoss:
         if len(rig.neutral) != cfg.num_vertices:
             raise SystemExit(f"{model_path}: {cfg.num_vertices} vertices; the lip term needs the MediaPipe face's {len(rig.neutral)}")
         self.upper, self.lower = torch.from_numpy(rig.upper_lip), torch.from_numpy(rig.lower_lip)
+        self.neutral, self.centre = torch.from_numpy(rig.neutral), rig.centre_pair
         # The first animation frame made from a pass with its whole context.
         far = 10 * window.frames
         self.first_whole_pass_frame = next(
@@ -146,11 +154,12 @@ class AnimationLoss:
         return anim, lips, 0.5 * (scaled_mse(got_lo, want_lo, scale) + scaled_mse(got_hi, want_hi, scale))
 
     @torch.no_grad()
-    def validate(self, encoder: WhisperEncoder, clips: list[Clip]) -> float:
-        """Mean vertex distance (mm) of the offline model's animation of whole validation clips,
-        streamed vs offline, in style 0 (what `gdp stream` shows by default)."""
+    def validate(self, encoder: WhisperEncoder, clips: list[Clip]) -> "Validation":
+        """The offline model's animation of whole validation clips in style 0 (what `gdp stream`
+        shows by default), streamed vs offline: mean vertex distance (mm) and both lip syncs."""
         encoder.eval()
         total = frames = 0.0
+        streamed_sync = offline_sync = lipsync.EMPTY
         for c in clips:
             streamed = stream_windows(encoder, c.audio, self.window, self.net)
             offline = offline_windows(c.target, len(c.audio), self.net)
@@ -158,8 +167,24 @@ class AnimationLoss:
             a, b = (self.model(x, style).reshape(len(x), -1, 3) for x in (streamed, offline))
             total += float((a - b).norm(dim=-1).mean()) * len(a)
             frames += len(a)
+            if c.phones is not None:
+                gap = lambda d: lipsync.centre_gap_mm((self.neutral + d).numpy(), *self.centre)
+                streamed_sync += lipsync.score(gap(a), c.phones, self.net.fps)
+                offline_sync += lipsync.score(gap(b), c.phones, self.net.fps)
         encoder.train()
-        return total / frames
+        return Validation(total / frames, streamed_sync, offline_sync)
+
+
+class Validation:
+    """One validation: mean vertex distance (mm) streamed vs offline, and the lip sync of each."""
+
+    def __init__(self, distance_mm: float, streamed: lipsync.LipSync, offline: lipsync.LipSync):
+        self.distance_mm, self.streamed, self.offline = distance_mm, streamed, offline
+
+    def __str__(self) -> str:
+        s, o = self.streamed, self.offline
+        return (f"{self.distance_mm:.4f} mm, closes {s.closed} of {s.bilabials} p/b/m (offline {o.closed}), "
+                f"correlation {s.openness_correlation:.3f} (offline {o.openness_correlation:.3f})")
 
 
 def channel_scale(clips: list[Clip]) -> torch.Tensor:
@@ -200,9 +225,12 @@ def main() -> None:
     train, val = load_clips(a.audio, "train"), load_clips(a.audio, "val")
     scale = channel_scale(train)
     animation = AnimationLoss(a.model, a.window)
-    base_error = animation.validate(encoder, val)
+    base = animation.validate(encoder, val)
+    if not base.streamed.bilabials:
+        raise SystemExit(f"{a.audio}: no validation clip has {PHONES} with p/b/m; rebuild the audio set")
+    must_close = min(base.streamed.closed, base.offline.closed)
     print(f"{len(train)} training / {len(val)} validation clips; {a.window.name}; "
-          f"validation: Whisper as it is streams {base_error:.4f} mm from the offline animation", flush=True)
+          f"validation, Whisper as it is streamed: {base}; checkpoints must close {must_close}", flush=True)
     with torch.no_grad():  # the two terms' sizes for Whisper as it is, to weigh them
         anim0, lips0, feat0 = np.mean([[x.item() for x in animation(encoder, animation.sample(train, a.batch, rng, a.start_prob), scale)]
                                        for _ in range(4)], axis=0)
@@ -218,7 +246,7 @@ def main() -> None:
     warmup = max(1, min(100, a.steps // 10))
     sched = torch.optim.lr_scheduler.LambdaLR(
         opt, lambda s: min(1.0, (s + 1) / warmup) * (0.1 + 0.9 * 0.5 * (1 + math.cos(math.pi * min(s, a.steps) / a.steps))))
-    best, best_step, t0, running = base_error, 0, time.time(), None
+    best, best_step, t0, running = base.distance_mm, 0, time.time(), None
     for step in range(1, a.steps + 1):
         anim, lips, feat = animation(encoder, animation.sample(train, a.batch, rng, a.start_prob), scale)
         loss = anim + lip_weight * lips + feature_weight * feat
@@ -230,20 +258,25 @@ def main() -> None:
         now = np.array([anim.item(), lips.item(), feat.item()])
         running = now if running is None else 0.98 * running + 0.02 * now
         if step % a.validate_every == 0 or step == a.steps:
-            err = animation.validate(encoder, val)
+            got = animation.validate(encoder, val)
             print(f"step {step}: train {running[0]:.4f} mm² / lips {running[1]:.4f} mm² / features {running[2]:.4f} "
                   f"(at the start {anim0:.4f} / {lips0:.4f} / {feat0:.4f}); "
-                  f"validation {err:.4f} mm (Whisper as it is {base_error:.4f}), {time.time() - t0:.0f} s", flush=True)
-            if err < best:
+                  f"validation {got}, {time.time() - t0:.0f} s", flush=True)
+            err = got.distance_mm
+            if err < best and got.streamed.closed >= must_close:
                 best, best_step = err, step
                 a.out.parent.mkdir(parents=True, exist_ok=True)
                 encoder.save(a.out, {
                     "stream_window": a.window.name,
                     "source": "Whisper tiny.en's encoder (" + encoder.source_metadata.get("source", str(a.base)) + "), fine-tuned by gdp_train.stream_encoder.train",
                     "license": encoder.source_metadata.get("license", ""),
-                    "training": json.dumps({"command": " ".join(sys.argv[1:]), "step": step, "validation_mm": err, "base_validation_mm": base_error}),
+                    "training": json.dumps({"command": " ".join(sys.argv[1:]), "step": step, "validation_mm": err, "base_validation_mm": base.distance_mm,
+                                           "validation_closed": got.streamed.closed, "validation_bilabials": got.streamed.bilabials}),
                 })
-    print(f"best validation {best:.4f} mm at step {best_step} (Whisper as it is {base_error:.4f} mm) -> {a.out}")
+    if not best_step:
+        raise SystemExit(f"no checkpoint came closer to the offline animation than Whisper as it is ({base}) "
+                         f"while closing {must_close} p/b/m; nothing written")
+    print(f"best validation {best:.4f} mm at step {best_step} (Whisper as it is {base.distance_mm:.4f} mm) -> {a.out}")
 
 
 if __name__ == "__main__":

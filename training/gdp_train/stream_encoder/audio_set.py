@@ -81,11 +81,12 @@ def build(out: Path, real: list[Path], copies: int, val_real: int, tts_sentences
     for i, text in enumerate(make_sentences(tts_sentences, seed)):
         wav = out / f"tts_{i:04d}" / "audio.wav"
         wav.parent.mkdir(exist_ok=True)
-        stretch = pick.uniform(0.8, 1.25)
-        if not wav.exists() or (i % 20 == 0 and not (wav.parent / PHONES).exists()):
+        stretch, held_out = pick.uniform(0.8, 1.25), i % 20 == 0
+        if not wav.exists() or (held_out and not (wav.parent / PHONES).exists()):
             phones = synthesize(voices[i % len(voices)], text, wav, stretch=stretch)
-            write_phones_tsv(wav.parent / PHONES, phones)
-        (val if i % 20 == 0 else train).append(wav)
+            if held_out:
+                write_phones_tsv(wav.parent / PHONES, phones)
+        (val if held_out else train).append(wav)
     ensure_features(train + val, OFFLINE_FRONT_END)
     (out / "train.txt").write_text("".join(f"{p.relative_to(out)}\n" for p in train))
     (out / "val.txt").write_text("".join(f"{p.relative_to(out)}\n" for p in val))

@@ -153,26 +153,42 @@ class AnimationLoss:
         lips = ((self.lip_gaps(got) - self.lip_gaps(target)) ** 2).mean()
         return anim, lips, 0.5 * (scaled_mse(got_lo, want_lo, scale) + scaled_mse(got_hi, want_hi, scale))
 
-    @torch.no_grad()
-    def validate(self, encoder: WhisperEncoder, clips: list[Clip]) -> "Validation":
-        """The offline model's animation of whole validation clips in style 0 (what `gdp stream`
-        shows by default), streamed vs offline: mean vertex distance (mm) and both lip syncs."""
-        encoder.eval()
-        total = frames = 0.0
-        streamed_sync = offline_sync = lipsync.EMPTY
-        for c in clips:
-            streamed = stream_windows(encoder, c.audio, self.window, self.net)
-            offline = offline_windows(c.target, len(c.audio), self.net)
-            style = torch.nn.functional.one_hot(torch.zeros(len(offline), dtype=torch.long), self.subjects).float()
-            a, b = (self.model(x, style).reshape(len(x), -1, 3) for x in (streamed, offline))
-            total += float((a - b).norm(dim=-1).mean()) * len(a)
-            frames += len(a)
+    def animate(self, windows: torch.Tensor) -> torch.Tensor:
+        """GdpNet windows [T, W, D] -> the offline model's displacements [T, N, 3] in style 0 (what
+        `gdp stream` shows by default)."""
+        style = torch.nn.functional.one_hot(torch.zeros(len(windows), dtype=torch.long), self.subjects).float()
+        return self.model(windows, style).reshape(len(windows), -1, 3)
+
+    def lip_sync(self, clips: list[Clip], displacements: list[torch.Tensor]) -> lipsync.LipSync:
+        """The pooled lip sync of the clips with phones, from each clip's displacements [T, N, 3]."""
+        pooled = lipsync.EMPTY
+        for c, d in zip(clips, displacements):
             if c.phones is not None:
-                gap = lambda d: lipsync.centre_gap_mm((self.neutral + d).numpy(), *self.centre)
-                streamed_sync += lipsync.score(gap(a), c.phones, self.net.fps)
-                offline_sync += lipsync.score(gap(b), c.phones, self.net.fps)
+                pooled += lipsync.score(lipsync.centre_gap_mm((self.neutral + d).numpy(), *self.centre), c.phones, self.net.fps)
+        return pooled
+
+    @torch.no_grad()
+    def offline_reference(self, clips: list[Clip]) -> "OfflineReference":
+        """What validation compares against, made once: each clip's animation from the offline features."""
+        animations = [self.animate(offline_windows(c.target, len(c.audio), self.net)) for c in clips]
+        return OfflineReference(animations, self.lip_sync(clips, animations))
+
+    @torch.no_grad()
+    def validate(self, encoder: WhisperEncoder, clips: list[Clip], offline: "OfflineReference") -> "Validation":
+        """Whole validation clips streamed through `encoder`: the mean vertex distance (mm) of their
+        animation from the offline one, and its lip sync."""
+        encoder.eval()
+        streamed = [self.animate(stream_windows(encoder, c.audio, self.window, self.net)) for c in clips]
         encoder.train()
-        return Validation(total / frames, streamed_sync, offline_sync)
+        distances = [float((a - b).norm(dim=-1).mean()) * len(a) for a, b in zip(streamed, offline.animations)]
+        return Validation(sum(distances) / sum(map(len, streamed)), self.lip_sync(clips, streamed), offline.lip_sync)
+
+
+class OfflineReference:
+    """The validation clips' offline animations [T, N, 3] and their pooled lip sync."""
+
+    def __init__(self, animations: list[torch.Tensor], lip_sync: lipsync.LipSync):
+        self.animations, self.lip_sync = animations, lip_sync
 
 
 class Validation:
@@ -225,7 +241,8 @@ def main() -> None:
     train, val = load_clips(a.audio, "train"), load_clips(a.audio, "val")
     scale = channel_scale(train)
     animation = AnimationLoss(a.model, a.window)
-    base = animation.validate(encoder, val)
+    offline = animation.offline_reference(val)
+    base = animation.validate(encoder, val, offline)
     if not base.streamed.bilabials:
         raise SystemExit(f"{a.audio}: no validation clip has {PHONES} with p/b/m; rebuild the audio set")
     must_close = min(base.streamed.closed, base.offline.closed)
@@ -258,7 +275,7 @@ def main() -> None:
         now = np.array([anim.item(), lips.item(), feat.item()])
         running = now if running is None else 0.98 * running + 0.02 * now
         if step % a.validate_every == 0 or step == a.steps:
-            got = animation.validate(encoder, val)
+            got = animation.validate(encoder, val, offline)
             print(f"step {step}: train {running[0]:.4f} mm² / lips {running[1]:.4f} mm² / features {running[2]:.4f} "
                   f"(at the start {anim0:.4f} / {lips0:.4f} / {feat0:.4f}); "
                   f"validation {got}, {time.time() - t0:.0f} s", flush=True)

@@ -1,17 +1,19 @@
 //! Neural-network building blocks on ndarray. Every layer's matrix product goes through
 //! `linear::matmul_into` (the `gemm` crate's kernel, rows split over the rayon pool), or for a
-//! layer's constant weights `weight::Weight`, which adds packed kernels (`few_rows`, `amx`). Outside nn,
+//! layer's constant weights `weight::Weight`, which adds packed kernels (`panels`: `few_rows` with AVX-512, `avx2_panels`; `amx`). Outside nn,
 //! the model's encoder (per-window assembly), the resampler and the mel spectrogram split their own
 //! loops over rayon too.
 
 pub mod activation;
 pub mod amx;
 pub mod attention;
+pub mod avx2_panels;
 pub mod conv1d;
 pub mod few_rows;
 pub mod hot_workers;
 pub mod linear;
 pub mod norm;
+pub mod panels;
 pub mod simd;
 pub mod weight;
 

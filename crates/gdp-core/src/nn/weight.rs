@@ -6,15 +6,15 @@ use ndarray::{Array1, Array2, ArrayView2, ArrayViewMut2};
 
 use super::activation::Activation;
 use super::amx::PackedBf16;
-use super::few_rows::{self, Panels};
 use super::linear::{add_bias_and_activate, matmul_into};
+use super::panels::{self, Panels};
 
 /// `[in, out]`, row-major, multiplied from the left by `[B, in]` rows.
 ///
 /// Which kernel a product takes: bf16 AMX tiles if the layer opted in ([`Weight::with_bf16_tiles`])
-/// and the CPU has them; else, for at most [`few_rows::MAX_ROWS`] rows on an AVX-512 CPU, the
-/// panels of [`few_rows`] (packed on the first such product, so layers that only ever see many
-/// rows never pay for them); else the `gemm` crate.
+/// and the CPU has them; else, up to the CPU's panel kernel's row limit (32 rows with AVX-512, 128
+/// with AVX2), the panels of [`panels`] (packed on the first such product, so layers that only
+/// ever see many rows never pay for them); else the `gemm` crate.
 #[derive(Debug, Clone)]
 pub struct Weight {
     matrix: Array2<f32>,
@@ -66,10 +66,11 @@ impl Weight {
             super::amx::matmul(x, tiles, out.view_mut());
             return add_bias_and_activate(out, bias, act);
         }
-        if x.nrows() <= few_rows::MAX_ROWS {
+        let fits = panels::PanelKernel::for_this_cpu().is_some_and(|k| x.nrows() <= k.max_rows);
+        if fits {
             let panels = self.panels.get_or_init(|| Panels::pack(self.matrix.view()));
             if let Some(panels) = panels {
-                if few_rows::matmul(x, panels, out.view_mut()) {
+                if panels::matmul(x, panels, out.view_mut()) {
                     return add_bias_and_activate(out, bias, act);
                 }
             }
@@ -90,7 +91,7 @@ mod tests {
         });
         let bias = Array::from_shape_fn(90, |o| (o % 5) as f32 * 0.1);
         let weight = Weight::new(w.clone());
-        for rows in [1, 4, few_rows::MAX_ROWS, few_rows::MAX_ROWS + 1, 100] {
+        for rows in [1, 4, 32, 33, 100, 128, 129, 300] {
             let x = Array::from_shape_fn((rows, 70), |(r, i)| ((r + 2 * i) % 9) as f32 / 9.0 - 0.4);
             let mut got = Array2::zeros((rows, 90));
             weight.matmul_into(x.view(), Some(&bias), Activation::Tanh, got.view_mut());

@@ -1,0 +1,328 @@
+//! A constant weight matrix packed once into column panels, and the product of rows with it.
+//!
+//! The `gemm` crate packs the right-hand matrix into its own layout on every call, which a large
+//! product amortises and a small one does not: GdpNet at batch 1 (16 rows) and a live stream's
+//! Whisper pass (53 rows) spend a large share of their time packing. Here the weights are packed
+//! once into panels `[K, cols]`, each contiguous, and each group of rows walks a panel front to
+//! back, one broadcast of `x` and one fused multiply-add per weight vector. The kernel is the CPU's
+//! ([`PanelKernel::for_this_cpu`]): 64-column panels with AVX-512 ([`super::few_rows`]), 16-column
+//! panels with AVX2 and FMA ([`super::avx2_panels`]). Each output is the same k-ordered chain of
+//! fused multiply-adds whatever the kernel, the row count or the column split, so results depend
+//! on none of them.
+
+use ndarray::{ArrayView2, ArrayViewMut2, Axis};
+use rayon::prelude::*;
+
+/// A product is split over the pool's threads when its weights are at least this big (they do not
+/// stay in one core's L2 beside the rest of the network, so the product waits on memory and two
+/// cores' caches and bandwidth halve it) ...
+const PARALLEL_MIN_WEIGHT_BYTES: usize = 1 << 20;
+/// ... or it is at least this much work. Splitting costs a few µs when the other worker is awake
+/// (as [`super::hot_workers`] keeps it through a batch-1 loop) and tens of µs when it must be woken.
+/// GdpNet at batch 1, N = 5023, 2 threads, hot workers: 6.4–7.0k frames/s splitting only the 3 MB
+/// output layer, 7.5–8.9k also splitting the 16 × 384 × 576 frame products (3.5M MACs), no gain
+/// from splitting the sub-million-MAC products below those.
+const PARALLEL_MIN_MACS: usize = 1 << 21;
+/// Bytes of one panel's weight rows held in L1 while every row group reads them.
+const BLOCK_BYTES: usize = 24 << 10;
+
+/// One kernel call's operands: `rows` rows of `x` (`k_len` values each, row stride `x_rs`) times
+/// a `[k_len, cols]` panel block, into the first `width` columns of `rows` rows of `out` (row
+/// stride `o_rs`): stored, or added to what is there when `accumulate` (the same chain of fused
+/// multiply-adds as one longer block).
+pub(super) struct PanelBlock<'a> {
+    pub rows: usize,
+    pub k_len: usize,
+    pub x: &'a [f32],
+    pub x_rs: usize,
+    pub panel: &'a [f32],
+    pub width: usize,
+    pub out: *mut f32,
+    pub o_rs: isize,
+    pub accumulate: bool,
+}
+
+/// A panel width, the rows one call takes, and the call.
+#[derive(Debug, Clone, Copy)]
+pub struct PanelKernel {
+    /// Columns per panel.
+    pub(super) cols: usize,
+    /// Rows per call (fewer at the end).
+    pub(super) row_group: usize,
+    /// Products with more rows than this go to the `gemm` crate, whose cache blocking wins there.
+    pub max_rows: usize,
+    /// SAFETY (for callers): the CPU has the kernel's features, `x` holds `rows` rows of `k_len`
+    /// at stride `x_rs` from its start, `panel` `k_len` rows of `cols`, `width ≤ cols`, and `out`
+    /// has `rows` rows of `width` columns from where it points.
+    pub(super) product: unsafe fn(&PanelBlock),
+}
+
+impl PanelKernel {
+    /// The widest kernel this CPU runs, if any.
+    pub fn for_this_cpu() -> Option<&'static PanelKernel> {
+        if super::few_rows::available() {
+            return Some(&super::few_rows::KERNEL);
+        }
+        if super::avx2_panels::available() {
+            return Some(&super::avx2_panels::KERNEL);
+        }
+        None
+    }
+}
+
+/// A `[K, N]` matrix as `ceil(N / cols)` panels of `[K, cols]`, the last one zero-padded, for
+/// one [`PanelKernel`].
+#[derive(Debug, Clone)]
+pub struct Panels {
+    k: usize,
+    n: usize,
+    kernel: &'static PanelKernel,
+    data: Vec<f32>,
+}
+
+impl Panels {
+    /// For this CPU's kernel; `None` where it has none.
+    pub fn pack(w: ArrayView2<f32>) -> Option<Self> {
+        PanelKernel::for_this_cpu().map(|kernel| Self::pack_for(w, kernel))
+    }
+
+    pub(super) fn pack_for(w: ArrayView2<f32>, kernel: &'static PanelKernel) -> Self {
+        let (k, n) = w.dim();
+        let cols = kernel.cols;
+        let panels = n.div_ceil(cols);
+        let mut data = vec![0.0f32; panels * k * cols];
+        // (With K = 0 there is nothing to pack.)
+        for (p, panel) in data
+            .chunks_exact_mut((k * cols).max(1))
+            .enumerate()
+            .take(panels)
+        {
+            let c0 = p * cols;
+            let width = (n - c0).min(cols);
+            for (row, dst) in panel.chunks_exact_mut(cols).enumerate() {
+                for (c, d) in dst[..width].iter_mut().enumerate() {
+                    *d = w[[row, c0 + c]];
+                }
+            }
+        }
+        Self { k, n, kernel, data }
+    }
+
+    pub fn dims(&self) -> (usize, usize) {
+        (self.k, self.n)
+    }
+
+    /// The most rows a product with these panels takes.
+    pub fn max_rows(&self) -> usize {
+        self.kernel.max_rows
+    }
+}
+
+/// `out = x · w` for `x` `[M, K]` with M ≤ [`Panels::max_rows`] and `out` `[M, N]` with unit
+/// column stride; returns `false`, touching nothing, for other shapes. Panels are split over the
+/// rayon pool when the product is large enough.
+pub fn matmul(x: ArrayView2<f32>, w: &Panels, mut out: ArrayViewMut2<f32>) -> bool {
+    let (m, k) = x.dim();
+    if m > w.max_rows() || (k, out.ncols()) != w.dims() || out.nrows() != m || out.strides()[1] != 1
+    {
+        return false;
+    }
+    let x = x.as_standard_layout();
+    let threads = rayon::current_num_threads();
+    let (n, cols) = (w.n, w.kernel.cols);
+    let large = w.data.len() * 4 >= PARALLEL_MIN_WEIGHT_BYTES || m * n * k >= PARALLEL_MIN_MACS;
+    if threads > 1 && large && n >= 2 * cols {
+        let split = n.div_ceil(threads).next_multiple_of(cols);
+        out.axis_chunks_iter_mut(Axis(1), split)
+            .into_par_iter()
+            .enumerate()
+            .for_each(|(i, o)| matmul_serial(x.view(), w, i * split / cols, o));
+    } else {
+        matmul_serial(x.view(), w, 0, out);
+    }
+    true
+}
+
+/// `out` = `x` (standard layout) times the panels from `first_panel` on, as many as `out` has
+/// columns for.
+fn matmul_serial(x: ArrayView2<f32>, w: &Panels, first_panel: usize, mut out: ArrayViewMut2<f32>) {
+    let (m, k) = x.dim();
+    let n = out.ncols();
+    let o_rs = out.strides()[0];
+    let PanelKernel {
+        cols,
+        row_group,
+        product,
+        ..
+    } = *w.kernel;
+    let panel_len = k * cols;
+    let k_block = BLOCK_BYTES / (4 * cols);
+    let x = x.as_slice().expect("standard layout");
+    // Panel by panel, `k_block` weight rows at a time; later blocks continue the sums the first
+    // one stored.
+    for (p, c0) in (0..n).step_by(cols).enumerate() {
+        let panel = &w.data[(first_panel + p) * panel_len..][..panel_len];
+        let width = (n - c0).min(cols);
+        // K = 0 still makes one pass, which stores the zero sums.
+        for k0 in (0..k.max(1)).step_by(k_block) {
+            let k_len = k.saturating_sub(k0).min(k_block);
+            let block = &panel[k0 * cols..(k0 + k_len) * cols];
+            for r0 in (0..m).step_by(row_group) {
+                let call = PanelBlock {
+                    rows: m.min(r0 + row_group) - r0,
+                    k_len,
+                    x: &x[r0 * k + k0..],
+                    x_rs: k,
+                    panel: block,
+                    width,
+                    // SAFETY: (r0, c0) is inside `out` (r0 < m, c0 < n).
+                    out: unsafe { out.as_mut_ptr().offset(r0 as isize * o_rs).add(c0) },
+                    o_rs,
+                    accumulate: k0 > 0,
+                };
+                // SAFETY: `Panels` are packed only for a kernel this CPU runs; `call.x` starts at
+                // (r0, k0) of the contiguous `x` and holds `rows` rows of stride K from there,
+                // `block` holds `k_len` rows of `cols`, and `width` columns of `rows` rows of
+                // `out` from (r0, c0) lie inside the view.
+                unsafe { product(&call) };
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ndarray::{s, Array, Array2};
+
+    fn naive(x: &Array2<f32>, w: ArrayView2<f32>) -> Array2<f32> {
+        Array2::from_shape_fn((x.nrows(), w.ncols()), |(r, c)| {
+            (0..x.ncols())
+                .map(|i| x[[r, i]] as f64 * w[[i, c]] as f64)
+                .sum::<f64>() as f32
+        })
+    }
+
+    /// Every kernel this CPU runs (AVX-512 CPUs run the AVX2 one too).
+    fn kernels() -> Vec<&'static PanelKernel> {
+        let mut all = Vec::new();
+        if super::super::few_rows::available() {
+            all.push(&super::super::few_rows::KERNEL);
+        }
+        if super::super::avx2_panels::available() {
+            all.push(&super::super::avx2_panels::KERNEL);
+        }
+        if all.is_empty() {
+            eprintln!("skipped: this CPU has neither AVX-512F nor AVX2 with FMA");
+        }
+        all
+    }
+
+    fn pool() -> rayon::ThreadPool {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(2)
+            .build()
+            .expect("pool")
+    }
+
+    #[test]
+    fn matches_the_product_for_every_row_count_and_column_tail() {
+        let pool = pool();
+        for kernel in kernels() {
+            for (m, k, n) in [
+                (1, 50, 15069),
+                (16, 384, 576),
+                (53, 384, 1536),
+                (3, 7, 5),
+                (5, 1, 130),
+                (32, 33, 64),
+                (13, 500, 17),
+                (2, 0, 9),
+            ] {
+                let m = m.min(kernel.max_rows);
+                let x = Array::from_shape_fn((m, k), |(r, i)| {
+                    ((r * 5 + i * 3) % 11) as f32 / 11.0 - 0.4
+                });
+                let w = Array::from_shape_fn((k, n + 3), |(i, c)| {
+                    ((i * 7 + c) % 13) as f32 / 13.0 - 0.5
+                });
+                // Packed from a column slice (row stride n + 3).
+                let w = w.slice(s![.., ..n]);
+                let want = naive(&x, w);
+                let panels = Panels::pack_for(w, kernel);
+                for threads in [1, 2] {
+                    let mut got = Array2::from_elem((m, n), f32::NAN);
+                    let ran = if threads == 1 {
+                        matmul(x.view(), &panels, got.view_mut())
+                    } else {
+                        pool.install(|| matmul(x.view(), &panels, got.view_mut()))
+                    };
+                    assert!(ran, "{m}×{k}·{k}×{n} took the {}-column path", kernel.cols);
+                    let err = (&got - &want).mapv(f32::abs).fold(0.0f32, |a, &v| a.max(v));
+                    assert!(
+                        err < 1e-4,
+                        "{m}×{k}·{k}×{n}, {} columns, {threads} threads: max error {err}",
+                        kernel.cols
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn kernels_splits_and_row_counts_do_not_change_a_single_bit() {
+        let (m, k, n) = (9, 384, 1000);
+        let x = Array::from_shape_fn((m, k), |(r, i)| {
+            ((r * 31 + i * 17) % 101) as f32 / 37.0 - 1.3
+        });
+        let w = Array::from_shape_fn((k, n), |(i, c)| ((i * 13 + c * 7) % 89) as f32 / 41.0 - 1.1);
+        let pool = pool();
+        let mut first: Option<Array2<f32>> = None;
+        for kernel in kernels() {
+            let panels = Panels::pack_for(w.view(), kernel);
+            let mut whole = Array2::zeros((m, n));
+            assert!(matmul(x.view(), &panels, whole.view_mut()));
+            let mut split = Array2::zeros((m, n));
+            assert!(pool.install(|| matmul(x.view(), &panels, split.view_mut())));
+            assert_eq!(whole, split, "{} columns: column split", kernel.cols);
+            for r in 0..m {
+                let mut one = Array2::zeros((1, n));
+                assert!(matmul(x.slice(s![r..r + 1, ..]), &panels, one.view_mut()));
+                assert_eq!(
+                    one.row(0),
+                    whole.row(r),
+                    "{} columns: row {r} alone",
+                    kernel.cols
+                );
+            }
+            match &first {
+                Some(f) => assert_eq!(
+                    f, &whole,
+                    "{} columns against the first kernel",
+                    kernel.cols
+                ),
+                None => first = Some(whole),
+            }
+        }
+    }
+
+    #[test]
+    fn declines_what_it_cannot_take() {
+        for kernel in kernels() {
+            let panels = Panels::pack_for(Array2::<f32>::zeros((4, 8)).view(), kernel);
+            for (m, k, n) in [(kernel.max_rows + 1, 4, 8), (2, 5, 8), (2, 4, 9)] {
+                let x = Array2::<f32>::zeros((m, k));
+                let mut out = Array2::<f32>::from_elem((m, n), 7.0);
+                assert!(
+                    !matmul(x.view(), &panels, out.view_mut()),
+                    "{m}×{k}·[4, 8] into {n} columns"
+                );
+                assert!(out.iter().all(|&v| v == 7.0), "untouched");
+            }
+            // An output with a column stride (a transposed view) goes to the general path too.
+            let x = Array2::<f32>::zeros((2, 4));
+            let mut out_t = Array2::<f32>::from_elem((8, 2), 7.0);
+            assert!(!matmul(x.view(), &panels, out_t.view_mut().reversed_axes()));
+        }
+    }
+}

@@ -6,6 +6,7 @@ import subprocess
 import sys
 
 import numpy as np
+import pytest
 import torch
 
 from gdp_train.audio_io import read_wav_mono, write_wav
@@ -42,8 +43,9 @@ def test_the_torch_encoder_is_the_rust_one(tmp_path):
     assert np.abs(mine - theirs).mean() < 1e-3, np.abs(mine - theirs).mean()
 
 
-def test_the_twin_streams_what_gdp_stream_does(tmp_path):
-    window = StreamWindow.from_name("whisper-tiny.en-stream-c1000-h40-r20")
+@pytest.mark.parametrize("hop_s, right_s", [(0.06, 0.0), (0.04, 0.02)])  # the shipped window, and the one before
+def test_the_twin_streams_what_gdp_stream_does(tmp_path, hop_s, right_s):
+    window = StreamWindow.from_name(f"whisper-tiny.en-stream-c1000-h{round(hop_s * 1000)}-r{round(right_s * 1000)}")
     net = load_gdpnet(str(MODEL))
     cfg = net.cfg
     windows = stream_windows(WhisperEncoder.load(WHISPER), torch.from_numpy(fox()), window,
@@ -54,7 +56,7 @@ def test_the_twin_streams_what_gdp_stream_does(tmp_path):
     out = tmp_path / "stream.npy"
     pcm = (np.clip(fox(), -1, 1) * 32767).astype("<i2").tobytes()
     done = subprocess.run([str(gdp_binary()), "stream", "--whisper", str(WHISPER), "--out", str(out),
-                           "--stream-context-s", "1", "--stream-hop-s", "0.04", "--stream-right-s", "0.02"],
+                           "--stream-context-s", "1", "--stream-hop-s", str(hop_s), "--stream-right-s", str(right_s)],
                           input=pcm, capture_output=True, check=True, env={"GDP_AMX": "0", "PATH": "/usr/bin:/bin"})
     assert b"look-ahead 197 ms" in done.stderr, done.stderr
     rust = np.load(out)

@@ -107,10 +107,10 @@ pub struct StreamWindowArgs {
     /// Seconds of past speech each encoder pass sees [default: 1.0].
     #[arg(long)]
     pub stream_context_s: Option<f64>,
-    /// Seconds between encoder passes [default: 0.04].
+    /// Seconds between encoder passes [default: 0.06].
     #[arg(long)]
     pub stream_hop_s: Option<f64>,
-    /// Seconds of speech a pass must reach past the last a frame reads, adding to the look-ahead [default: 0.02].
+    /// Seconds of speech a pass must reach past the last a frame reads, adding to the look-ahead [default: 0.0].
     #[arg(long)]
     pub stream_right_s: Option<f64>,
 }

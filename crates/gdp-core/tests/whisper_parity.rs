@@ -202,3 +202,25 @@ fn default_window_cuts_clips_into_5s_windows_cross_faded() {
         assert!(err < 1e-4, "frame {j}: cross-fade off by {err}");
     }
 }
+
+#[test]
+fn a_pass_computed_from_a_row_on_is_that_rows_on_of_the_whole_pass() {
+    // A stream's pass (1.06 s of mel) as the stream encodes it: the last block only for the rows
+    // its frames read. Every kernel path (f32 panels, bf16 tiles) must give those rows unchanged.
+    let clip = AudioClip::load(root().join("tests/data/speech/espeak_fox_16k.wav")).unwrap();
+    for enc in [encoder(), encoder_as_loaded()] {
+        let mel = enc.log_mel(&clip);
+        let pass = mel.slice(s![100..206, ..]);
+        let whole = enc.encode_mel(pass).unwrap();
+        assert_eq!(whole.nrows(), 53);
+        for first in [0usize, 1, 36, 52, 60] {
+            let part = enc.encode_mel_from(pass, first).unwrap();
+            let kept = first.min(52);
+            assert_eq!(part.nrows(), 53 - kept, "from row {first}");
+            let err = (&part - &whole.slice(s![kept.., ..]))
+                .mapv(f32::abs)
+                .fold(0.0f32, |a, &v| a.max(v));
+            assert!(err < 1e-5, "from row {first}: off by {err}");
+        }
+    }
+}

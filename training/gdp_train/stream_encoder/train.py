@@ -23,7 +23,7 @@ Tuning the whole encoder lost more of the real recordings' lip closures than it 
 the shipped encoder tunes only the last block and the final LayerNorm (docs/results.md, "Streaming"):
 
     python -m gdp_train.stream_encoder.train --audio ../data/stream-encoder-audio \
-        --window whisper-tiny.en-stream-c1000-h40-r20 \
+        --window whisper-tiny.en-stream-c1000-h60-r0 \
         --out ../assets/models/whisper-tiny.en-stream-encoder.safetensors \
         --steps 500 --lr 5e-5 --tune blocks.3,final_norm --validate-every 100 --threads 1
 """

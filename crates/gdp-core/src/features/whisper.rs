@@ -20,7 +20,9 @@ use serde::Deserialize;
 
 use crate::audio::AudioClip;
 use crate::error::{GdpError, Result};
-use crate::nn::{activation::Activation, attention::self_attention, Conv1d, LayerNorm, Linear};
+use crate::nn::{
+    activation::Activation, attention::self_attention_from, Conv1d, LayerNorm, Linear,
+};
 use crate::weights::Weights;
 
 use super::{mel::MelSpectrogram, FrontEnd, SpeechFeatures};
@@ -256,6 +258,15 @@ impl WhisperEncoder {
 
     /// One encoder pass: mel `[T_mel, n_mels]` (T_mel ≤ 3000) → `[⌈T_mel / 2⌉, d_model]`.
     pub fn encode_mel(&self, mel: ArrayView2<f32>) -> Result<Array2<f32>> {
+        self.encode_mel_from(mel, 0)
+    }
+
+    /// [`WhisperEncoder::encode_mel`]'s rows `first_row..` only (`[⌈T_mel / 2⌉ − first_row,
+    /// d_model]`, at least one row): every row still attends over the whole pass, but the last
+    /// block's attention output, feed-forward and the final norm are computed only for the rows
+    /// asked for. A stream reads a few of each pass's rows; the rest of the last block is a
+    /// tenth of the pass.
+    pub fn encode_mel_from(&self, mel: ArrayView2<f32>, first_row: usize) -> Result<Array2<f32>> {
         let t_mel = mel.nrows();
         if t_mel == 0 || t_mel > self.max_mel_frames() || mel.ncols() != self.config.n_mels {
             return Err(GdpError::Features {
@@ -273,11 +284,21 @@ impl WhisperEncoder {
         let h = self.conv2.forward(h.view(), Activation::Gelu);
         let mut x = h.index_axis_move(Axis(0), 0);
         x += &self.positions.slice(s![..x.nrows(), ..]);
-        for block in &self.blocks {
+        let first_row = first_row.min(x.nrows() - 1);
+        for (b, block) in self.blocks.iter().enumerate() {
             let mut h = x.clone();
             block.attn_norm.apply(h.view_mut());
             let qkv = block.qkv.forward(h.view(), Activation::Identity);
-            let attended = self_attention(qkv.view(), self.config.n_heads);
+            // The last block's queries: only the rows asked for (the keys and values are all rows).
+            let first = if b + 1 == self.blocks.len() {
+                first_row
+            } else {
+                0
+            };
+            let attended = self_attention_from(qkv.view(), self.config.n_heads, first);
+            if first > 0 {
+                x = x.slice_move(s![first.., ..]);
+            }
             x += &block
                 .attn_out
                 .forward(attended.view(), Activation::Identity);

@@ -23,13 +23,17 @@ pub fn fast_exp(x: f32) -> f32 {
     const LN2_LO: f32 = 1.428_606_8e-6;
     const ROUND: f32 = 12_582_912.0; // 1.5 · 2^23: adding and subtracting rounds to an integer
     let x = x.clamp(-87.0, 88.0);
-    let k = (x * LOG2E + ROUND) - ROUND;
+    let shifted = x * LOG2E + ROUND;
+    let k = shifted - ROUND;
     let r = x - k * LN2_HI - k * LN2_LO; // |r| ≤ ln2 / 2
     let p = 1.0
         + r * (1.0
             + r * (0.5
                 + r * (1.0 / 6.0 + r * (1.0 / 24.0 + r * (1.0 / 120.0 + r * (1.0 / 720.0))))));
-    p * f32::from_bits(((k as i32 + 127) as u32) << 23)
+    // k as an integer, read from `shifted`'s bits (its ulp is 1): `k as i32` would be a saturating
+    // conversion the compiler does lane by lane, which kept this loop from vectorising.
+    let k_int = shifted.to_bits() as i32 - ROUND.to_bits() as i32;
+    p * f32::from_bits(((k_int + 127) as u32) << 23)
 }
 
 /// erf(x), |error| < 2e-7 (Abramowitz & Stegun 7.1.26).

@@ -10,20 +10,27 @@ use super::simd::map_view_in_place;
 /// `qkv` `[T, 3C]` (queries, keys, values side by side, as a fused projection emits them) →
 /// `[T, C]`, each of `heads` heads attending over all T positions (no mask).
 pub fn self_attention(qkv: ArrayView2<f32>, heads: usize) -> Array2<f32> {
+    self_attention_from(qkv, heads, 0)
+}
+
+/// [`self_attention`]'s rows `first_query..T` only, `[T − first_query, C]`: those positions'
+/// queries attend over all T keys, the same values as the whole product's rows.
+pub fn self_attention_from(qkv: ArrayView2<f32>, heads: usize, first_query: usize) -> Array2<f32> {
     let (t, c3) = qkv.dim();
+    let first_query = first_query.min(t);
     let c = c3 / 3;
     let dh = c / heads;
     let scale = 1.0 / (dh as f32).sqrt();
-    let mut out = Array2::zeros((t, c));
+    let mut out = Array2::zeros((t - first_query, c));
     let mut head_outs: Vec<_> = out.axis_chunks_iter_mut(Axis(1), dh).collect();
     head_outs
         .par_iter_mut()
         .enumerate()
         .for_each(|(h, head_out)| {
-            let q = qkv.slice(s![.., h * dh..(h + 1) * dh]);
+            let q = qkv.slice(s![first_query.., h * dh..(h + 1) * dh]);
             let k = qkv.slice(s![.., c + h * dh..c + (h + 1) * dh]);
             let v = qkv.slice(s![.., 2 * c + h * dh..2 * c + (h + 1) * dh]);
-            let mut scores = Array2::<f32>::zeros((t, t));
+            let mut scores = Array2::<f32>::zeros((t - first_query, t));
             matmul_into(q, k.t(), None, Activation::Identity, scores.view_mut());
             scores
                 .axis_iter_mut(Axis(0))
@@ -57,6 +64,23 @@ mod tests {
         let out = self_attention(qkv.view(), 2);
         for i in 0..t {
             assert!((out[[i, 0]] - 1.5).abs() < 1e-6 && (out[[i, 1]] - 1.5).abs() < 1e-6);
+        }
+    }
+
+    #[test]
+    fn the_last_queries_alone_are_the_whole_products_last_rows() {
+        let (t, c) = (11, 8);
+        let qkv = Array2::from_shape_fn((t, 3 * c), |(i, j)| {
+            ((i * 7 + j * 5) % 13) as f32 / 6.0 - 1.0
+        });
+        let whole = self_attention(qkv.view(), 2);
+        for first in [0, 1, 6, 10, 11] {
+            let part = self_attention_from(qkv.view(), 2, first);
+            assert_eq!(part.nrows(), t - first);
+            let err = (&part - &whole.slice(s![first.., ..]))
+                .mapv(f32::abs)
+                .fold(0.0f32, |a, &b| a.max(b));
+            assert!(err < 1e-6, "from {first}: {err}");
         }
     }
 }

@@ -28,16 +28,19 @@ pub struct StreamConfig {
 }
 
 impl StreamConfig {
-    /// 1 s of context, 40 ms hops, 20 ms of right context: 197 ms of look-ahead for the default
-    /// model's W = 16 window (seven frames ahead), an encoder pass over 1.06 s of audio every 40 ms.
-    /// The shipped streaming encoder is fine-tuned for it (docs/results.md, "Streaming").
+    /// 1 s of context, 60 ms hops, no right context: 197 ms of look-ahead for the default model's
+    /// W = 16 window (seven frames ahead), an encoder pass over 1.06 s of audio every 60 ms. As
+    /// close to the offline animation as 40 ms hops with 20 ms of right context (the same
+    /// look-ahead) at two thirds of the encoder work, which keeps a CPU without AVX-512 within a
+    /// quarter of a core. The shipped streaming encoder is fine-tuned for it (docs/results.md,
+    /// "Streaming").
     pub const DEFAULT: Self = Self {
         context_frames: 50,
-        hop_frames: 2,
-        right_frames: 1,
+        hop_frames: 3,
+        right_frames: 0,
     };
 
-    /// Front-end names of stream windows start so (`whisper-tiny.en-stream-c1000-h40-r20`).
+    /// Front-end names of stream windows start so (`whisper-tiny.en-stream-c1000-h60-r0`).
     pub const NAME_PREFIX: &'static str = "whisper-tiny.en-stream";
 
     /// From seconds (rounded to 20 ms frames); errors unless hop > 0 and the window fits Whisper's 30 s.
@@ -143,11 +146,11 @@ mod tests {
             ..StreamConfig::DEFAULT
         };
         assert!(longer(hop5) > ms + 30.0);
-        let right3 = StreamConfig {
-            right_frames: 3,
+        let right2_more = StreamConfig {
+            right_frames: StreamConfig::DEFAULT.right_frames + 2,
             ..StreamConfig::DEFAULT
         };
-        assert!((longer(right3) - ms - 40.0).abs() < 1e-6);
+        assert!((longer(right2_more) - ms - 40.0).abs() < 1e-6);
         // Each future frame of GdpNet's window is one animation frame more (hop rounding aside).
         let ahead6 = StreamConfig::DEFAULT.lookahead_secs(6, 60.0) * 1e3;
         assert!(
@@ -156,7 +159,7 @@ mod tests {
         );
         assert!(StreamConfig::from_secs(1.0, 0.0, 0.02).is_err());
         assert_eq!(
-            StreamConfig::from_secs(1.0, 0.04, 0.02).unwrap(),
+            StreamConfig::from_secs(1.0, 0.06, 0.0).unwrap(),
             StreamConfig::DEFAULT
         );
     }
@@ -164,9 +167,9 @@ mod tests {
     #[test]
     fn a_pass_reaches_right_frames_past_the_last_feature_read() {
         let c = StreamConfig::DEFAULT;
-        assert_eq!(c.pass_end(0), 2);
-        assert_eq!(c.pass_end(1), 4);
-        assert_eq!(c.pass_end(2), 4);
+        assert_eq!(c.pass_end(0), 3);
+        assert_eq!(c.pass_end(2), 3);
+        assert_eq!(c.pass_end(3), 6);
         for last in 0..100 {
             let end = c.pass_end(last);
             assert!(
@@ -179,7 +182,7 @@ mod tests {
     #[test]
     fn a_stream_window_name_carries_its_window() {
         let name = StreamConfig::DEFAULT.name();
-        assert_eq!(name, "whisper-tiny.en-stream-c1000-h40-r20");
+        assert_eq!(name, "whisper-tiny.en-stream-c1000-h60-r0");
         assert_eq!(StreamConfig::from_name(&name), Some(StreamConfig::DEFAULT));
         for bad in [
             "whisper-tiny.en",

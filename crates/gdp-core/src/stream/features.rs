@@ -1,6 +1,8 @@
 //! The front-end half of a stream: 16 kHz samples in, encoder passes out (see [`StreamConfig`]):
 //! every `hop` feature frames, the front-end's rows for the last `context + hop + right` frames of
-//! audio, and at the end one pass over the stream's last window.
+//! audio, and at the end one pass over the stream's last window. A pass's rows start where the
+//! caller will read from (Whisper's last block then computes only those; every row still attends
+//! over the whole pass).
 
 use std::sync::Arc;
 
@@ -30,22 +32,25 @@ impl StreamFrontEnd {
     }
 }
 
-/// One encoder pass: the front-end's rows for feature frames `start .. end`.
+/// One encoder pass over the audio of feature frames `start .. end`: the front-end's rows for
+/// frames `first_row .. end`.
 #[derive(Debug, Clone)]
 pub struct EncoderPass {
     pub start: usize,
     pub end: usize,
-    /// `[end − start, D]`
+    /// The first feature frame `rows` holds (`start ≤ first_row < end`).
+    pub first_row: usize,
+    /// `[end − first_row, D]`
     pub rows: Array2<f32>,
     /// Whether this is the pass over the stream's end (after `finish`).
     pub last: bool,
 }
 
 impl EncoderPass {
-    /// Row of absolute feature frame `j` (clamped into the pass).
+    /// Row of absolute feature frame `j` (clamped into the rows held).
     pub fn row(&self, j: usize) -> ndarray::ArrayView1<'_, f32> {
         self.rows
-            .row(j.saturating_sub(self.start).min(self.rows.nrows() - 1))
+            .row(j.saturating_sub(self.first_row).min(self.rows.nrows() - 1))
     }
 }
 
@@ -92,8 +97,8 @@ impl PassStream {
             .then(|| (self.received / (SAMPLES_PER_FEATURE / 2)).div_ceil(2))
     }
 
-    /// Adds samples; returns the passes whose audio has arrived, in order.
-    pub fn push(&mut self, samples: &[f32]) -> Result<Vec<EncoderPass>> {
+    /// Adds samples; their passes then come from [`PassStream::next_pass`].
+    pub fn push(&mut self, samples: &[f32]) -> Result<()> {
         if self.finished {
             return Err(GdpError::Config(
                 "push after finish: the stream has ended".into(),
@@ -107,19 +112,21 @@ impl PassStream {
         }
         self.samples.extend_from_slice(samples);
         self.received += samples.len();
-        let mut passes = Vec::new();
-        loop {
-            let end = self.last_end + self.config.hop_frames;
-            if end * SAMPLES_PER_FEATURE > self.received {
-                break;
-            }
-            passes.push(self.encode(end, false)?);
-        }
-        Ok(passes)
+        Ok(())
     }
 
-    /// Ends the stream: the pass over its last window (again, if the last pass made ended there).
-    pub fn finish(&mut self) -> Result<EncoderPass> {
+    /// The next pass whose audio has arrived, with rows from feature frame `first_row` on (clamped
+    /// into the pass); `None` until the next hop of audio is in.
+    pub fn next_pass(&mut self, first_row: usize) -> Result<Option<EncoderPass>> {
+        let end = self.last_end + self.config.hop_frames;
+        if self.finished || end * SAMPLES_PER_FEATURE > self.received {
+            return Ok(None);
+        }
+        self.encode(end, first_row, false).map(Some)
+    }
+
+    /// Ends the stream; its last pass then comes from [`PassStream::last_pass`].
+    pub fn finish(&mut self) -> Result<()> {
         if self.finished {
             return Err(GdpError::Config(
                 "finish after finish: the stream has ended".into(),
@@ -136,30 +143,46 @@ impl PassStream {
                 ),
             });
         }
-        let total = self.total_features().expect("finished");
-        self.encode(total, true)
+        Ok(())
     }
 
-    /// The pass over feature frames `end − window .. end` (from 0 at the stream's start).
-    /// Encoding the same window twice gives the same rows (its values are in the running peak).
-    fn encode(&mut self, end: usize, last: bool) -> Result<EncoderPass> {
+    /// After [`PassStream::finish`], the pass over the stream's last window (again, if the last
+    /// pass made ended there), with rows from `first_row` on.
+    pub fn last_pass(&mut self, first_row: usize) -> Result<EncoderPass> {
+        let total = self.total_features().ok_or_else(|| {
+            GdpError::Config("last pass before finish: the stream has not ended".into())
+        })?;
+        self.encode(total, first_row, true)
+    }
+
+    /// The pass over feature frames `end − window .. end` (from 0 at the stream's start), rows
+    /// from `first_row` on. Encoding the same window twice gives the same rows (its values are in
+    /// the running peak).
+    fn encode(&mut self, end: usize, first_row: usize, last: bool) -> Result<EncoderPass> {
         let start = end.saturating_sub(self.config.window_frames());
+        let first_row = first_row.clamp(start, end - 1);
         let segment = &self.samples[start * SAMPLES_PER_FEATURE - self.samples_offset
             ..(end * SAMPLES_PER_FEATURE).min(self.received) - self.samples_offset];
+        // Rows skipped at the pass's start (the front-end's last row is always kept).
+        let mut skip = first_row - start;
         let rows = match &self.front_end {
             StreamFrontEnd::Whisper(whisper) => {
                 let mut mel = whisper.log10_mel(segment);
                 self.peak_log_mel = mel.fold(self.peak_log_mel, |a, &b| a.max(b));
                 whisper_normalise(&mut mel, self.peak_log_mel);
-                whisper.encode_mel(mel.view())?
+                skip = skip.min(mel.nrows().div_ceil(2).saturating_sub(1));
+                whisper.encode_mel_from(mel.view(), skip)?
             }
             StreamFrontEnd::Clipwise(f) => {
-                f.features(&AudioClip::from_samples(
-                    segment.to_vec(),
-                    AudioClip::SAMPLE_RATE_HZ,
-                    "stream",
-                )?)?
-                .frames
+                let frames = f
+                    .features(&AudioClip::from_samples(
+                        segment.to_vec(),
+                        AudioClip::SAMPLE_RATE_HZ,
+                        "stream",
+                    )?)?
+                    .frames;
+                skip = skip.min(frames.nrows().saturating_sub(1));
+                frames.slice_move(ndarray::s![skip.., ..])
             }
         };
         self.last_end = end;
@@ -171,6 +194,7 @@ impl PassStream {
         Ok(EncoderPass {
             start,
             end,
+            first_row: start + skip,
             rows,
             last,
         })

@@ -199,8 +199,9 @@ impl Streamer {
 
     /// Adds 16 kHz mono samples; returns the frames that became final.
     pub fn push(&mut self, samples: &[f32]) -> Result<Vec<StreamFrame>> {
+        self.passes.push(samples)?;
         let mut frames = Vec::new();
-        for pass in self.passes.push(samples)? {
+        while let Some(pass) = self.passes.next_pass(self.first_row_read())? {
             frames.extend(self.animate_from(&pass)?);
         }
         Ok(frames)
@@ -211,9 +212,29 @@ impl Streamer {
         if self.finished {
             return Ok(Vec::new());
         }
-        let last = self.passes.finish()?;
+        self.passes.finish()?;
+        let last = self.passes.last_pass(self.first_row_read())?;
         self.finished = true;
         self.animate_from(&last)
+    }
+
+    /// The first feature frame the next frame's window reads (no later frame reads an earlier
+    /// one), so the only rows a pass needs are from there on.
+    fn first_row_read(&self) -> usize {
+        self.feature_position(self.next_frame).0
+    }
+
+    /// Where window row `r` (an animation frame, `past` before the one animated) falls in the
+    /// features: (the feature frame before, the one after, the fraction between), exactly as
+    /// `SpeechFeatures::resample` (clamped to the stream, the last repeated past its end).
+    fn feature_position(&self, r: usize) -> (usize, usize, f32) {
+        let step = resample_step(FEATURE_FPS as f32, self.net.config().fps);
+        let total = self.total_frames();
+        let mut j = r.saturating_sub(self.net.config().past_frames());
+        if let Some((_, n_frames)) = total {
+            j = j.min(n_frames - 1);
+        }
+        resample_position(j, step, total.map(|(n_feat, _)| n_feat))
     }
 
     /// Animation frames in the whole stream, once it has ended (as many as `gdp animate` makes).
@@ -228,19 +249,10 @@ impl Streamer {
     /// the stream) from one pass: linear between the two feature frames around each, exactly as
     /// `SpeechFeatures::resample` (the last repeated past the end).
     fn window_rows(&self, pass: &EncoderPass, first: usize, count: usize) -> Array2<f32> {
-        let (past, w) = (
-            self.net.config().past_frames(),
-            self.net.config().window_frames,
-        );
-        let step = resample_step(FEATURE_FPS as f32, self.net.config().fps);
-        let total = self.total_frames();
+        let w = self.net.config().window_frames;
         let mut rows = Array2::zeros((count + w - 1, pass.rows.ncols()));
         for (r, mut row) in rows.outer_iter_mut().enumerate() {
-            let mut j = (first + r).saturating_sub(past);
-            if let Some((_, n_frames)) = total {
-                j = j.min(n_frames - 1);
-            }
-            let (lo, hi, frac) = resample_position(j, step, total.map(|(n_feat, _)| n_feat));
+            let (lo, hi, frac) = self.feature_position(first + r);
             let (a, b) = (pass.row(lo), pass.row(hi));
             ndarray::Zip::from(&mut row)
                 .and(&a)

@@ -235,3 +235,62 @@ fn measure_stream_windows() {
         );
     }
 }
+
+#[test]
+fn every_pass_is_its_window_encoded_from_scratch() {
+    // Passes reuse the stem rows of the pass before and compute the last block only from the
+    // first row asked for: each must still be that window's mel, normalised to the running peak,
+    // encoded whole (the rows from there on). A reused row off by one frame would be far off.
+    use gdp_core::features::mel::whisper_normalise;
+    use gdp_core::stream::PassStream;
+    let clip = AudioClip::load(checkout().join("tests/data/speech/espeak_fox_16k.wav")).unwrap();
+    let whisper = std::sync::Arc::new(WhisperEncoder::load(checkout().join(WHISPER)).unwrap());
+    for config in [
+        StreamConfig::DEFAULT,
+        StreamConfig::from_secs(0.5, 0.04, 0.02).unwrap(),
+    ] {
+        let mut passes = PassStream::new(StreamFrontEnd::Whisper(whisper.clone()), config);
+        let mut peak = f32::NEG_INFINITY;
+        let mut checked = 0;
+        let mut check = |pass: gdp_core::stream::EncoderPass| {
+            let segment =
+                &clip.samples()[pass.start * 320..(pass.end * 320).min(clip.samples().len())];
+            let mut mel = whisper.log10_mel(segment);
+            peak = mel.fold(peak, |a, &b| a.max(b));
+            whisper_normalise(&mut mel, peak);
+            let want = whisper.encode_mel(mel.view()).unwrap();
+            let want = want.slice(ndarray::s![pass.first_row - pass.start.., ..]);
+            assert_eq!(
+                pass.rows.dim(),
+                want.dim(),
+                "pass {}..{}",
+                pass.start,
+                pass.end
+            );
+            let err = (&pass.rows - &want)
+                .mapv(f32::abs)
+                .fold(0.0f32, |a, &b| a.max(b));
+            assert!(
+                err < 1e-4,
+                "pass {}..{} from {}: off by {err}",
+                pass.start,
+                pass.end,
+                pass.first_row
+            );
+            checked += 1;
+        };
+        for (k, chunk) in clip.samples().chunks(1_234).enumerate() {
+            passes.push(chunk).unwrap();
+            // Rows from a few frames before the pass's end, as a stream's frames read them.
+            while let Some(pass) = passes
+                .next_pass((k * 1_234 / 320).saturating_sub(30))
+                .unwrap()
+            {
+                check(pass);
+            }
+        }
+        passes.finish().unwrap();
+        check(passes.last_pass(0).unwrap());
+        assert!(checked > 50, "{checked} passes");
+    }
+}

@@ -224,3 +224,27 @@ fn a_pass_computed_from_a_row_on_is_that_rows_on_of_the_whole_pass() {
         }
     }
 }
+
+#[test]
+fn stem_rows_from_part_of_the_mel_are_the_whole_stems_rows() {
+    let clip = AudioClip::load(root().join("tests/data/speech/espeak_fox_16k.wav")).unwrap();
+    let enc = encoder();
+    let mel = enc.log_mel(&clip);
+    for len in [106usize, 105, 9] {
+        let pass = mel.slice(s![40..40 + len, ..]);
+        let n = len.div_ceil(2);
+        let whole = enc.stem(pass, 0..n).unwrap();
+        for (a, b) in [(0, 1), (0, 2), (1, 3), (2, n), (n - 5, n), (n - 1, n)] {
+            let part = enc.stem(pass, a..b).unwrap();
+            let err = (&part - &whole.slice(s![a..b, ..]))
+                .mapv(f32::abs)
+                .fold(0.0f32, |x, &v| x.max(v));
+            assert!(err < 1e-5, "{len} mel frames, rows {a}..{b}: off by {err}");
+        }
+    }
+    assert!(
+        enc.stem(mel.slice(s![0..10, ..]), 3..6).is_err(),
+        "past the stem's 5 rows"
+    );
+    assert!(enc.stem(mel.slice(s![0..10, ..]), 2..2).is_err(), "no rows");
+}

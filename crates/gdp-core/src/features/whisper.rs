@@ -267,6 +267,12 @@ impl WhisperEncoder {
     /// asked for. A stream reads a few of each pass's rows; the rest of the last block is a
     /// tenth of the pass.
     pub fn encode_mel_from(&self, mel: ArrayView2<f32>, first_row: usize) -> Result<Array2<f32>> {
+        self.check_mel(mel)?;
+        let stem = self.stem_rows(mel, 0..mel.nrows().div_ceil(2));
+        self.encode_stem_from(stem, first_row)
+    }
+
+    fn check_mel(&self, mel: ArrayView2<f32>) -> Result<()> {
         let t_mel = mel.nrows();
         if t_mel == 0 || t_mel > self.max_mel_frames() || mel.ncols() != self.config.n_mels {
             return Err(GdpError::Features {
@@ -279,10 +285,62 @@ impl WhisperEncoder {
                 ),
             });
         }
-        let x = mel.insert_axis(Axis(0));
+        Ok(())
+    }
+
+    /// Rows `rows` of the convolution stem's output (conv1 and conv2, each with GELU; before the
+    /// positions) for mel `[T_mel, n_mels]`, `[rows.len(), d_model]`, computed from only the mel
+    /// frames they read: row j reads mel frames 2j − 2 ..= 2j + 2 (the zero padding at the input's
+    /// ends included). The same values as the whole stem's rows; a stream reuses the rest of a
+    /// pass's stem from the pass before ([`crate::stream`]). Errors as [`WhisperEncoder::encode_mel`].
+    pub fn stem(&self, mel: ArrayView2<f32>, rows: std::ops::Range<usize>) -> Result<Array2<f32>> {
+        self.check_mel(mel)?;
+        if rows.start >= rows.end || rows.end > mel.nrows().div_ceil(2) {
+            return Err(GdpError::Features {
+                source_name: "whisper encoder".into(),
+                msg: format!("stem rows {rows:?} of a {}-frame mel", mel.nrows()),
+            });
+        }
+        Ok(self.stem_rows(mel, rows))
+    }
+
+    /// [`WhisperEncoder::stem`] on checked arguments.
+    fn stem_rows(&self, mel: ArrayView2<f32>, rows: std::ops::Range<usize>) -> Array2<f32> {
+        let t_mel = mel.nrows();
+        // conv2 (stride 2) row j reads conv1 rows 2j − 1 ..= 2j + 1; starting the conv1 rows on an
+        // even one keeps conv2's stride aligned (the one row before `rows` that it adds is dropped).
+        let c0 = (2 * rows.start).saturating_sub(2);
+        let c1 = (2 * rows.end).min(t_mel);
+        // conv1 (stride 1) row i reads mel rows i − 1 ..= i + 1.
+        let (m0, m1) = (c0.saturating_sub(1), (c1 + 1).min(t_mel));
+        let x = mel.slice(s![m0..m1, ..]).insert_axis(Axis(0));
         let h = self.conv1.forward(x, Activation::Gelu);
-        let h = self.conv2.forward(h.view(), Activation::Gelu);
-        let mut x = h.index_axis_move(Axis(0), 0);
+        let h = h.slice(s![.., c0 - m0..c1 - m0, ..]);
+        let h = self.conv2.forward(h, Activation::Gelu);
+        let skip = rows.start - c0 / 2;
+        h.index_axis_move(Axis(0), 0)
+            .slice_move(s![skip..skip + rows.len(), ..])
+    }
+
+    /// The blocks and the final norm over a pass's stem rows `[T, d_model]` (1 ≤ T ≤ 1500; the
+    /// positions added here), rows `first_row..` of the output (see
+    /// [`WhisperEncoder::encode_mel_from`]).
+    pub fn encode_stem_from(&self, stem: Array2<f32>, first_row: usize) -> Result<Array2<f32>> {
+        if stem.nrows() == 0
+            || stem.nrows() > self.config.n_ctx
+            || stem.ncols() != self.config.d_model
+        {
+            return Err(GdpError::Features {
+                source_name: "whisper encoder".into(),
+                msg: format!(
+                    "stem rows are {:?}; one pass takes 1..={} rows of {} channels",
+                    stem.dim(),
+                    self.config.n_ctx,
+                    self.config.d_model
+                ),
+            });
+        }
+        let mut x = stem;
         x += &self.positions.slice(s![..x.nrows(), ..]);
         let first_row = first_row.min(x.nrows() - 1);
         for (b, block) in self.blocks.iter().enumerate() {

@@ -9,6 +9,7 @@ use std::sync::Arc;
 use ndarray::Array2;
 
 use super::config::{StreamConfig, SAMPLES_PER_FEATURE};
+use super::stem_cache::StemCache;
 use crate::audio::AudioClip;
 use crate::error::{GdpError, Result};
 use crate::features::mel::whisper_normalise;
@@ -66,6 +67,8 @@ pub struct PassStream {
     finished: bool,
     /// End (feature frames) of the last pass made; 0 before the first.
     last_end: usize,
+    /// Whisper's stem rows of the last pass, reused by the next.
+    stem: StemCache,
 }
 
 impl PassStream {
@@ -79,6 +82,7 @@ impl PassStream {
             received: 0,
             finished: false,
             last_end: 0,
+            stem: StemCache::default(),
         }
     }
 
@@ -171,7 +175,10 @@ impl PassStream {
                 self.peak_log_mel = mel.fold(self.peak_log_mel, |a, &b| a.max(b));
                 whisper_normalise(&mut mel, self.peak_log_mel);
                 skip = skip.min(mel.nrows().div_ceil(2).saturating_sub(1));
-                whisper.encode_mel_from(mel.view(), skip)?
+                let stem = self
+                    .stem
+                    .rows(whisper, mel.view(), start, self.peak_log_mel)?;
+                whisper.encode_stem_from(stem, skip)?
             }
             StreamFrontEnd::Clipwise(f) => {
                 let frames = f

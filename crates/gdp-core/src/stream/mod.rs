@@ -18,6 +18,7 @@
 
 pub mod config;
 pub mod features;
+mod stem_cache;
 
 pub use config::StreamConfig;
 pub use features::{EncoderPass, PassStream, StreamFrontEnd};

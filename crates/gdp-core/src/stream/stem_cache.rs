@@ -1,0 +1,105 @@
+//! Whisper's convolution stem for a stream's passes, each pass reusing the rows the pass before
+//! computed where they are the same.
+//!
+//! Consecutive passes overlap by all but a hop, and a stem row depends only on the five mel frames
+//! around it (`WhisperEncoder::stem`). A mel frame is the same in two passes when its 25 ms of
+//! audio lies inside both (not the first two or the last frame of a pass, which Whisper's
+//! reflection padding reaches) and both are normalised to the same running peak. So a stem row
+//! away from both passes' ends is reused; only a hop's rows and a few at the ends are computed
+//! (7 of 53 with the default window): the stem is a tenth of a pass.
+
+use std::ops::RangeInclusive;
+
+use ndarray::{s, Array2, ArrayView2};
+
+use crate::error::Result;
+use crate::features::WhisperEncoder;
+
+/// The last pass's stem rows.
+struct Stem {
+    /// Feature frame of `rows`' first row.
+    start: usize,
+    /// Mel frames of that pass.
+    mel_frames: usize,
+    /// The running peak its mel was normalised to (compared bit for bit).
+    peak_bits: u32,
+    /// `[⌈mel_frames / 2⌉, d_model]`
+    rows: Array2<f32>,
+}
+
+/// Feature frames whose stem rows in a pass from feature frame `start` over `mel_frames` mel
+/// frames read none of its edge mel frames (rows 2 ..= (T_mel − 4) / 2 of the pass).
+fn inner_rows(start: usize, mel_frames: usize) -> Option<RangeInclusive<usize>> {
+    let last = mel_frames.checked_sub(4)? / 2;
+    (last >= 2).then(|| start + 2..=start + last)
+}
+
+#[derive(Default)]
+pub struct StemCache {
+    last: Option<Stem>,
+}
+
+impl StemCache {
+    /// The stem rows `[⌈T_mel / 2⌉, d_model]` of the pass from feature frame `start` whose
+    /// normalised mel is `mel` (normalised to `peak`), reusing the last pass's where they are the same.
+    pub fn rows(
+        &mut self,
+        whisper: &WhisperEncoder,
+        mel: ArrayView2<f32>,
+        start: usize,
+        peak: f32,
+    ) -> Result<Array2<f32>> {
+        let n = mel.nrows().div_ceil(2);
+        let here = inner_rows(start, mel.nrows());
+        let shared = match (&self.last, &here) {
+            (Some(last), Some(here)) if last.peak_bits == peak.to_bits() => {
+                inner_rows(last.start, last.mel_frames)
+                    .map(|there| *here.start().max(there.start())..=*here.end().min(there.end()))
+                    .filter(|r| !r.is_empty())
+            }
+            _ => None,
+        };
+        let rows = match (shared, &self.last) {
+            (Some(shared), Some(last)) => {
+                let (lo, hi) = (shared.start() - start, shared.end() - start);
+                let mut rows = Array2::zeros((n, last.rows.ncols()));
+                if lo > 0 {
+                    rows.slice_mut(s![..lo, ..])
+                        .assign(&whisper.stem(mel, 0..lo)?);
+                }
+                rows.slice_mut(s![lo..=hi, ..]).assign(&last.rows.slice(s![
+                    shared.start() - last.start..=shared.end() - last.start,
+                    ..
+                ]));
+                if hi + 1 < n {
+                    rows.slice_mut(s![hi + 1.., ..])
+                        .assign(&whisper.stem(mel, hi + 1..n)?);
+                }
+                rows
+            }
+            _ => whisper.stem(mel, 0..n)?,
+        };
+        self.last = Some(Stem {
+            start,
+            mel_frames: mel.nrows(),
+            peak_bits: peak.to_bits(),
+            rows: rows.clone(),
+        });
+        Ok(rows)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn inner_rows_keep_clear_of_both_ends() {
+        // 106 mel frames: rows 2 ..= 51 of 53.
+        assert_eq!(inner_rows(10, 106), Some(12..=61));
+        assert_eq!(inner_rows(0, 105), Some(2..=50));
+        assert_eq!(inner_rows(0, 8), Some(2..=2));
+        assert_eq!(inner_rows(0, 7), None);
+        assert_eq!(inner_rows(0, 3), None);
+    }
+}

@@ -7,6 +7,8 @@
 //! two weight vectors and one broadcast, of the 16 registers. The sums are the same k-ordered
 //! chains of fused multiply-adds as the AVX-512 kernel's, so both give the same bits.
 
+#[cfg(target_arch = "x86_64")]
+use super::panels::by_row_count;
 use super::panels::{PanelBlock, PanelKernel};
 
 /// Two 8-lane vectors per weight row, six rows per call. Up to [`KERNEL`]'s `max_rows` (a live
@@ -33,14 +35,7 @@ unsafe fn product_any_rows(block: &PanelBlock) {
     #[cfg(target_arch = "x86_64")]
     // SAFETY: passed on from the caller.
     unsafe {
-        match block.rows {
-            6 => avx2::panel_product::<6>(block),
-            5 => avx2::panel_product::<5>(block),
-            4 => avx2::panel_product::<4>(block),
-            3 => avx2::panel_product::<3>(block),
-            2 => avx2::panel_product::<2>(block),
-            _ => avx2::panel_product::<1>(block),
-        }
+        by_row_count!(block, avx2::panel_product, [6, 5, 4, 3, 2], 1)
     }
     #[cfg(not(target_arch = "x86_64"))]
     unreachable!("no AVX2 kernel off x86-64 ({} rows)", block.rows);
@@ -79,11 +74,7 @@ mod avx2 {
             accumulate,
             ..
         } = *b;
-        debug_assert!(
-            (R == 0 || k_len == 0 || x.len() >= (R - 1) * x_rs + k_len)
-                && panel.len() >= k_len * COLS
-                && width <= COLS
-        );
+        b.debug_check(R, COLS);
         // SAFETY: the caller guarantees AVX2 and FMA, that `x` holds R rows of `k_len` at stride
         // `x_rs` and `panel` `k_len` rows of 16 (checked above in debug builds), and that `out`
         // has R rows of `width` columns from here; lanes past `width` are masked off, so

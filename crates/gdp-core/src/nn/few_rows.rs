@@ -6,6 +6,8 @@
 //! packing. Here each group of up to 4 rows walks a panel front to back with 16 AVX-512
 //! accumulators. Beyond [`MAX_ROWS`] rows the `gemm` crate's AVX-512 kernel is faster.
 
+#[cfg(target_arch = "x86_64")]
+use super::panels::by_row_count;
 use super::panels::{PanelBlock, PanelKernel};
 
 /// Products with at most this many rows take this path (where the CPU has AVX-512).
@@ -32,12 +34,7 @@ unsafe fn product_any_rows(block: &PanelBlock) {
     #[cfg(target_arch = "x86_64")]
     // SAFETY: passed on from the caller.
     unsafe {
-        match block.rows {
-            4 => avx512::panel_product::<4>(block),
-            3 => avx512::panel_product::<3>(block),
-            2 => avx512::panel_product::<2>(block),
-            _ => avx512::panel_product::<1>(block),
-        }
+        by_row_count!(block, avx512::panel_product, [4, 3, 2], 1)
     }
     #[cfg(not(target_arch = "x86_64"))]
     unreachable!("no AVX-512 kernel off x86-64 ({} rows)", block.rows);
@@ -64,11 +61,7 @@ mod avx512 {
             accumulate,
             ..
         } = *b;
-        debug_assert!(
-            (R == 0 || k_len == 0 || x.len() >= (R - 1) * x_rs + k_len)
-                && panel.len() >= k_len * COLS
-                && width <= COLS
-        );
+        b.debug_check(R, COLS);
         let masks: [__mmask16; 4] = std::array::from_fn(|v| {
             let lanes = width.saturating_sub(16 * v).min(16);
             ((1u32 << lanes) - 1) as __mmask16

@@ -42,6 +42,30 @@ pub(super) struct PanelBlock<'a> {
     pub accumulate: bool,
 }
 
+/// `$kernel::<R>($block)` with R = `$block.rows`, one of the row counts listed (the last one
+/// listed for any other): each kernel is compiled for every row count it takes, so that its
+/// accumulators stay in registers.
+macro_rules! by_row_count {
+    ($block:expr, $module:ident::$kernel:ident, [$($rows:literal),*], $otherwise:literal) => {
+        match $block.rows {
+            $($rows => $module::$kernel::<$rows>($block),)*
+            _ => $module::$kernel::<$otherwise>($block),
+        }
+    };
+}
+pub(super) use by_row_count;
+
+impl PanelBlock<'_> {
+    /// In debug builds, that `x` holds `rows` rows of `k_len` and `panel` `k_len` rows of `cols`.
+    pub(super) fn debug_check(&self, rows: usize, cols: usize) {
+        debug_assert!(
+            (rows == 0 || self.k_len == 0 || self.x.len() >= (rows - 1) * self.x_rs + self.k_len)
+                && self.panel.len() >= self.k_len * cols
+                && self.width <= cols
+        );
+    }
+}
+
 /// A panel width, the rows one call takes, and the call.
 #[derive(Debug, Clone, Copy)]
 pub struct PanelKernel {

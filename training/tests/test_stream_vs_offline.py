@@ -2,8 +2,10 @@
 the shipped model through the shipped streaming encoder, 197 ms of look-ahead) against `gdp
 animate` (the same model, offline features of the whole clip). The openness correlation within 0.05
 of offline; closure on p/b/m at most one of the 18 bilabials short of offline (measured: 17 of 18,
-offline 18); the mean vertex distance ≤ 0.15 mm (measured 0.10, 0.14, 0.11 mm: the live-streaming
-issue's ≤ 0.1 mm is met on one recording of three; docs/results.md, "Streaming")."""
+offline 18); the mean vertex distance ≤ 0.15 mm (measured 0.10, 0.14, 0.12 mm: the live-streaming
+issue's ≤ 0.1 mm is met on none of the three; docs/results.md, "Streaming"); and the lips move no
+more jerkily than 1.75 times offline (the lip gap's mean frame-to-frame second difference; measured
+1.52 times with the passes blended, 1.97 without)."""
 
 import subprocess
 
@@ -22,7 +24,7 @@ CENTRE = (13, 14)  # MediaPipe inner-lip centre pair
 @needs_shared
 def test_stream_matches_offline_on_real_speech(tmp_path):
     scores = {"offline": lipsync.EMPTY, "stream": lipsync.EMPTY}
-    distances = []
+    distances, jerk = [], {"offline": [], "stream": []}
     for audio, phones in aligned_clips(REAL):
         offline, streamed = (tmp_path / f"{audio.stem}_{k}.npy" for k in ("offline", "stream"))
         subprocess.run([str(gdp_binary()), "animate", str(audio), "--out", str(offline)], check=True, capture_output=True)
@@ -34,9 +36,13 @@ def test_stream_matches_offline_on_real_speech(tmp_path):
         assert a.shape == b.shape, (a.shape, b.shape)
         distances.append(float(np.linalg.norm(a - b, axis=2).mean()))
         for name, anim in (("offline", a), ("stream", b)):
-            scores[name] += lipsync.score(lipsync.centre_gap_mm(anim, *CENTRE), phones, 60.0)
+            gap = lipsync.centre_gap_mm(anim, *CENTRE)
+            scores[name] += lipsync.score(gap, phones, 60.0)
+            jerk[name].append(np.abs(np.diff(gap, 2)))
     rows = {k: v.row() for k, v in scores.items()}
-    print({"mean_vertex_distance_mm": distances, **rows})
+    jerk_ratio = float(np.concatenate(jerk["stream"]).mean() / np.concatenate(jerk["offline"]).mean())
+    print({"mean_vertex_distance_mm": distances, "lip_gap_jerk_vs_offline": jerk_ratio, **rows})
+    assert jerk_ratio <= 1.75, jerk_ratio
     assert max(distances) <= 0.15, distances
     one_bilabial = 1 / rows["offline"]["bilabials"]
     assert rows["stream"]["closure_rate"] >= rows["offline"]["closure_rate"] - one_bilabial - 1e-9, rows

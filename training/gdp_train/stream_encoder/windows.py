@@ -7,7 +7,10 @@ of audio (fewer at its start), its log-mel normalised to the loudest value heard
 animation frame is made from the first pass that reaches `right` frames past the last feature its
 GdpNet window reads (the stream's end standing in for the future at the end), and every row of its
 window comes from that one pass: each frame's features are the freshest encoding of them, seen with
-as much future as the look-ahead allows.
+as much future as the look-ahead allows. Rows the pass one hop before also has are blended with its,
+`PASS_BLEND` times how early in the hop the frame falls (gdp-core's `stream::PASS_BLEND`: frames
+switch passes every hop, and unblended the face jumps there); not after a pass without its whole
+context, nor from the stream's last pass.
 """
 
 from __future__ import annotations
@@ -22,6 +25,7 @@ import torch
 from .whisper_encoder import WhisperEncoder, log10_mel, normalise
 
 SAMPLES_PER_FEATURE = 320  # 16 kHz, 50 fps
+PASS_BLEND = 0.5  # as gdp_core::stream::PASS_BLEND
 NAME = re.compile(r"^whisper-tiny\.en-stream-c(\d+)-h(\d+)-r(\d+)$")
 
 
@@ -55,7 +59,12 @@ class StreamWindow:
     def pass_end(self, last_feature: int, n_features: int) -> int:
         """The end (exclusive, in feature frames) of the first pass that reaches `right` frames past
         `last_feature`; the last pass ends with the stream."""
-        return min(self.hop * math.ceil((last_feature + 1 + self.right) / self.hop), n_features)
+        return min(self.regular_pass_end(last_feature), n_features)
+
+    def regular_pass_end(self, last_feature: int) -> int:
+        """`pass_end` before the stream's end cuts it: a pass of the stream's regular hops if it is
+        at most the stream's length, else the frame is made from the stream's last pass."""
+        return self.hop * math.ceil((last_feature + 1 + self.right) / self.hop)
 
 
 @dataclass(frozen=True)
@@ -105,17 +114,34 @@ def stream_windows(encoder: WhisperEncoder, audio: torch.Tensor, window: StreamW
     """[T, W, D]: every animation frame's GdpNet window as the stream builds it."""
     n_feat, n_anim = net.counts(len(audio))
     peak = running_peak(audio)
-    end_encoded, start, feats = None, 0, None  # the latest pass (frames come in order: none earlier is read again)
+    passes: dict[int, tuple[int, torch.Tensor]] = {}  # end -> (start, rows [n, D]); frames come in order
+
+    def encoded(end: int) -> tuple[int, torch.Tensor]:
+        if end not in passes:
+            start, mel = pass_mel(audio, window, end, peak)
+            passes[end] = (start, encoder(mel[None])[0])
+            for old in [e for e in passes if e < end - window.hop]:
+                del passes[old]
+        return passes[end]
+
+    def rows(start: int, feats: torch.Tensor, lo: np.ndarray, hi: np.ndarray, f: torch.Tensor) -> torch.Tensor:
+        row = lambda i: feats[torch.from_numpy(np.clip(i - start, 0, len(feats) - 1))]
+        return row(lo) * (1 - f) + row(hi) * f
+
     out = []
     for t in range(n_anim):
         lo, hi, frac = net.rows(t, n_feat, n_anim)
-        end = window.pass_end(int(hi.max()), n_feat)
-        if end != end_encoded:
-            start, mel = pass_mel(audio, window, end, peak)
-            end_encoded, feats = end, encoder(mel[None])[0]
         f = torch.from_numpy(frac)[:, None]
-        row = lambda i: feats[torch.from_numpy(np.clip(i - start, 0, len(feats) - 1))]
-        out.append(row(lo) * (1 - f) + row(hi) * f)
+        last = int(hi.max())
+        end = window.pass_end(last, n_feat)
+        x = rows(*encoded(end), lo, hi, f)
+        before = end - window.hop
+        if window.regular_pass_end(last) <= n_feat and before >= window.frames:
+            early = min(max((end - window.right - 1 - float(lo[-1] + frac[-1])) / window.hop, 0.0), 1.0)
+            weight = np.float32(PASS_BLEND * early)
+            have = torch.from_numpy(hi < before)[:, None]
+            x = torch.where(have, (1 - weight) * x + weight * rows(*encoded(before), lo, hi, f), x)
+        out.append(x)
     return torch.stack(out)
 
 

@@ -12,6 +12,10 @@
 //! design kept each feature row from the pass that first made it, and the offline model streamed
 //! so missed closures of the lips on real speech; docs/results.md, "Streaming").
 //!
+//! A frame's window rows are blended with the pass before's where it has them, the more the earlier
+//! the frame falls in its pass's hop ([`PASS_BLEND`]): frames switch passes every hop, and without
+//! it the face jumps there (the lip gap's frame-to-frame second difference twice offline's).
+//!
 //! Every step is a function of absolute sample and frame positions, never of how the audio was cut
 //! into chunks: pushing one sample at a time or three seconds at a time gives the same frames.
 //! Memory is bounded: only the audio of the last pass and the next hop is kept.
@@ -37,6 +41,13 @@ use config::{last_feature_read, FEATURE_FPS};
 use std::path::Path;
 use std::sync::Arc;
 
+/// How much of the pass before a frame's window rows take (where that pass has them), for the first
+/// frame made from a pass, falling linearly to none for a frame whose newest row is the pass's
+/// last. 0.5 halves the stream's frame-to-frame jumps beyond offline's (lip gap: 0.26 → 0.23 mm on
+/// the trainer's validation clips, offline 0.20) for 0.0006 mm more distance from the offline
+/// animation and the same lip closures; 1 smooths a little more for 0.004 mm.
+pub const PASS_BLEND: f64 = 0.5;
+
 /// One animation frame, final.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StreamFrame {
@@ -60,6 +71,8 @@ pub struct Streamer {
     finished: bool,
     next_frame: usize,
     previous_weights: Option<Vec<f32>>,
+    /// The last pass animated from, for [`PASS_BLEND`].
+    previous_pass: Option<EncoderPass>,
 }
 
 impl Streamer {
@@ -91,6 +104,7 @@ impl Streamer {
             finished: false,
             next_frame: 0,
             previous_weights: None,
+            previous_pass: None,
         })
     }
 
@@ -203,7 +217,9 @@ impl Streamer {
         self.passes.push(samples)?;
         let mut frames = Vec::new();
         while let Some(pass) = self.passes.next_pass(self.first_row_read())? {
-            frames.extend(self.animate_from(&pass)?);
+            let previous = self.previous_pass.take();
+            frames.extend(self.animate_from(&pass, previous.as_ref())?);
+            self.previous_pass = Some(pass);
         }
         Ok(frames)
     }
@@ -216,7 +232,8 @@ impl Streamer {
         self.passes.finish()?;
         let last = self.passes.last_pass(self.first_row_read())?;
         self.finished = true;
-        self.animate_from(&last)
+        self.previous_pass = None;
+        self.animate_from(&last, None)
     }
 
     /// The first feature frame the next frame's window reads (no later frame reads an earlier
@@ -254,18 +271,49 @@ impl Streamer {
         let mut rows = Array2::zeros((count + w - 1, pass.rows.ncols()));
         for (r, mut row) in rows.outer_iter_mut().enumerate() {
             let (lo, hi, frac) = self.feature_position(first + r);
-            let (a, b) = (pass.row(lo), pass.row(hi));
-            ndarray::Zip::from(&mut row)
-                .and(&a)
-                .and(&b)
-                .for_each(|o, &a, &b| *o = a * (1.0 - frac) + b * frac);
+            interpolate_into(row.view_mut(), pass, lo, hi, frac);
+        }
+        rows
+    }
+
+    /// Frame `t`'s window `[W, D]` from `pass`, each row that `previous` (the pass one hop before)
+    /// also has blended with its: [`PASS_BLEND`] times how early in the hop the frame falls (1 for
+    /// a frame whose newest row the pass before just missed, 0 for one whose newest row is this
+    /// pass's last).
+    fn blended_window(&self, pass: &EncoderPass, previous: &EncoderPass, t: usize) -> Array2<f32> {
+        let w = self.net.config().window_frames;
+        let mut rows = self.window_rows(pass, t, 1);
+        let (lo, _, frac) = self.feature_position(t + w - 1);
+        let newest = lo as f64 + frac as f64;
+        let last_read = (pass.end - self.config.right_frames) as f64 - 1.0;
+        let early = ((last_read - newest) / self.config.hop_frames as f64).clamp(0.0, 1.0);
+        let weight = (PASS_BLEND * early) as f32;
+        let mut before = ndarray::Array1::zeros(rows.ncols());
+        for (r, mut row) in rows.outer_iter_mut().enumerate() {
+            let (lo, hi, frac) = self.feature_position(t + r);
+            if hi < previous.end {
+                interpolate_into(before.view_mut(), previous, lo, hi, frac);
+                ndarray::Zip::from(&mut row)
+                    .and(&before)
+                    .for_each(|o, &b| *o = (1.0 - weight) * *o + weight * b);
+            }
         }
         rows
     }
 
     /// GdpNet for every frame `pass` is the one due for (all the rest, for the stream's last
-    /// pass), then the rig solve.
-    fn animate_from(&mut self, pass: &EncoderPass) -> Result<Vec<StreamFrame>> {
+    /// pass), then the rig solve; `previous` is the pass before, blended in where it applies.
+    fn animate_from(
+        &mut self,
+        pass: &EncoderPass,
+        previous: Option<&EncoderPass>,
+    ) -> Result<Vec<StreamFrame>> {
+        // The stream's last pass and those after a pass without its whole context are not blended.
+        let previous = previous.filter(|p| {
+            !pass.last
+                && p.end + self.config.hop_frames == pass.end
+                && p.end >= self.config.window_frames()
+        });
         let mut ready = self.next_frame;
         match self.total_frames() {
             Some((_, n_frames)) if pass.last => ready = n_frames,
@@ -283,8 +331,14 @@ impl Streamer {
         let mut out = Vec::new();
         while self.next_frame < ready {
             let first = self.next_frame;
-            let count = (ready - first).min(crate::model::DEFAULT_BATCH_FRAMES);
-            let rows = self.window_rows(pass, first, count);
+            let (rows, count) = match previous {
+                // Each frame blends its own share, so its window is its own.
+                Some(previous) => (self.blended_window(pass, previous, first), 1),
+                None => {
+                    let count = (ready - first).min(crate::model::DEFAULT_BATCH_FRAMES);
+                    (self.window_rows(pass, first, count), count)
+                }
+            };
             let displacements = self
                 .net
                 .forward_window_rows(rows.view(), count, &self.style)?;
@@ -319,4 +373,19 @@ impl Streamer {
         }
         Ok(out)
     }
+}
+
+/// `out` = `pass`'s rows `lo` and `hi` mixed `frac` of the way (linear, as `SpeechFeatures::resample`).
+fn interpolate_into(
+    out: ndarray::ArrayViewMut1<f32>,
+    pass: &EncoderPass,
+    lo: usize,
+    hi: usize,
+    frac: f32,
+) {
+    let (a, b) = (pass.row(lo), pass.row(hi));
+    ndarray::Zip::from(out)
+        .and(&a)
+        .and(&b)
+        .for_each(|o, &a, &b| *o = a * (1.0 - frac) + b * frac);
 }

@@ -282,15 +282,16 @@ impl Streamer {
     /// pass's last).
     fn blended_window(&self, pass: &EncoderPass, previous: &EncoderPass, t: usize) -> Array2<f32> {
         let w = self.net.config().window_frames;
-        let mut rows = self.window_rows(pass, t, 1);
         let (lo, _, frac) = self.feature_position(t + w - 1);
         let newest = lo as f64 + frac as f64;
         let last_read = (pass.end - self.config.right_frames) as f64 - 1.0;
         let early = ((last_read - newest) / self.config.hop_frames as f64).clamp(0.0, 1.0);
         let weight = (PASS_BLEND * early) as f32;
+        let mut rows = Array2::zeros((w, pass.rows.ncols()));
         let mut before = ndarray::Array1::zeros(rows.ncols());
         for (r, mut row) in rows.outer_iter_mut().enumerate() {
             let (lo, hi, frac) = self.feature_position(t + r);
+            interpolate_into(row.view_mut(), pass, lo, hi, frac);
             if hi < previous.end {
                 interpolate_into(before.view_mut(), previous, lo, hi, frac);
                 ndarray::Zip::from(&mut row)

@@ -50,34 +50,40 @@ impl StemCache {
         peak: f32,
     ) -> Result<Array2<f32>> {
         let n = mel.nrows().div_ceil(2);
-        let here = inner_rows(start, mel.nrows());
-        let shared = match (&self.last, &here) {
-            (Some(last), Some(here)) if last.peak_bits == peak.to_bits() => {
-                inner_rows(last.start, last.mel_frames)
-                    .map(|there| *here.start().max(there.start())..=*here.end().min(there.end()))
-                    .filter(|r| !r.is_empty())
-            }
-            _ => None,
-        };
-        let rows = match (shared, &self.last) {
-            (Some(shared), Some(last)) => {
-                let (lo, hi) = (shared.start() - start, shared.end() - start);
+        // The feature frames (inclusive) whose rows the last pass has and this one would compute
+        // the same, with that pass.
+        let shared = self
+            .last
+            .as_ref()
+            .filter(|last| last.peak_bits == peak.to_bits())
+            .and_then(|last| {
+                let (here, there) = (
+                    inner_rows(start, mel.nrows())?,
+                    inner_rows(last.start, last.mel_frames)?,
+                );
+                let (lo, hi) = (
+                    *here.start().max(there.start()),
+                    *here.end().min(there.end()),
+                );
+                (lo <= hi).then_some((lo, hi, last))
+            });
+        let rows = match shared {
+            Some((lo, hi, last)) => {
                 let mut rows = Array2::zeros((n, last.rows.ncols()));
-                if lo > 0 {
-                    rows.slice_mut(s![..lo, ..])
-                        .assign(&whisper.stem(mel, 0..lo)?);
+                let (lo_here, hi_here) = (lo - start, hi - start);
+                if lo_here > 0 {
+                    rows.slice_mut(s![..lo_here, ..])
+                        .assign(&whisper.stem(mel, 0..lo_here)?);
                 }
-                rows.slice_mut(s![lo..=hi, ..]).assign(&last.rows.slice(s![
-                    shared.start() - last.start..=shared.end() - last.start,
-                    ..
-                ]));
-                if hi + 1 < n {
-                    rows.slice_mut(s![hi + 1.., ..])
-                        .assign(&whisper.stem(mel, hi + 1..n)?);
+                rows.slice_mut(s![lo_here..=hi_here, ..])
+                    .assign(&last.rows.slice(s![lo - last.start..=hi - last.start, ..]));
+                if hi_here + 1 < n {
+                    rows.slice_mut(s![hi_here + 1.., ..])
+                        .assign(&whisper.stem(mel, hi_here + 1..n)?);
                 }
                 rows
             }
-            _ => whisper.stem(mel, 0..n)?,
+            None => whisper.stem(mel, 0..n)?,
         };
         self.last = Some(Stem {
             start,

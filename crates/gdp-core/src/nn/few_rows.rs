@@ -19,6 +19,9 @@ pub(super) static KERNEL: PanelKernel = PanelKernel {
     row_group: 4,
     max_rows: MAX_ROWS,
     product: product_any_rows,
+    // (Not measured with f16 panels or prefetching on an AVX-512 CPU: this kernel reads f32 and
+    // leaves `PanelBlock::prefetch` alone.)
+    product_f16: None,
 };
 
 /// Whether this kernel exists on this CPU (AVX-512F; std caches the detection).

@@ -9,7 +9,15 @@
 //! panels with AVX2 and FMA ([`super::avx2_panels`]). Each output is the same k-ordered chain of
 //! fused multiply-adds whatever the kernel, the row count or the column split, so results depend
 //! on none of them.
+//!
+//! Two things keep the weights coming from memory fast enough, where a product's weights are not in
+//! the caches (a live stream's Whisper pass streams 28 MB of them, more than a core's share of L3,
+//! and a paced stream sleeps between passes): the first row group of each block prefetches the next
+//! block into L2, and weights that are all exactly f16 values (Whisper's ship as f16) are held as
+//! f16 where the kernel reads them, half the bytes, widened in the kernel to the same f32 values, so
+//! to the same bits.
 
+use half::f16;
 use ndarray::{ArrayView2, ArrayViewMut2, Axis};
 use rayon::prelude::*;
 
@@ -27,15 +35,17 @@ const PARALLEL_MIN_MACS: usize = 1 << 21;
 const BLOCK_BYTES: usize = 24 << 10;
 
 /// One kernel call's operands: `rows` rows of `x` (`k_len` values each, row stride `x_rs`) times
-/// a `[k_len, cols]` panel block, into the first `width` columns of `rows` rows of `out` (row
-/// stride `o_rs`): stored, or added to what is there when `accumulate` (the same chain of fused
-/// multiply-adds as one longer block).
-pub(super) struct PanelBlock<'a> {
+/// a `[k_len, cols]` panel block of `W` (f32 or f16), into the first `width` columns of `rows`
+/// rows of `out` (row stride `o_rs`): stored, or added to what is there when `accumulate` (the
+/// same chain of fused multiply-adds as one longer block). `prefetch` is the block the next calls
+/// read (empty for all but a block's first row group), for the kernel to fetch into L2 as it goes.
+pub(super) struct PanelBlock<'a, W = f32> {
     pub rows: usize,
     pub k_len: usize,
     pub x: &'a [f32],
     pub x_rs: usize,
-    pub panel: &'a [f32],
+    pub panel: &'a [W],
+    pub prefetch: &'a [W],
     pub width: usize,
     pub out: *mut f32,
     pub o_rs: isize,
@@ -52,10 +62,17 @@ macro_rules! by_row_count {
             _ => $module::$kernel::<$otherwise>($block),
         }
     };
+    // A kernel generic over the panels' element type too.
+    ($block:expr, $module:ident::$kernel:ident<$elem:ty>, [$($rows:literal),*], $otherwise:literal) => {
+        match $block.rows {
+            $($rows => $module::$kernel::<$rows, $elem>($block),)*
+            _ => $module::$kernel::<$otherwise, $elem>($block),
+        }
+    };
 }
 pub(super) use by_row_count;
 
-impl PanelBlock<'_> {
+impl<W> PanelBlock<'_, W> {
     /// In debug builds, that `x` holds `rows` rows of `k_len` and `panel` `k_len` rows of `cols`.
     pub(super) fn debug_check(&self, rows: usize, cols: usize) {
         debug_assert!(
@@ -79,6 +96,8 @@ pub struct PanelKernel {
     /// at stride `x_rs` from its start, `panel` `k_len` rows of `cols`, `width ≤ cols`, and `out`
     /// has `rows` rows of `width` columns from where it points.
     pub(super) product: unsafe fn(&PanelBlock),
+    /// The same for panels of f16, where the kernel reads them.
+    pub(super) product_f16: Option<unsafe fn(&PanelBlock<f16>)>,
 }
 
 impl PanelKernel {
@@ -101,39 +120,86 @@ pub struct Panels {
     k: usize,
     n: usize,
     kernel: &'static PanelKernel,
-    data: Vec<f32>,
+    data: PanelData,
+}
+
+/// The panels' values, and the kernel call that reads them.
+#[derive(Debug, Clone)]
+enum PanelData {
+    F32(Vec<f32>),
+    /// Every weight exactly an f16: the same values in half the bytes.
+    F16(Vec<f16>, unsafe fn(&PanelBlock<f16>)),
+}
+
+/// `w` as f16 if every value is exactly one (the same bits back in f32).
+fn exactly_f16(w: ArrayView2<f32>) -> bool {
+    w.iter()
+        .all(|&v| f16::from_f32(v).to_f32().to_bits() == v.to_bits())
+}
+
+/// `w`'s values converted by `convert` and laid out in panels of `cols` columns.
+fn pack_panels<W: Copy + Default>(
+    w: ArrayView2<f32>,
+    cols: usize,
+    convert: impl Fn(f32) -> W,
+) -> Vec<W> {
+    let (k, n) = w.dim();
+    let panels = n.div_ceil(cols);
+    let mut data = vec![W::default(); panels * k * cols];
+    // (With K = 0 there is nothing to pack.)
+    for (p, panel) in data
+        .chunks_exact_mut((k * cols).max(1))
+        .enumerate()
+        .take(panels)
+    {
+        let c0 = p * cols;
+        let width = (n - c0).min(cols);
+        for (row, dst) in panel.chunks_exact_mut(cols).enumerate() {
+            for (c, d) in dst[..width].iter_mut().enumerate() {
+                *d = convert(w[[row, c0 + c]]);
+            }
+        }
+    }
+    data
 }
 
 impl Panels {
     /// For this CPU's kernel; `None` where it has none.
     pub fn pack(w: ArrayView2<f32>) -> Option<Self> {
-        PanelKernel::for_this_cpu().map(|kernel| Self::pack_for(w, kernel))
+        PanelKernel::for_this_cpu().map(|kernel| Self::pack_for(w, kernel, true))
     }
 
-    pub(super) fn pack_for(w: ArrayView2<f32>, kernel: &'static PanelKernel) -> Self {
+    /// In f16 if `allow_f16`, the kernel reads f16 and every value is exactly one; else in f32.
+    pub(super) fn pack_for(
+        w: ArrayView2<f32>,
+        kernel: &'static PanelKernel,
+        allow_f16: bool,
+    ) -> Self {
         let (k, n) = w.dim();
-        let cols = kernel.cols;
-        let panels = n.div_ceil(cols);
-        let mut data = vec![0.0f32; panels * k * cols];
-        // (With K = 0 there is nothing to pack.)
-        for (p, panel) in data
-            .chunks_exact_mut((k * cols).max(1))
-            .enumerate()
-            .take(panels)
-        {
-            let c0 = p * cols;
-            let width = (n - c0).min(cols);
-            for (row, dst) in panel.chunks_exact_mut(cols).enumerate() {
-                for (c, d) in dst[..width].iter_mut().enumerate() {
-                    *d = w[[row, c0 + c]];
-                }
+        let data = match kernel.product_f16 {
+            Some(product) if allow_f16 && exactly_f16(w) => {
+                PanelData::F16(pack_panels(w, kernel.cols, f16::from_f32), product)
             }
-        }
+            _ => PanelData::F32(pack_panels(w, kernel.cols, |v| v)),
+        };
         Self { k, n, kernel, data }
     }
 
     pub fn dims(&self) -> (usize, usize) {
         (self.k, self.n)
+    }
+
+    /// Whether the values are held as f16.
+    pub fn is_f16(&self) -> bool {
+        matches!(self.data, PanelData::F16(..))
+    }
+
+    /// Bytes of packed weights.
+    pub fn weight_bytes(&self) -> usize {
+        match &self.data {
+            PanelData::F32(d) => std::mem::size_of_val(&d[..]),
+            PanelData::F16(d, _) => std::mem::size_of_val(&d[..]),
+        }
     }
 
     /// The most rows a product with these panels takes.
@@ -154,43 +220,58 @@ pub fn matmul(x: ArrayView2<f32>, w: &Panels, mut out: ArrayViewMut2<f32>) -> bo
     let x = x.as_standard_layout();
     let threads = rayon::current_num_threads();
     let (n, cols) = (w.n, w.kernel.cols);
-    let large = w.data.len() * 4 >= PARALLEL_MIN_WEIGHT_BYTES || m * n * k >= PARALLEL_MIN_MACS;
+    let large = w.weight_bytes() >= PARALLEL_MIN_WEIGHT_BYTES || m * n * k >= PARALLEL_MIN_MACS;
+    let serial = |first_panel, out| match &w.data {
+        PanelData::F32(data) => {
+            matmul_serial(x.view(), w, data, w.kernel.product, first_panel, out)
+        }
+        PanelData::F16(data, product) => {
+            matmul_serial(x.view(), w, data, *product, first_panel, out)
+        }
+    };
     if threads > 1 && large && n >= 2 * cols {
         let split = n.div_ceil(threads).next_multiple_of(cols);
         out.axis_chunks_iter_mut(Axis(1), split)
             .into_par_iter()
             .enumerate()
-            .for_each(|(i, o)| matmul_serial(x.view(), w, i * split / cols, o));
+            .for_each(|(i, o)| serial(i * split / cols, o));
     } else {
-        matmul_serial(x.view(), w, 0, out);
+        serial(0, out);
     }
     true
 }
 
-/// `out` = `x` (standard layout) times the panels from `first_panel` on, as many as `out` has
-/// columns for.
-fn matmul_serial(x: ArrayView2<f32>, w: &Panels, first_panel: usize, mut out: ArrayViewMut2<f32>) {
+/// `out` = `x` (standard layout) times the panels `data` of `w` from `first_panel` on, as many as
+/// `out` has columns for, by `product`.
+fn matmul_serial<W>(
+    x: ArrayView2<f32>,
+    w: &Panels,
+    data: &[W],
+    product: unsafe fn(&PanelBlock<W>),
+    first_panel: usize,
+    mut out: ArrayViewMut2<f32>,
+) {
     let (m, k) = x.dim();
     let n = out.ncols();
     let o_rs = out.strides()[0];
     let PanelKernel {
-        cols,
-        row_group,
-        product,
-        ..
+        cols, row_group, ..
     } = *w.kernel;
     let panel_len = k * cols;
     let k_block = BLOCK_BYTES / (4 * cols);
     let x = x.as_slice().expect("standard layout");
+    // This call's panels, which the prefetches stay inside.
+    let data = &data[first_panel * panel_len..][..n.div_ceil(cols) * panel_len];
     // Panel by panel, `k_block` weight rows at a time; later blocks continue the sums the first
     // one stored.
     for (p, c0) in (0..n).step_by(cols).enumerate() {
-        let panel = &w.data[(first_panel + p) * panel_len..][..panel_len];
         let width = (n - c0).min(cols);
         // K = 0 still makes one pass, which stores the zero sums.
         for k0 in (0..k.max(1)).step_by(k_block) {
             let k_len = k.saturating_sub(k0).min(k_block);
-            let block = &panel[k0 * cols..(k0 + k_len) * cols];
+            let start = p * panel_len + k0 * cols;
+            let (block, after) = data[start..].split_at(k_len * cols);
+            let next = &after[..after.len().min(k_block * cols)];
             for r0 in (0..m).step_by(row_group) {
                 let call = PanelBlock {
                     rows: m.min(r0 + row_group) - r0,
@@ -198,6 +279,7 @@ fn matmul_serial(x: ArrayView2<f32>, w: &Panels, first_panel: usize, mut out: Ar
                     x: &x[r0 * k + k0..],
                     x_rs: k,
                     panel: block,
+                    prefetch: if r0 == 0 { next } else { &[] },
                     width,
                     // SAFETY: (r0, c0) is inside `out` (r0 < m, c0 < n).
                     out: unsafe { out.as_mut_ptr().offset(r0 as isize * o_rs).add(c0) },
@@ -242,6 +324,17 @@ mod tests {
         all
     }
 
+    /// Each kernel's panels of `w`: in f32, and in f16 too where the kernel reads f16 and `w`'s
+    /// values are all f16 (they must be).
+    fn packings(w: ArrayView2<f32>, kernel: &'static PanelKernel) -> impl Iterator<Item = Panels> {
+        let f16 = kernel.product_f16.map(|_| {
+            let panels = Panels::pack_for(w, kernel, true);
+            assert!(panels.is_f16(), "f16 values packed as f32");
+            panels
+        });
+        std::iter::once(Panels::pack_for(w, kernel, false)).chain(f16)
+    }
+
     fn pool() -> rayon::ThreadPool {
         rayon::ThreadPoolBuilder::new()
             .num_threads(2)
@@ -267,27 +360,29 @@ mod tests {
                 let x = Array::from_shape_fn((m, k), |(r, i)| {
                     ((r * 5 + i * 3) % 11) as f32 / 11.0 - 0.4
                 });
+                // (Sixteenths: exactly f16 values.)
                 let w = Array::from_shape_fn((k, n + 3), |(i, c)| {
-                    ((i * 7 + c) % 13) as f32 / 13.0 - 0.5
+                    ((i * 7 + c) % 13) as f32 / 16.0 - 0.5
                 });
                 // Packed from a column slice (row stride n + 3).
                 let w = w.slice(s![.., ..n]);
                 let want = naive(&x, w);
-                let panels = Panels::pack_for(w, kernel);
-                for threads in [1, 2] {
+                for (panels, threads) in packings(w, kernel).flat_map(|p| [(p.clone(), 1), (p, 2)])
+                {
                     let mut got = Array2::from_elem((m, n), f32::NAN);
                     let ran = if threads == 1 {
                         matmul(x.view(), &panels, got.view_mut())
                     } else {
                         pool.install(|| matmul(x.view(), &panels, got.view_mut()))
                     };
-                    assert!(ran, "{m}×{k}·{k}×{n} took the {}-column path", kernel.cols);
-                    let err = (&got - &want).mapv(f32::abs).fold(0.0f32, |a, &v| a.max(v));
-                    assert!(
-                        err < 1e-4,
-                        "{m}×{k}·{k}×{n}, {} columns, {threads} threads: max error {err}",
-                        kernel.cols
+                    let what = format!(
+                        "{m}×{k}·{k}×{n}, {} columns, f16 {}, {threads} threads",
+                        kernel.cols,
+                        panels.is_f16()
                     );
+                    assert!(ran, "{what}: not taken");
+                    let err = (&got - &want).mapv(f32::abs).fold(0.0f32, |a, &v| a.max(v));
+                    assert!(err < 1e-4, "{what}: max error {err}");
                 }
             }
         }
@@ -299,11 +394,16 @@ mod tests {
         let x = Array::from_shape_fn((m, k), |(r, i)| {
             ((r * 31 + i * 17) % 101) as f32 / 37.0 - 1.3
         });
-        let w = Array::from_shape_fn((k, n), |(i, c)| ((i * 13 + c * 7) % 89) as f32 / 41.0 - 1.1);
+        // (64ths: exactly f16 values, so that the f16 panels hold the same weights.)
+        let w = Array::from_shape_fn((k, n), |(i, c)| {
+            ((i * 13 + c * 7) % 89) as f32 / 64.0 - 0.75
+        });
         let pool = pool();
         let mut first: Option<Array2<f32>> = None;
-        for kernel in kernels() {
-            let panels = Panels::pack_for(w.view(), kernel);
+        for (kernel, panels) in kernels()
+            .into_iter()
+            .flat_map(|kernel| packings(w.view(), kernel).map(move |p| (kernel, p)))
+        {
             let mut whole = Array2::zeros((m, n));
             assert!(matmul(x.view(), &panels, whole.view_mut()));
             let mut split = Array2::zeros((m, n));
@@ -321,9 +421,11 @@ mod tests {
             }
             match &first {
                 Some(f) => assert_eq!(
-                    f, &whole,
-                    "{} columns against the first kernel",
-                    kernel.cols
+                    f,
+                    &whole,
+                    "{} columns, f16 {}, against the first kernel",
+                    kernel.cols,
+                    panels.is_f16()
                 ),
                 None => first = Some(whole),
             }
@@ -333,7 +435,7 @@ mod tests {
     #[test]
     fn declines_what_it_cannot_take() {
         for kernel in kernels() {
-            let panels = Panels::pack_for(Array2::<f32>::zeros((4, 8)).view(), kernel);
+            let panels = Panels::pack_for(Array2::<f32>::zeros((4, 8)).view(), kernel, true);
             for (m, k, n) in [(kernel.max_rows + 1, 4, 8), (2, 5, 8), (2, 4, 9)] {
                 let x = Array2::<f32>::zeros((m, k));
                 let mut out = Array2::<f32>::from_elem((m, n), 7.0);
@@ -347,6 +449,22 @@ mod tests {
             let x = Array2::<f32>::zeros((2, 4));
             let mut out_t = Array2::<f32>::from_elem((8, 2), 7.0);
             assert!(!matmul(x.view(), &panels, out_t.view_mut().reversed_axes()));
+        }
+    }
+
+    #[test]
+    fn f16_only_where_every_weight_is_exactly_one() {
+        let f16 = |values: &[f32]| {
+            exactly_f16(ndarray::ArrayView2::from_shape((1, values.len()), values).unwrap())
+        };
+        assert!(f16(&[0.5, -0.0, 65504.0, 2f32.powi(-24), -3.25]));
+        // Not an f16: a tenth, past the largest f16, below the smallest, a mantissa bit too many.
+        for v in [0.1, 65520.0, 2f32.powi(-26), 1.0 + 2f32.powi(-11)] {
+            assert!(!f16(&[0.5, v]), "{v}");
+        }
+        for kernel in kernels() {
+            let w = Array2::from_elem((3, 20), 0.1f32);
+            assert!(!Panels::pack_for(w.view(), kernel, true).is_f16());
         }
     }
 }

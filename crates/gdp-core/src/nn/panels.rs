@@ -31,7 +31,8 @@ const PARALLEL_MIN_WEIGHT_BYTES: usize = 1 << 20;
 /// output layer, 7.5–8.9k also splitting the 16 × 384 × 576 frame products (3.5M MACs), no gain
 /// from splitting the sub-million-MAC products below those.
 const PARALLEL_MIN_MACS: usize = 1 << 21;
-/// Bytes of one panel's weight rows held in L1 while every row group reads them.
+/// Bytes of one panel's weight rows held in L1 while every row group reads them, in f32 (f16 panels
+/// take the same rows, in half the bytes).
 const BLOCK_BYTES: usize = 24 << 10;
 
 /// One kernel call's operands: `rows` rows of `x` (`k_len` values each, row stride `x_rs`) times

@@ -14,7 +14,8 @@ use super::panels::{self, Panels};
 /// Which kernel a product takes: bf16 AMX tiles if the layer opted in ([`Weight::with_bf16_tiles`])
 /// and the CPU has them; else, up to the CPU's panel kernel's row limit (32 rows with AVX-512, 128
 /// with AVX2), the panels of [`panels`] (packed on the first such product, so layers that only
-/// ever see many rows never pay for them); else the `gemm` crate.
+/// ever see many rows never pay for them; in f16 where every weight is exactly an f16 and the
+/// kernel reads f16); else the `gemm` crate.
 #[derive(Debug, Clone)]
 pub struct Weight {
     matrix: Array2<f32>,

@@ -7,7 +7,8 @@
 //! two weight vectors and one broadcast, of the 16 registers. The sums are the same k-ordered
 //! chains of fused multiply-adds as the AVX-512 kernel's, so both give the same bits. Panels of
 //! f16 are widened on load (F16C), and each call on a block's first rows prefetches the next block
-//! into L2, one 64-byte line per weight row.
+//! into L2 as it walks its own, one prefetch per weight row (a 64-byte line in f32, half of one in
+//! f16).
 
 #[cfg(target_arch = "x86_64")]
 use super::panels::by_row_count;

@@ -46,6 +46,17 @@ fn golden() -> (Array2<f32>, Array2<f32>) {
     (mel, g.matrix("features", t, d).unwrap())
 }
 
+/// The largest absolute difference between two arrays of the same shape.
+fn max_abs_error<D: ndarray::Dimension>(
+    a: ndarray::ArrayView<f32, D>,
+    b: ndarray::ArrayView<f32, D>,
+) -> f32 {
+    assert_eq!(a.shape(), b.shape());
+    ndarray::Zip::from(&a)
+        .and(&b)
+        .fold(0.0f32, |m, &x, &y| m.max((x - y).abs()))
+}
+
 /// The smallest per-frame cosine similarity between two `[T, D]` matrices.
 fn min_cosine(a: ArrayView2<f32>, b: ArrayView2<f32>) -> f32 {
     assert_eq!(a.dim(), b.dim());
@@ -61,9 +72,7 @@ fn log_mel_matches_whisper() {
     let (mel_ref, _) = golden();
     let mel = encoder().log_mel(&clip);
     assert_eq!(mel.dim(), mel_ref.dim());
-    let err = (&mel - &mel_ref)
-        .mapv(f32::abs)
-        .fold(0.0f32, |a, &v| a.max(v));
+    let err = max_abs_error(mel.view(), mel_ref.view());
     eprintln!("log-mel max abs error {err:.2e}");
     assert!(err < 2e-4, "log-mel max abs error {err}");
 }
@@ -74,9 +83,7 @@ fn encoder_matches_ctranslate2() {
     let enc = encoder();
     let feats = enc.encode_mel(mel_ref.view()).unwrap();
     let cos = min_cosine(feats.view(), feats_ref.view());
-    let err = (&feats - &feats_ref)
-        .mapv(f32::abs)
-        .fold(0.0f32, |a, &v| a.max(v));
+    let err = max_abs_error(feats.view(), feats_ref.view());
     eprintln!("encoder vs ctranslate2 on the same mel: min per-frame cosine {cos:.6}, max abs error {err:.2e}");
     assert!(cos >= 0.9999, "min per-frame cosine {cos}");
     // Features reach ±11; the two sum in different orders (1.3e-4 measured on an AVX2 and an AVX-512 CPU).
@@ -155,9 +162,7 @@ fn long_clips_are_chunked_and_match_per_chunk_features_away_from_the_seams() {
     for j in [1250usize, 1300, 1499] {
         let w = (j - 1250) as f32 / 250.0 + 0.5 / 250.0;
         let want = &first.row(j) * (1.0 - w) + &second.row(j - 1250) * w;
-        let err = (&feats.frames.row(j) - &want)
-            .mapv(f32::abs)
-            .fold(0.0f32, |a, &v| a.max(v));
+        let err = max_abs_error(feats.frames.row(j), want.view());
         assert!(err < 1e-4, "frame {j}: cross-fade off by {err}");
     }
 }
@@ -183,12 +188,9 @@ fn default_window_cuts_clips_into_5s_windows_cross_faded() {
         .iter()
         .map(|&s| enc.encode_mel(mel.slice(s![s..s + 500, ..])).unwrap())
         .collect();
-    let max_err = |a: ndarray::ArrayView1<f32>, b: &ndarray::Array1<f32>| {
-        (&a - b).mapv(f32::abs).fold(0.0f32, |m, &v| m.max(v))
-    };
     // Inside a window's own span (no overlap) the features are that window's.
     for (j, w, first) in [(100usize, 0usize, 0usize), (300, 1, 200), (560, 2, 350)] {
-        let err = max_err(feats.frames.row(j), &windows[w].row(j - first).to_owned());
+        let err = max_abs_error(feats.frames.row(j), windows[w].row(j - first));
         assert!(
             err < 1e-5,
             "frame {j}: {err} from window {w}'s own encoding"
@@ -198,7 +200,7 @@ fn default_window_cuts_clips_into_5s_windows_cross_faded() {
     for j in [200usize, 225, 249] {
         let wt = (j - 200) as f32 / 50.0 + 0.5 / 50.0;
         let want = &windows[0].row(j) * (1.0 - wt) + &windows[1].row(j - 200) * wt;
-        let err = max_err(feats.frames.row(j), &want);
+        let err = max_abs_error(feats.frames.row(j), want.view());
         assert!(err < 1e-4, "frame {j}: cross-fade off by {err}");
     }
 }
@@ -217,9 +219,7 @@ fn a_pass_computed_from_a_row_on_is_that_rows_on_of_the_whole_pass() {
             let part = enc.encode_mel_from(pass, first).unwrap();
             let kept = first.min(52);
             assert_eq!(part.nrows(), 53 - kept, "from row {first}");
-            let err = (&part - &whole.slice(s![kept.., ..]))
-                .mapv(f32::abs)
-                .fold(0.0f32, |a, &v| a.max(v));
+            let err = max_abs_error(part.view(), whole.slice(s![kept.., ..]));
             assert!(err < 1e-5, "from row {first}: off by {err}");
         }
     }
@@ -236,9 +236,7 @@ fn stem_rows_from_part_of_the_mel_are_the_whole_stems_rows() {
         let whole = enc.stem(pass, 0..n).unwrap();
         for (a, b) in [(0, 1), (0, 2), (1, 3), (2, n), (n - 5, n), (n - 1, n)] {
             let part = enc.stem(pass, a..b).unwrap();
-            let err = (&part - &whole.slice(s![a..b, ..]))
-                .mapv(f32::abs)
-                .fold(0.0f32, |x, &v| x.max(v));
+            let err = max_abs_error(part.view(), whole.slice(s![a..b, ..]));
             assert!(err < 1e-5, "{len} mel frames, rows {a}..{b}: off by {err}");
         }
     }

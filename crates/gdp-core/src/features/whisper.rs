@@ -20,9 +20,7 @@ use serde::Deserialize;
 
 use crate::audio::AudioClip;
 use crate::error::{GdpError, Result};
-use crate::nn::{
-    activation::Activation, attention::self_attention_from, Conv1d, LayerNorm, Linear,
-};
+use crate::nn::{activation::Activation, attention::attention, Conv1d, LayerNorm, Linear};
 use crate::weights::Weights;
 
 use super::{mel::MelSpectrogram, FrontEnd, SpeechFeatures};
@@ -105,7 +103,10 @@ struct WhisperConfig {
 #[derive(Debug, Clone)]
 struct Block {
     attn_norm: LayerNorm,
-    qkv: Linear,
+    /// The fused input projection of the file (`linear_0`, queries, keys and values) as two
+    /// layers, so that the last block computes queries only for the rows asked for.
+    queries: Linear,
+    keys_values: Linear,
     attn_out: Linear,
     ffn_norm: LayerNorm,
     ffn_in: Linear,
@@ -139,9 +140,22 @@ fn layer_norm(w: &Weights, prefix: &str, d: usize) -> Result<LayerNorm> {
 /// A block's dense layer; its products run in bf16 on AMX tiles where the CPU has them (see
 /// `nn::amx`: 5× the f32 throughput there, the features within ~1e-2 of f32).
 fn linear(w: &Weights, prefix: &str, out: usize, inp: usize) -> Result<Linear> {
+    linear_outputs(w, prefix, out, inp, 0..out)
+}
+
+/// [`linear`]'s outputs `outputs` only (rows of PyTorch's `[out, in]` weight).
+fn linear_outputs(
+    w: &Weights,
+    prefix: &str,
+    out: usize,
+    inp: usize,
+    outputs: std::ops::Range<usize>,
+) -> Result<Linear> {
+    let weight = w.matrix(&format!("{prefix}.weight"), out, inp)?;
+    let bias = w.vector(&format!("{prefix}.bias"), out)?;
     Ok(Linear::from_torch(
-        w.matrix(&format!("{prefix}.weight"), out, inp)?,
-        Some(w.vector(&format!("{prefix}.bias"), out)?),
+        weight.slice_move(s![outputs.clone(), ..]),
+        Some(bias.slice_move(s![outputs])),
     )
     .with_bf16_tiles())
 }
@@ -186,7 +200,20 @@ impl WhisperEncoder {
                 let p = format!("encoder.layer_{l}");
                 Ok(Block {
                     attn_norm: layer_norm(&w, &format!("{p}.self_attention.layer_norm"), d)?,
-                    qkv: linear(&w, &format!("{p}.self_attention.linear_0"), 3 * d, d)?,
+                    queries: linear_outputs(
+                        &w,
+                        &format!("{p}.self_attention.linear_0"),
+                        3 * d,
+                        d,
+                        0..d,
+                    )?,
+                    keys_values: linear_outputs(
+                        &w,
+                        &format!("{p}.self_attention.linear_0"),
+                        3 * d,
+                        d,
+                        d..3 * d,
+                    )?,
                     attn_out: linear(&w, &format!("{p}.self_attention.linear_1"), d, d)?,
                     ffn_norm: layer_norm(&w, &format!("{p}.ffn.layer_norm"), d)?,
                     ffn_in: linear(&w, &format!("{p}.ffn.linear_0"), 4 * d, d)?,
@@ -219,7 +246,13 @@ impl WhisperEncoder {
         self.conv1.drop_bf16_tiles();
         self.conv2.drop_bf16_tiles();
         for b in &mut self.blocks {
-            for layer in [&mut b.qkv, &mut b.attn_out, &mut b.ffn_in, &mut b.ffn_out] {
+            for layer in [
+                &mut b.queries,
+                &mut b.keys_values,
+                &mut b.attn_out,
+                &mut b.ffn_in,
+                &mut b.ffn_out,
+            ] {
                 layer.drop_bf16_tiles();
             }
         }
@@ -228,7 +261,7 @@ impl WhisperEncoder {
 
     /// Whether the dense layers' products run in bf16 on AMX tiles.
     pub fn uses_bf16_tiles(&self) -> bool {
-        self.blocks.iter().any(|b| b.qkv.has_bf16_tiles())
+        self.blocks.iter().any(|b| b.queries.has_bf16_tiles())
     }
 
     /// The same encoder cutting clips into `window` (see [`EncoderWindow`]).
@@ -263,8 +296,8 @@ impl WhisperEncoder {
 
     /// [`WhisperEncoder::encode_mel`]'s rows `first_row..` only (`[⌈T_mel / 2⌉ − first_row,
     /// d_model]`, at least one row): every row still attends over the whole pass, but the last
-    /// block's attention output, feed-forward and the final norm are computed only for the rows
-    /// asked for. A stream reads a few of each pass's rows; the rest of the last block is a
+    /// block's queries, attention output, feed-forward and the final norm are computed only for the
+    /// rows asked for. A stream reads a few of each pass's rows; the rest of the last block is a
     /// tenth of the pass.
     pub fn encode_mel_from(&self, mel: ArrayView2<f32>, first_row: usize) -> Result<Array2<f32>> {
         self.check_mel(mel)?;
@@ -346,17 +379,14 @@ impl WhisperEncoder {
         for (b, block) in self.blocks.iter().enumerate() {
             let mut h = x.clone();
             block.attn_norm.apply(h.view_mut());
-            let qkv = block.qkv.forward(h.view(), Activation::Identity);
+            let kv = block.keys_values.forward(h.view(), Activation::Identity);
             // The last block's queries: only the rows asked for (the keys and values are all rows).
-            let first = if b + 1 == self.blocks.len() {
-                first_row
-            } else {
-                0
-            };
-            let attended = self_attention_from(qkv.view(), self.config.n_heads, first);
-            if first > 0 {
-                x = x.slice_move(s![first.., ..]);
+            if b + 1 == self.blocks.len() && first_row > 0 {
+                x = x.slice_move(s![first_row.., ..]);
+                h = h.slice_move(s![first_row.., ..]);
             }
+            let q = block.queries.forward(h.view(), Activation::Identity);
+            let attended = attention(q.view(), kv.view(), self.config.n_heads);
             x += &block
                 .attn_out
                 .forward(attended.view(), Activation::Identity);

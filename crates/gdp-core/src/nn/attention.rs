@@ -10,27 +10,29 @@ use super::simd::map_view_in_place;
 /// `qkv` `[T, 3C]` (queries, keys, values side by side, as a fused projection emits them) →
 /// `[T, C]`, each of `heads` heads attending over all T positions (no mask).
 pub fn self_attention(qkv: ArrayView2<f32>, heads: usize) -> Array2<f32> {
-    self_attention_from(qkv, heads, 0)
+    let c = qkv.ncols() / 3;
+    attention(qkv.slice(s![.., ..c]), qkv.slice(s![.., c..]), heads)
 }
 
-/// [`self_attention`]'s rows `first_query..T` only, `[T − first_query, C]`: those positions'
-/// queries attend over all T keys, the same values as the whole product's rows.
-pub fn self_attention_from(qkv: ArrayView2<f32>, heads: usize, first_query: usize) -> Array2<f32> {
-    let (t, c3) = qkv.dim();
-    let first_query = first_query.min(t);
-    let c = c3 / 3;
+/// Queries `q` `[Tq, C]` attending over keys and values `kv` `[T, 2C]` (side by side) →
+/// `[Tq, C]`, `heads` heads, no mask. The queries of a few positions alone give those positions'
+/// rows of the whole self-attention, the same values.
+pub fn attention(q: ArrayView2<f32>, kv: ArrayView2<f32>, heads: usize) -> Array2<f32> {
+    let (tq, c) = q.dim();
+    let t = kv.nrows();
+    debug_assert_eq!(kv.ncols(), 2 * c);
     let dh = c / heads;
     let scale = 1.0 / (dh as f32).sqrt();
-    let mut out = Array2::zeros((t - first_query, c));
+    let mut out = Array2::zeros((tq, c));
     let mut head_outs: Vec<_> = out.axis_chunks_iter_mut(Axis(1), dh).collect();
     head_outs
         .par_iter_mut()
         .enumerate()
         .for_each(|(h, head_out)| {
-            let q = qkv.slice(s![first_query.., h * dh..(h + 1) * dh]);
-            let k = qkv.slice(s![.., c + h * dh..c + (h + 1) * dh]);
-            let v = qkv.slice(s![.., 2 * c + h * dh..2 * c + (h + 1) * dh]);
-            let mut scores = Array2::<f32>::zeros((t - first_query, t));
+            let q = q.slice(s![.., h * dh..(h + 1) * dh]);
+            let k = kv.slice(s![.., h * dh..(h + 1) * dh]);
+            let v = kv.slice(s![.., c + h * dh..c + (h + 1) * dh]);
+            let mut scores = Array2::<f32>::zeros((tq, t));
             matmul_into(q, k.t(), None, Activation::Identity, scores.view_mut());
             scores
                 .axis_iter_mut(Axis(0))
@@ -75,7 +77,7 @@ mod tests {
         });
         let whole = self_attention(qkv.view(), 2);
         for first in [0, 1, 6, 10, 11] {
-            let part = self_attention_from(qkv.view(), 2, first);
+            let part = attention(qkv.slice(s![first.., ..c]), qkv.slice(s![.., c..]), 2);
             assert_eq!(part.nrows(), t - first);
             let err = (&part - &whole.slice(s![first.., ..]))
                 .mapv(f32::abs)

@@ -238,9 +238,10 @@ fn measure_stream_windows() {
 
 #[test]
 fn every_pass_is_its_window_encoded_from_scratch() {
-    // Passes reuse the stem rows of the pass before and compute the last block only from the
-    // first row asked for: each must still be that window's mel, normalised to the running peak,
-    // encoded whole (the rows from there on). A reused row off by one frame would be far off.
+    // Passes reuse the mel frames and stem rows of the pass before and compute the last block only
+    // from the first row asked for: each must still be that window's mel, normalised to the
+    // running peak, encoded whole (the rows from there on). A reused row off by one frame would be
+    // far off.
     use gdp_core::features::mel::whisper_normalise;
     use gdp_core::stream::PassStream;
     let clip = AudioClip::load(checkout().join("tests/data/speech/espeak_fox_16k.wav")).unwrap();

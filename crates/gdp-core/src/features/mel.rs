@@ -2,6 +2,7 @@
 //! Hann window, centred frames with reflect padding (torch.stft), power spectrum, 80 Slaney mel
 //! bands (librosa's `filters.mel`), log10, clamp to max − 8, then (x + 4) / 4.
 
+use std::ops::Range;
 use std::sync::Arc;
 
 use ndarray::Array2;
@@ -103,6 +104,12 @@ impl MelSpectrogram {
     /// Mel power `[T, n_mels]`, T = ⌊len / hop⌋ (torch.stft's centred frames without the last, as
     /// Whisper does). `samples` must be longer than N_FFT / 2 for the reflect padding.
     pub fn power(&self, samples: &[f32]) -> Array2<f32> {
+        self.power_frames(samples, 0..samples.len() / self.hop)
+    }
+
+    /// Rows `frames` of [`MelSpectrogram::power`] (within its T), the same values, computed from
+    /// those frames alone.
+    pub fn power_frames(&self, samples: &[f32], frames: Range<usize>) -> Array2<f32> {
         let half = N_FFT / 2;
         let n = samples.len();
         // Reflect padding without repeating the edge sample, as torch's pad_mode="reflect".
@@ -116,9 +123,8 @@ impl MelSpectrogram {
             };
             samples[j.clamp(0, n as isize - 1) as usize]
         };
-        let frames = n / self.hop;
         let bins = N_FFT / 2 + 1;
-        let mut power = Array2::<f32>::zeros((frames, bins));
+        let mut power = Array2::<f32>::zeros((frames.len(), bins));
         power
             .as_slice_mut()
             .expect("fresh array")
@@ -129,7 +135,8 @@ impl MelSpectrogram {
                 let mut scratch =
                     vec![Complex::new(0.0f32, 0.0); self.fft.get_inplace_scratch_len()];
                 for (f, row) in out.chunks_mut(bins).enumerate() {
-                    let start = ((chunk * 64 + f) * self.hop) as isize - half as isize;
+                    let frame = frames.start + chunk * 64 + f;
+                    let start = (frame * self.hop) as isize - half as isize;
                     for (k, c) in buf.iter_mut().enumerate() {
                         *c = Complex::new(at(start + k as isize) * self.window[k], 0.0);
                     }
@@ -153,7 +160,18 @@ impl MelSpectrogram {
 
     /// log10(max(mel, 1e-10)) `[T, n_mels]`, before Whisper's normalisation.
     pub fn log10_mel(&self, samples: &[f32]) -> Array2<f32> {
-        self.power(samples).mapv(|v| v.max(1e-10).log10())
+        self.log10_mel_frames(samples, 0..samples.len() / self.hop)
+    }
+
+    /// Rows `frames` of [`MelSpectrogram::log10_mel`], computed from those frames alone.
+    pub fn log10_mel_frames(&self, samples: &[f32], frames: Range<usize>) -> Array2<f32> {
+        self.power_frames(samples, frames)
+            .mapv(|v| v.max(1e-10).log10())
+    }
+
+    /// Samples between frames.
+    pub fn hop(&self) -> usize {
+        self.hop
     }
 }
 
@@ -181,6 +199,29 @@ mod tests {
                 (f[[m, k]] - want).abs() < 1e-7,
                 "filter {m} bin {k}: {} want {want}",
                 f[[m, k]]
+            );
+        }
+    }
+
+    #[test]
+    fn frames_alone_are_the_whole_spectrogram_s_rows() {
+        let mel = MelSpectrogram::whisper();
+        // A chirp with some noise-like wobble, 0.7 s.
+        let samples: Vec<f32> = (0..11_200)
+            .map(|i| {
+                let t = i as f32 / 16_000.0;
+                (2.0 * std::f32::consts::PI * (200.0 + 900.0 * t) * t).sin() * 0.3
+                    + ((i * 7919 % 101) as f32 / 101.0 - 0.5) * 0.05
+            })
+            .collect();
+        let whole = mel.log10_mel(&samples);
+        assert_eq!(whole.nrows(), 70);
+        for frames in [0..70, 0..1, 3..9, 2..67, 69..70, 64..70, 10..10] {
+            let part = mel.log10_mel_frames(&samples, frames.clone());
+            assert_eq!(
+                part,
+                whole.slice(ndarray::s![frames.clone(), ..]),
+                "{frames:?}"
             );
         }
     }

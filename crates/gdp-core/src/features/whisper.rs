@@ -289,6 +289,17 @@ impl WhisperEncoder {
         self.mel.log10_mel(samples)
     }
 
+    /// Rows `frames` of [`WhisperEncoder::log10_mel`], computed from those frames alone (a
+    /// stream reuses the rest from the pass before).
+    pub fn log10_mel_frames(&self, samples: &[f32], frames: std::ops::Range<usize>) -> Array2<f32> {
+        self.mel.log10_mel_frames(samples, frames)
+    }
+
+    /// Samples between mel frames (160: 100 frames a second).
+    pub fn mel_hop(&self) -> usize {
+        self.mel.hop()
+    }
+
     /// One encoder pass: mel `[T_mel, n_mels]` (T_mel ≤ 3000) → `[⌈T_mel / 2⌉, d_model]`.
     pub fn encode_mel(&self, mel: ArrayView2<f32>) -> Result<Array2<f32>> {
         self.encode_mel_from(mel, 0)

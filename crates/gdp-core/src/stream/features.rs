@@ -9,6 +9,7 @@ use std::sync::Arc;
 use ndarray::Array2;
 
 use super::config::{StreamConfig, SAMPLES_PER_FEATURE};
+use super::mel_cache::MelCache;
 use super::stem_cache::StemCache;
 use crate::audio::AudioClip;
 use crate::error::{GdpError, Result};
@@ -67,7 +68,8 @@ pub struct PassStream {
     finished: bool,
     /// End (feature frames) of the last pass made; 0 before the first.
     last_end: usize,
-    /// Whisper's stem rows of the last pass, reused by the next.
+    /// Whisper's log10 mel frames and stem rows of the last pass, reused by the next.
+    mel: MelCache,
     stem: StemCache,
 }
 
@@ -82,6 +84,7 @@ impl PassStream {
             received: 0,
             finished: false,
             last_end: 0,
+            mel: MelCache::default(),
             stem: StemCache::default(),
         }
     }
@@ -171,7 +174,9 @@ impl PassStream {
         let mut skip = first_row - start;
         let rows = match &self.front_end {
             StreamFrontEnd::Whisper(whisper) => {
-                let mut mel = whisper.log10_mel(segment);
+                let mut mel = self
+                    .mel
+                    .log10_mel(whisper, segment, start * SAMPLES_PER_FEATURE)?;
                 self.peak_log_mel = mel.fold(self.peak_log_mel, |a, &b| a.max(b));
                 whisper_normalise(&mut mel, self.peak_log_mel);
                 skip = skip.min(mel.nrows().div_ceil(2).saturating_sub(1));

@@ -22,6 +22,8 @@
 
 pub mod config;
 pub mod features;
+mod mel_cache;
+mod row_cache;
 mod stem_cache;
 
 pub use config::StreamConfig;

@@ -6,26 +6,16 @@
 //! audio lies inside both (not the first two or the last frame of a pass, which Whisper's
 //! reflection padding reaches) and both are normalised to the same running peak. So a stem row
 //! away from both passes' ends is reused; only a hop's rows and a few at the ends are computed
-//! (7 of 53 with the default window): the stem is a tenth of a pass.
+//! (7 of 53 with the default window): the stem is a tenth of a pass. (The reuse itself is
+//! [`super::row_cache`]'s, as for the mel frames.)
 
 use std::ops::RangeInclusive;
 
-use ndarray::{s, Array2, ArrayView2};
+use ndarray::{Array2, ArrayView2};
 
+use super::row_cache::RowCache;
 use crate::error::Result;
 use crate::features::WhisperEncoder;
-
-/// The last pass's stem rows.
-struct Stem {
-    /// Feature frame of `rows`' first row.
-    start: usize,
-    /// Mel frames of that pass.
-    mel_frames: usize,
-    /// The running peak its mel was normalised to (compared bit for bit).
-    peak_bits: u32,
-    /// `[⌈mel_frames / 2⌉, d_model]`
-    rows: Array2<f32>,
-}
 
 /// Feature frames whose stem rows in a pass from feature frame `start` over `mel_frames` mel
 /// frames read none of its edge mel frames (rows 2 ..= (T_mel − 4) / 2 of the pass).
@@ -36,7 +26,7 @@ fn inner_rows(start: usize, mel_frames: usize) -> Option<RangeInclusive<usize>> 
 
 #[derive(Default)]
 pub struct StemCache {
-    last: Option<Stem>,
+    rows: RowCache,
 }
 
 impl StemCache {
@@ -49,49 +39,13 @@ impl StemCache {
         start: usize,
         peak: f32,
     ) -> Result<Array2<f32>> {
-        let n = mel.nrows().div_ceil(2);
-        // The feature frames (inclusive) whose rows the last pass has and this one would compute
-        // the same, with that pass.
-        let shared = self
-            .last
-            .as_ref()
-            .filter(|last| last.peak_bits == peak.to_bits())
-            .and_then(|last| {
-                let (here, there) = (
-                    inner_rows(start, mel.nrows())?,
-                    inner_rows(last.start, last.mel_frames)?,
-                );
-                let (lo, hi) = (
-                    *here.start().max(there.start()),
-                    *here.end().min(there.end()),
-                );
-                (lo <= hi).then_some((lo, hi, last))
-            });
-        let rows = match shared {
-            Some((lo, hi, last)) => {
-                let mut rows = Array2::zeros((n, last.rows.ncols()));
-                let (lo_here, hi_here) = (lo - start, hi - start);
-                if lo_here > 0 {
-                    rows.slice_mut(s![..lo_here, ..])
-                        .assign(&whisper.stem(mel, 0..lo_here)?);
-                }
-                rows.slice_mut(s![lo_here..=hi_here, ..])
-                    .assign(&last.rows.slice(s![lo - last.start..=hi - last.start, ..]));
-                if hi_here + 1 < n {
-                    rows.slice_mut(s![hi_here + 1.., ..])
-                        .assign(&whisper.stem(mel, hi_here + 1..n)?);
-                }
-                rows
-            }
-            None => whisper.stem(mel, 0..n)?,
-        };
-        self.last = Some(Stem {
+        self.rows.rows(
             start,
-            mel_frames: mel.nrows(),
-            peak_bits: peak.to_bits(),
-            rows: rows.clone(),
-        });
-        Ok(rows)
+            mel.nrows().div_ceil(2),
+            inner_rows(start, mel.nrows()),
+            peak.to_bits(),
+            |rows| whisper.stem(mel, rows),
+        )
     }
 }
 

@@ -29,7 +29,7 @@ mod stem_cache;
 pub use config::StreamConfig;
 pub use features::{EncoderPass, PassStream, StreamFrontEnd};
 
-use ndarray::{Array2, ArrayView2};
+use ndarray::{Array2, Array3, ArrayView2};
 
 use crate::error::{GdpError, Result};
 use crate::features::whisper::EncoderWindow;
@@ -244,6 +244,14 @@ impl Streamer {
         self.feature_position(self.next_frame).0
     }
 
+    /// Blended frames (each its own W-row window) that go through GdpNet together: as many as the
+    /// CPU's panel kernel takes rows for (8 with AVX2, 2 with AVX-512), so that each product has
+    /// the same bits as the frames one at a time; one where the products go to the `gemm` crate.
+    fn blended_batch_frames(&self) -> usize {
+        let rows = crate::nn::panels::PanelKernel::for_this_cpu().map_or(0, |k| k.max_rows);
+        (rows / self.net.config().window_frames).max(1)
+    }
+
     /// Where window row `r` (an animation frame, `past` before the one animated) falls in the
     /// features: (the feature frame before, the one after, the fraction between), exactly as
     /// `SpeechFeatures::resample` (clamped to the stream, the last repeated past its end).
@@ -278,30 +286,40 @@ impl Streamer {
         rows
     }
 
-    /// Frame `t`'s window `[W, D]` from `pass`, each row that `previous` (the pass one hop before)
-    /// also has blended with its: [`PASS_BLEND`] times how early in the hop the frame falls (1 for
-    /// a frame whose newest row the pass before just missed, 0 for one whose newest row is this
-    /// pass's last).
-    fn blended_window(&self, pass: &EncoderPass, previous: &EncoderPass, t: usize) -> Array2<f32> {
+    /// The windows `[count, W, D]` of frames `first..first + count` from `pass`, each row that
+    /// `previous` (the pass one hop before) also has blended with its: [`PASS_BLEND`] times how
+    /// early in the hop the frame falls (1 for a frame whose newest row the pass before just
+    /// missed, 0 for one whose newest row is this pass's last). Each frame blends its own share,
+    /// so its window is its own.
+    fn blended_windows(
+        &self,
+        pass: &EncoderPass,
+        previous: &EncoderPass,
+        first: usize,
+        count: usize,
+    ) -> Array3<f32> {
         let w = self.net.config().window_frames;
-        let (lo, _, frac) = self.feature_position(t + w - 1);
-        let newest = lo as f64 + frac as f64;
-        let last_read = (pass.end - self.config.right_frames) as f64 - 1.0;
-        let early = ((last_read - newest) / self.config.hop_frames as f64).clamp(0.0, 1.0);
-        let weight = (PASS_BLEND * early) as f32;
-        let mut rows = Array2::zeros((w, pass.rows.ncols()));
-        let mut before = ndarray::Array1::zeros(rows.ncols());
-        for (r, mut row) in rows.outer_iter_mut().enumerate() {
-            let (lo, hi, frac) = self.feature_position(t + r);
-            interpolate_into(row.view_mut(), pass, lo, hi, frac);
-            if hi < previous.end {
-                interpolate_into(before.view_mut(), previous, lo, hi, frac);
-                ndarray::Zip::from(&mut row)
-                    .and(&before)
-                    .for_each(|o, &b| *o = (1.0 - weight) * *o + weight * b);
+        let mut windows = Array3::zeros((count, w, pass.rows.ncols()));
+        let mut before = ndarray::Array1::zeros(pass.rows.ncols());
+        for (i, mut window) in windows.outer_iter_mut().enumerate() {
+            let t = first + i;
+            let (lo, _, frac) = self.feature_position(t + w - 1);
+            let newest = lo as f64 + frac as f64;
+            let last_read = (pass.end - self.config.right_frames) as f64 - 1.0;
+            let early = ((last_read - newest) / self.config.hop_frames as f64).clamp(0.0, 1.0);
+            let weight = (PASS_BLEND * early) as f32;
+            for (r, mut row) in window.outer_iter_mut().enumerate() {
+                let (lo, hi, frac) = self.feature_position(t + r);
+                interpolate_into(row.view_mut(), pass, lo, hi, frac);
+                if hi < previous.end {
+                    interpolate_into(before.view_mut(), previous, lo, hi, frac);
+                    ndarray::Zip::from(&mut row)
+                        .and(&before)
+                        .for_each(|o, &b| *o = (1.0 - weight) * *o + weight * b);
+                }
             }
         }
-        rows
+        windows
     }
 
     /// GdpNet for every frame `pass` is the one due for (all the rest, for the stream's last
@@ -334,17 +352,24 @@ impl Streamer {
         let mut out = Vec::new();
         while self.next_frame < ready {
             let first = self.next_frame;
-            let (rows, count) = match previous {
-                // Each frame blends its own share, so its window is its own.
-                Some(previous) => (self.blended_window(pass, previous, first), 1),
+            let (displacements, count) = match previous {
+                Some(previous) => {
+                    let count = (ready - first).min(self.blended_batch_frames());
+                    let windows = self.blended_windows(pass, previous, first, count);
+                    (
+                        self.net.forward_windows(windows.view(), &self.style)?,
+                        count,
+                    )
+                }
                 None => {
                     let count = (ready - first).min(crate::model::DEFAULT_BATCH_FRAMES);
-                    (self.window_rows(pass, first, count), count)
+                    let rows = self.window_rows(pass, first, count);
+                    let d = self
+                        .net
+                        .forward_window_rows(rows.view(), count, &self.style)?;
+                    (d, count)
                 }
             };
-            let displacements = self
-                .net
-                .forward_window_rows(rows.view(), count, &self.style)?;
             for (k, d) in displacements.outer_iter().enumerate() {
                 let vertices: Vec<[f32; 3]> = self
                     .template

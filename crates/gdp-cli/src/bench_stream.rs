@@ -1,7 +1,9 @@
 //! `gdp bench-stream`: the live path's latency and cost. A clip is fed at real time in 10 ms pieces,
 //! as a microphone would deliver it; for each frame, latency = when the frame came out − when the
 //! speech at its time arrived (the look-ahead plus the compute). p50 and p99 per thread count, and
-//! the CPU the process used per second of speech.
+//! the CPU the process used per second of speech: paced so, and with the same pieces fed back to
+//! back (the same work without the waits; a core that idles between passes runs them slower, so
+//! the paced share is the larger, by how much depending on the CPU and its power management).
 
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -52,21 +54,26 @@ pub fn run(args: BenchStreamArgs) -> Result<()> {
     });
     let clip = AudioClip::load(&clip_path)?;
     let piece = AudioClip::SAMPLE_RATE_HZ as usize / 100;
-    println!("| threads | look-ahead | latency p50 | latency p99 | CPU per second of speech |");
-    println!("|---|---|---|---|---|");
+    println!(
+        "| threads | look-ahead | latency p50 | latency p99 | CPU per second of speech | the same, back to back |"
+    );
+    println!("|---|---|---|---|---|---|");
     for &threads in &args.threads {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
             .build()?;
-        let rig = Shipped::FaceRig.or_default(None).ok();
-        let mut streamer = Streamer::load(
-            &Shipped::Model.or_default(args.model.clone())?,
-            args.whisper.as_deref(),
-            &Shipped::Template.or_default(None)?,
-            rig.as_deref(),
-            "0",
-            args.window.config()?,
-        )?;
+        let load = || -> Result<Streamer> {
+            let rig = Shipped::FaceRig.or_default(None).ok();
+            Ok(Streamer::load(
+                &Shipped::Model.or_default(args.model.clone())?,
+                args.whisper.as_deref(),
+                &Shipped::Template.or_default(None)?,
+                rig.as_deref(),
+                "0",
+                args.window.config()?,
+            )?)
+        };
+        let mut streamer = load()?;
         let (mut latencies, cpu) = pool.install(|| -> Result<(Vec<f64>, f64)> {
             let mut latencies = Vec::new();
             let cpu0 = cpu_secs()?;
@@ -88,17 +95,26 @@ pub fn run(args: BenchStreamArgs) -> Result<()> {
             streamer.finish()?;
             Ok((latencies, (cpu_secs()? - cpu0) / clip.duration_secs()))
         })?;
+        let mut unpaced = load()?;
+        let cpu_back_to_back = pool.install(|| -> Result<f64> {
+            let cpu0 = cpu_secs()?;
+            for chunk in clip.samples().chunks(piece) {
+                unpaced.push(chunk)?;
+            }
+            Ok((cpu_secs()? - cpu0) / clip.duration_secs())
+        })?;
         latencies.sort_by(f64::total_cmp);
         println!(
-            "| {threads} | {:.0} ms | {:.0} ms | {:.0} ms | {:.0} % of one core |",
+            "| {threads} | {:.0} ms | {:.0} ms | {:.0} ms | {:.0} % of one core | {:.0} % |",
             streamer.lookahead_ms(),
             percentile(&latencies, 0.5) * 1e3,
             percentile(&latencies, 0.99) * 1e3,
-            cpu * 100.0
+            cpu * 100.0,
+            cpu_back_to_back * 100.0
         );
     }
     println!(
-        "({:.1} s of {}, fed at real time in 10 ms pieces)",
+        "({:.1} s of {}, fed at real time in 10 ms pieces, then back to back)",
         clip.duration_secs(),
         clip_path.display()
     );

@@ -82,6 +82,35 @@ impl RowCache {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// Passes moving forward by any hop, of any length, with any edges and keys: every row
+        /// handed out is the pass's own. An inner row's value depends only on its index and the
+        /// key, an edge row's on the pass too, so a row copied where it should not be shows.
+        #[test]
+        fn every_row_is_the_pass_s_own(
+            passes in proptest::collection::vec((0usize..6, 1usize..12, 0usize..4, 0usize..4, 0u32..2), 1..20)
+        ) {
+            let mut cache = RowCache::default();
+            let mut start = 0;
+            for (id, &(hop, n, lead, tail, key)) in passes.iter().enumerate() {
+                start += hop;
+                let inner = (lead + tail < n).then(|| start + lead..=start + n - 1 - tail);
+                let value = |abs: usize| match &inner {
+                    Some(r) if r.contains(&abs) => (abs * 10 + key as usize) as f32,
+                    _ => -((abs * 1000 + id) as f32) - 1.0,
+                };
+                let rows = cache
+                    .rows(start, n, inner.clone(), key, |r| {
+                        Ok(Array2::from_shape_fn((r.len(), 3), |(i, _)| value(start + r.start + i)))
+                    })
+                    .unwrap();
+                let want = Array2::from_shape_fn((n, 3), |(i, _)| value(start + i));
+                prop_assert_eq!(rows, want);
+            }
+        }
+    }
 
     /// Row `i` (absolute) is `[i, i]`, except where a pass's edge would change it: the cache must
     /// only ever copy inner rows, and the rows it hands out are always the pass's own.

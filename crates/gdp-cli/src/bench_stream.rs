@@ -59,9 +59,6 @@ pub fn run(args: BenchStreamArgs) -> Result<()> {
     );
     println!("|---|---|---|---|---|---|");
     for &threads in &args.threads {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()?;
         let load = || -> Result<Streamer> {
             let rig = Shipped::FaceRig.or_default(None).ok();
             Ok(Streamer::load(
@@ -71,38 +68,33 @@ pub fn run(args: BenchStreamArgs) -> Result<()> {
                 rig.as_deref(),
                 "0",
                 args.window.config()?,
-            )?)
+            )?
+            .with_threads(threads)?)
         };
         let mut streamer = load()?;
-        let (mut latencies, cpu) = pool.install(|| -> Result<(Vec<f64>, f64)> {
-            let mut latencies = Vec::new();
-            let cpu0 = cpu_secs()?;
-            let started = Instant::now();
-            let mut note = |frames: Vec<gdp_core::stream::StreamFrame>| {
-                let now = started.elapsed().as_secs_f64();
-                latencies.extend(frames.iter().map(|f| now - f.time_secs));
-            };
-            for (k, chunk) in clip.samples().chunks(piece).enumerate() {
-                let due = Duration::from_secs_f64(
-                    ((k + 1) * piece) as f64 / AudioClip::SAMPLE_RATE_HZ as f64,
-                );
-                if let Some(wait) = due.checked_sub(started.elapsed()) {
-                    std::thread::sleep(wait);
-                }
-                note(streamer.push(chunk)?);
+        let mut latencies = Vec::new();
+        let cpu0 = cpu_secs()?;
+        let started = Instant::now();
+        for (k, chunk) in clip.samples().chunks(piece).enumerate() {
+            let due = Duration::from_secs_f64(
+                ((k + 1) * piece) as f64 / AudioClip::SAMPLE_RATE_HZ as f64,
+            );
+            if let Some(wait) = due.checked_sub(started.elapsed()) {
+                std::thread::sleep(wait);
             }
-            // The end of speech is not live: frames owed at the end are not latencies.
-            streamer.finish()?;
-            Ok((latencies, (cpu_secs()? - cpu0) / clip.duration_secs()))
-        })?;
+            let frames = streamer.push(chunk)?;
+            let now = started.elapsed().as_secs_f64();
+            latencies.extend(frames.iter().map(|f| now - f.time_secs));
+        }
+        // The end of speech is not live: frames owed at the end are not latencies.
+        streamer.finish()?;
+        let cpu = (cpu_secs()? - cpu0) / clip.duration_secs();
         let mut unpaced = load()?;
-        let cpu_back_to_back = pool.install(|| -> Result<f64> {
-            let cpu0 = cpu_secs()?;
-            for chunk in clip.samples().chunks(piece) {
-                unpaced.push(chunk)?;
-            }
-            Ok((cpu_secs()? - cpu0) / clip.duration_secs())
-        })?;
+        let cpu0 = cpu_secs()?;
+        for chunk in clip.samples().chunks(piece) {
+            unpaced.push(chunk)?;
+        }
+        let cpu_back_to_back = (cpu_secs()? - cpu0) / clip.duration_secs();
         latencies.sort_by(f64::total_cmp);
         println!(
             "| {threads} | {:.0} ms | {:.0} ms | {:.0} ms | {:.0} % of one core | {:.0} % |",

@@ -67,6 +67,10 @@ pub struct StreamArgs {
     /// Whisper's own (whisper-tiny.en-encoder.safetensors) streams with any window.
     #[arg(long)]
     pub whisper: Option<PathBuf>,
+    /// Threads the stream runs on (its passes are too small to split well: more threads cost more
+    /// CPU for the same latency on a 2-core CPU).
+    #[arg(long, default_value_t = gdp_core::stream::DEFAULT_THREADS)]
+    pub threads: usize,
     #[command(flatten)]
     pub window: StreamWindowArgs,
 }
@@ -119,7 +123,8 @@ pub fn run(args: StreamArgs) -> Result<()> {
         rig.as_deref(),
         &args.style,
         args.window.config()?,
-    )?;
+    )?
+    .with_threads(args.threads)?;
     let names: Vec<String> = streamer
         .weight_names()
         .iter()

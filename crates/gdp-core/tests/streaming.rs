@@ -129,6 +129,21 @@ fn chunking_does_not_change_the_frames_and_memory_stays_bounded() {
 }
 
 #[test]
+fn the_stream_s_threads_do_not_change_its_frames() {
+    let clip = AudioClip::load(checkout().join("tests/data/speech/espeak_fox_16k.wav")).unwrap();
+    let config = StreamConfig::DEFAULT;
+    let one = streamer(config);
+    assert_eq!(one.threads(), gdp_core::stream::DEFAULT_THREADS);
+    let two = streamer(config).with_threads(2).unwrap();
+    assert_eq!(two.threads(), 2);
+    let (a, _) = run_with(one, clip.samples(), 1_600);
+    let (b, _) = run_with(two, clip.samples(), 1_600);
+    assert_eq!(a.len(), b.len());
+    let diff = largest_difference(&a, &b);
+    assert!(diff <= 1e-5, "1 and 2 threads differ by up to {diff}");
+}
+
+#[test]
 fn an_encoder_tuned_for_a_window_streams_only_with_it() {
     let tuned_path =
         std::env::temp_dir().join(format!("gdp-tuned-{}.safetensors", std::process::id()));

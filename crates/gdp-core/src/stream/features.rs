@@ -122,13 +122,19 @@ impl PassStream {
         Ok(())
     }
 
+    /// Whether the next pass's audio has arrived (before the stream's end).
+    pub fn pass_due(&self) -> bool {
+        let end = self.last_end + self.config.hop_frames;
+        !self.finished && end * SAMPLES_PER_FEATURE <= self.received
+    }
+
     /// The next pass whose audio has arrived, with rows from feature frame `first_row` on (clamped
     /// into the pass); `None` until the next hop of audio is in.
     pub fn next_pass(&mut self, first_row: usize) -> Result<Option<EncoderPass>> {
-        let end = self.last_end + self.config.hop_frames;
-        if self.finished || end * SAMPLES_PER_FEATURE > self.received {
+        if !self.pass_due() {
             return Ok(None);
         }
+        let end = self.last_end + self.config.hop_frames;
         self.encode(end, first_row, false).map(Some)
     }
 

@@ -50,6 +50,12 @@ use std::sync::Arc;
 /// animation and the same lip closures; 1 smooths a little more for 0.004 mm.
 pub const PASS_BLEND: f64 = 0.5;
 
+/// Threads a stream's work runs on unless [`Streamer::with_threads`] says otherwise. A pass is
+/// ~10 ms of products, too little to split well: on a 2-core AVX2 CPU two threads gave the same
+/// latency (p50 and p99 within 3 ms) for 1–4 points more CPU per second of speech
+/// (`gdp bench-stream`; docs/results.md, "Streaming").
+pub const DEFAULT_THREADS: usize = 1;
+
 /// One animation frame, final.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StreamFrame {
@@ -75,6 +81,17 @@ pub struct Streamer {
     previous_weights: Option<Vec<f32>>,
     /// The last pass animated from, for [`PASS_BLEND`].
     previous_pass: Option<EncoderPass>,
+    /// The stream's own threads ([`DEFAULT_THREADS`]), whatever pool the caller runs in.
+    pool: Arc<rayon::ThreadPool>,
+}
+
+fn thread_pool(threads: usize) -> Result<Arc<rayon::ThreadPool>> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.max(1))
+        .thread_name(|i| format!("gdp-stream-{i}"))
+        .build()
+        .map(Arc::new)
+        .map_err(|e| GdpError::Config(format!("the stream's {threads} threads: {e}")))
 }
 
 impl Streamer {
@@ -107,7 +124,19 @@ impl Streamer {
             next_frame: 0,
             previous_weights: None,
             previous_pass: None,
+            pool: thread_pool(DEFAULT_THREADS)?,
         })
+    }
+
+    /// The same stream on `threads` threads of its own (at least one; the frames are the same).
+    pub fn with_threads(mut self, threads: usize) -> Result<Self> {
+        self.pool = thread_pool(threads)?;
+        Ok(self)
+    }
+
+    /// Threads the stream's work runs on.
+    pub fn threads(&self) -> usize {
+        self.pool.current_num_threads()
     }
 
     /// A stream from files: the model, the template, and a rig whose neutral is the template
@@ -217,6 +246,21 @@ impl Streamer {
     /// Adds 16 kHz mono samples; returns the frames that became final.
     pub fn push(&mut self, samples: &[f32]) -> Result<Vec<StreamFrame>> {
         self.passes.push(samples)?;
+        if !self.passes.pass_due() {
+            return Ok(Vec::new());
+        }
+        let pool = Arc::clone(&self.pool);
+        pool.install(|| self.animate_due_passes())
+    }
+
+    /// Ends the stream: the frames still owed, the end of the audio standing in for the future.
+    pub fn finish(&mut self) -> Result<Vec<StreamFrame>> {
+        let pool = Arc::clone(&self.pool);
+        pool.install(|| self.finish_here())
+    }
+
+    /// The frames of every pass whose audio has arrived, on the calling thread.
+    fn animate_due_passes(&mut self) -> Result<Vec<StreamFrame>> {
         let mut frames = Vec::new();
         while let Some(pass) = self.passes.next_pass(self.first_row_read())? {
             let previous = self.previous_pass.take();
@@ -226,8 +270,8 @@ impl Streamer {
         Ok(frames)
     }
 
-    /// Ends the stream: the frames still owed, the end of the audio standing in for the future.
-    pub fn finish(&mut self) -> Result<Vec<StreamFrame>> {
+    /// [`Streamer::finish`] on the calling thread.
+    fn finish_here(&mut self) -> Result<Vec<StreamFrame>> {
         if self.finished {
             return Ok(Vec::new());
         }

@@ -52,8 +52,10 @@ pub const PASS_BLEND: f64 = 0.5;
 
 /// Threads a stream's work runs on unless [`Streamer::with_threads`] says otherwise. A pass is
 /// ~10 ms of products, too little to split well: on a 2-core AVX2 CPU two threads gave the same
-/// latency (p50 and p99 within 3 ms) for 1–4 points more CPU per second of speech
-/// (`gdp bench-stream`; docs/results.md, "Streaming").
+/// latency (p50 and p99 within 3 ms) and no less CPU per second of speech (about the same paced,
+/// 1–4 points more back to back; `gdp bench-stream`, docs/results.md, "Streaming"). On the
+/// caller's pool instead (rayon's global one, all cores), `gdp stream --realtime` took a fifth
+/// more CPU than on one thread of its own (7 interleaved runs on the 26.7 s recording, medians).
 pub const DEFAULT_THREADS: usize = 1;
 
 /// One animation frame, final.

@@ -140,24 +140,44 @@ fn layer_norm(w: &Weights, prefix: &str, d: usize) -> Result<LayerNorm> {
 /// A block's dense layer; its products run in bf16 on AMX tiles where the CPU has them (see
 /// `nn::amx`: 5× the f32 throughput there, the features within ~1e-2 of f32).
 fn linear(w: &Weights, prefix: &str, out: usize, inp: usize) -> Result<Linear> {
-    linear_outputs(w, prefix, out, inp, 0..out)
+    let (weight, bias) = linear_tensors(w, prefix, out, inp)?;
+    Ok(dense(weight, bias))
 }
 
-/// [`linear`]'s outputs `outputs` only (rows of PyTorch's `[out, in]` weight).
-fn linear_outputs(
+/// [`linear`]'s layer as two, its outputs `..at` and `at..` (rows of PyTorch's `[out, in]`
+/// weight), read from the file once.
+fn split_linear(
     w: &Weights,
     prefix: &str,
     out: usize,
     inp: usize,
-    outputs: std::ops::Range<usize>,
-) -> Result<Linear> {
-    let weight = w.matrix(&format!("{prefix}.weight"), out, inp)?;
-    let bias = w.vector(&format!("{prefix}.bias"), out)?;
-    Ok(Linear::from_torch(
-        weight.slice_move(s![outputs.clone(), ..]),
-        Some(bias.slice_move(s![outputs])),
-    )
-    .with_bf16_tiles())
+    at: usize,
+) -> Result<(Linear, Linear)> {
+    let (weight, bias) = linear_tensors(w, prefix, out, inp)?;
+    let part = |rows: std::ops::Range<usize>| {
+        dense(
+            weight.slice(s![rows.clone(), ..]).to_owned(),
+            bias.slice(s![rows]).to_owned(),
+        )
+    };
+    Ok((part(0..at), part(at..out)))
+}
+
+/// PyTorch's `weight` `[out, in]` and `bias` `[out]` of the layer at `prefix`.
+fn linear_tensors(
+    w: &Weights,
+    prefix: &str,
+    out: usize,
+    inp: usize,
+) -> Result<(Array2<f32>, Array1<f32>)> {
+    Ok((
+        w.matrix(&format!("{prefix}.weight"), out, inp)?,
+        w.vector(&format!("{prefix}.bias"), out)?,
+    ))
+}
+
+fn dense(weight: Array2<f32>, bias: Array1<f32>) -> Linear {
+    Linear::from_torch(weight, Some(bias)).with_bf16_tiles()
 }
 
 impl WhisperEncoder {
@@ -198,22 +218,12 @@ impl WhisperEncoder {
             .into_par_iter()
             .map(|l| {
                 let p = format!("encoder.layer_{l}");
+                let (queries, keys_values) =
+                    split_linear(&w, &format!("{p}.self_attention.linear_0"), 3 * d, d, d)?;
                 Ok(Block {
                     attn_norm: layer_norm(&w, &format!("{p}.self_attention.layer_norm"), d)?,
-                    queries: linear_outputs(
-                        &w,
-                        &format!("{p}.self_attention.linear_0"),
-                        3 * d,
-                        d,
-                        0..d,
-                    )?,
-                    keys_values: linear_outputs(
-                        &w,
-                        &format!("{p}.self_attention.linear_0"),
-                        3 * d,
-                        d,
-                        d..3 * d,
-                    )?,
+                    queries,
+                    keys_values,
                     attn_out: linear(&w, &format!("{p}.self_attention.linear_1"), d, d)?,
                     ffn_norm: layer_norm(&w, &format!("{p}.ffn.layer_norm"), d)?,
                     ffn_in: linear(&w, &format!("{p}.ffn.linear_0"), 4 * d, d)?,

@@ -122,10 +122,14 @@ impl PassStream {
         Ok(())
     }
 
+    /// End (feature frames) of the next pass.
+    fn next_end(&self) -> usize {
+        self.last_end + self.config.hop_frames
+    }
+
     /// Whether the next pass's audio has arrived (before the stream's end).
     pub fn pass_due(&self) -> bool {
-        let end = self.last_end + self.config.hop_frames;
-        !self.finished && end * SAMPLES_PER_FEATURE <= self.received
+        !self.finished && self.next_end() * SAMPLES_PER_FEATURE <= self.received
     }
 
     /// The next pass whose audio has arrived, with rows from feature frame `first_row` on (clamped
@@ -134,8 +138,7 @@ impl PassStream {
         if !self.pass_due() {
             return Ok(None);
         }
-        let end = self.last_end + self.config.hop_frames;
-        self.encode(end, first_row, false).map(Some)
+        self.encode(self.next_end(), first_row, false).map(Some)
     }
 
     /// Ends the stream; its last pass then comes from [`PassStream::last_pass`].

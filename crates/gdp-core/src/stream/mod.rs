@@ -347,11 +347,11 @@ impl Streamer {
         let w = self.net.config().window_frames;
         let mut windows = Array3::zeros((count, w, pass.rows.ncols()));
         let mut before = ndarray::Array1::zeros(pass.rows.ncols());
+        let last_read = (pass.end - self.config.right_frames) as f64 - 1.0;
         for (i, mut window) in windows.outer_iter_mut().enumerate() {
             let t = first + i;
             let (lo, _, frac) = self.feature_position(t + w - 1);
             let newest = lo as f64 + frac as f64;
-            let last_read = (pass.end - self.config.right_frames) as f64 - 1.0;
             let early = ((last_read - newest) / self.config.hop_frames as f64).clamp(0.0, 1.0);
             let weight = (PASS_BLEND * early) as f32;
             for (r, mut row) in window.outer_iter_mut().enumerate() {

@@ -44,12 +44,12 @@ impl RowCache {
         let shared = self
             .last
             .as_ref()
-            .filter(|last| last.key == key)
+            .filter(|last| n > 0 && last.key == key)
             .zip(inner.as_ref())
             .and_then(|(last, here)| {
                 let lo = *here.start().max(last.inner.start()).max(&start);
                 let hi = (*here.end().min(last.inner.end())).min(start + n - 1);
-                (n > 0 && lo <= hi).then_some((lo, hi, last))
+                (lo <= hi).then_some((lo, hi, last))
             });
         let rows = match shared {
             Some((lo, hi, last)) => {

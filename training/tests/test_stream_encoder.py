@@ -28,12 +28,12 @@ def fox() -> np.ndarray:
     return audio.astype(np.float32)
 
 
-def test_the_torch_encoder_is_the_rust_one(tmp_path):
+def test_the_torch_encoder_is_the_rust_one(tmp_path, f32_kernel_path):
     clip = tmp_path / "fox4s.wav"
     write_wav(clip, fox()[: 4 * 16_000])  # under the 5 s window: one pass in Rust too
     out = tmp_path / "f.npy"
     subprocess.run([str(gdp_binary()), "features", str(clip), "-o", str(out)], check=True, capture_output=True,
-                   env={"GDP_AMX": "0", "PATH": "/usr/bin:/bin"})
+                   env=f32_kernel_path)
     audio = torch.from_numpy(read_wav_mono(clip)[0].astype(np.float32))
     log = log10_mel(audio)
     with torch.no_grad():
@@ -44,7 +44,7 @@ def test_the_torch_encoder_is_the_rust_one(tmp_path):
 
 
 @pytest.mark.parametrize("hop_s, right_s", [(0.06, 0.0), (0.04, 0.02)])  # the shipped window, and the one before
-def test_the_twin_streams_what_gdp_stream_does(tmp_path, hop_s, right_s):
+def test_the_twin_streams_what_gdp_stream_does(tmp_path, hop_s, right_s, f32_kernel_path):
     window = StreamWindow.from_name(f"whisper-tiny.en-stream-c1000-h{round(hop_s * 1000)}-r{round(right_s * 1000)}")
     net = load_gdpnet(str(MODEL))
     cfg = net.cfg
@@ -57,7 +57,7 @@ def test_the_twin_streams_what_gdp_stream_does(tmp_path, hop_s, right_s):
     pcm = (np.clip(fox(), -1, 1) * 32767).astype("<i2").tobytes()
     done = subprocess.run([str(gdp_binary()), "stream", "--whisper", str(WHISPER), "--out", str(out),
                            "--stream-context-s", "1", "--stream-hop-s", str(hop_s), "--stream-right-s", str(right_s)],
-                          input=pcm, capture_output=True, check=True, env={"GDP_AMX": "0", "PATH": "/usr/bin:/bin"})
+                          input=pcm, capture_output=True, check=True, env=f32_kernel_path)
     assert b"look-ahead 197 ms" in done.stderr, done.stderr
     rust = np.load(out)
     rest = np.array([[float(x) for x in line.split()[1:4]] for line in TEMPLATE.read_text().splitlines() if line.startswith("v ")])

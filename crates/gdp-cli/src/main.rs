@@ -37,6 +37,12 @@ enum Command {
     BenchSolve(bench_solve::BenchSolveArgs),
     /// Time the live path: latency from speech to frame (p50, p99) and CPU per second of speech.
     BenchStream(bench_stream::BenchStreamArgs),
+    /// List the kernel paths (GDP_KERNELS=NAME): which this CPU runs, and the one in use.
+    Kernels {
+        /// Only the names of the paths this CPU runs, one a line.
+        #[arg(long)]
+        names: bool,
+    },
     /// Print a model's configuration (sizes, switches, subject names).
     Info {
         /// Model weights (.safetensors).
@@ -46,7 +52,10 @@ enum Command {
 }
 
 fn main() -> anyhow::Result<()> {
-    match Cli::parse().command {
+    let cli = Cli::parse();
+    // A bad GDP_KERNELS is refused here rather than warned about at the first product.
+    let path = gdp_core::nn::kernel_path::check_environment()?;
+    match cli.command {
         Command::Animate(args) => animate::run(args),
         Command::Features(args) => animate::features(args),
         Command::Stream(args) => stream::run(args),
@@ -54,11 +63,32 @@ fn main() -> anyhow::Result<()> {
         Command::BenchFrontEnd(args) => bench_front_end::run(args),
         Command::BenchSolve(args) => bench_solve::run(args),
         Command::BenchStream(args) => bench_stream::run(args),
+        Command::Kernels { names } => {
+            print_kernel_paths(path, names);
+            Ok(())
+        }
         Command::Info { model } => {
             let path = gdp_core::shipped::Shipped::Model.or_default(model)?;
             let net = gdp_core::GdpNet::load(&path)?;
             println!("{}", serde_json::to_string_pretty(net.config())?);
             Ok(())
+        }
+    }
+}
+
+/// `gdp kernels`: every path, whether this CPU runs it, and the one `GDP_KERNELS` gives.
+fn print_kernel_paths(in_use: gdp_core::nn::KernelPath, names_only: bool) {
+    for path in gdp_core::nn::KernelPath::ALL {
+        match (path.missing(), names_only) {
+            (None, true) => println!("{path}"),
+            (None, false) => {
+                let mark = if path == in_use { "  (in use)" } else { "" };
+                println!("{:<9} runs{mark}", path.name());
+            }
+            (Some(lacking), false) => {
+                println!("{:<9} not on this CPU: needs {lacking}", path.name())
+            }
+            (Some(_), true) => {}
         }
     }
 }

@@ -36,6 +36,8 @@ pub mod rig;
 pub mod shipped;
 pub mod stream;
 pub mod style;
+#[doc(hidden)]
+pub mod testing;
 pub mod weights;
 
 pub use animation::Animation;

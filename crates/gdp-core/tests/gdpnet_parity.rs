@@ -13,29 +13,33 @@ fn data_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/data/gdpnet")
 }
 
-#[test]
-fn every_variant_matches_pytorch_within_1e_4() {
-    for variant in ["voca", "dense", "attention", "gdpnet"] {
-        let net = GdpNet::load(data_dir().join(format!("{variant}.safetensors"))).unwrap();
-        let io = Weights::open(data_dir().join(format!("{variant}_io.safetensors"))).unwrap();
-        let [b, w, d] = io.shape("windows").unwrap()[..] else {
-            panic!("windows rank")
-        };
-        let windows: Array3<f32> = io.tensor3("windows", [b, w, d]).unwrap();
-        let s = io.shape("style").unwrap()[0];
-        let style = Style::blend(io.vector("style", s).unwrap().to_vec()).unwrap();
-        let expected: Array2<f32> = io
-            .matrix("expected", b, 3 * net.config().num_vertices)
-            .unwrap();
-        let got = net.forward_windows(windows.view(), &style).unwrap();
-        let err = (&got - &expected)
-            .mapv(f32::abs)
-            .fold(0.0f32, |a, &v| a.max(v));
-        assert!(err <= 1e-4, "{variant}: max abs error {err}");
-        assert!(
-            expected.iter().any(|v| v.abs() > 1e-2),
-            "{variant}: golden output is trivially small"
-        );
+gdp_core::kernel_path_test! {
+    fn every_variant_matches_pytorch_within_1e_4() {
+        let mut largest = 0.0f32;
+        for variant in ["voca", "dense", "attention", "gdpnet"] {
+            let net = GdpNet::load(data_dir().join(format!("{variant}.safetensors"))).unwrap();
+            let io = Weights::open(data_dir().join(format!("{variant}_io.safetensors"))).unwrap();
+            let [b, w, d] = io.shape("windows").unwrap()[..] else {
+                panic!("windows rank")
+            };
+            let windows: Array3<f32> = io.tensor3("windows", [b, w, d]).unwrap();
+            let s = io.shape("style").unwrap()[0];
+            let style = Style::blend(io.vector("style", s).unwrap().to_vec()).unwrap();
+            let expected: Array2<f32> = io
+                .matrix("expected", b, 3 * net.config().num_vertices)
+                .unwrap();
+            let got = net.forward_windows(windows.view(), &style).unwrap();
+            let err = (&got - &expected)
+                .mapv(f32::abs)
+                .fold(0.0f32, |a, &v| a.max(v));
+            largest = largest.max(err);
+            assert!(err <= 1e-4, "{variant}: max abs error {err}");
+            assert!(
+                expected.iter().any(|v| v.abs() > 1e-2),
+                "{variant}: golden output is trivially small"
+            );
+        }
+        eprintln!("measured: largest difference {largest:e} (bound 1e-4)");
     }
 }
 
@@ -200,50 +204,58 @@ fn bad_styles_and_feature_dims_are_clear_errors() {
     );
 }
 
-#[test]
-fn whole_clip_animation_equals_frame_by_frame_and_is_batch_independent() {
-    let net = GdpNet::load(data_dir().join("gdpnet.safetensors")).unwrap();
-    let feats = gdp_core::SpeechFeatures::new(
-        Array2::from_shape_fn((700, 24), |(t, c)| (t as f32 * 0.05 + c as f32).sin()),
-        50.0,
-        "sine",
-    )
-    .unwrap();
-    let style = net.style("M1").unwrap();
-    let all = net.animate(&feats, &style).unwrap();
-    assert_eq!(all.nrows(), 840, "14 s at 60 fps");
-    let frames = net.animation_features(&feats).unwrap();
-    let mut by_seven = Array2::zeros(all.dim());
-    net.animate_blocks(&frames, &style, 7, |first, block| {
-        by_seven
-            .slice_mut(ndarray::s![first..first + block.nrows(), ..])
-            .assign(block);
-    })
-    .unwrap();
-    let err = (&all - &by_seven)
-        .mapv(f32::abs)
-        .fold(0.0f32, |a, &v| a.max(v));
-    assert!(err < 1e-5, "batching changed the output by {err}");
-}
-
-#[test]
-fn sliding_clip_path_equals_explicit_windows() {
-    for variant in ["voca", "gdpnet"] {
-        let net = GdpNet::load(data_dir().join(format!("{variant}.safetensors"))).unwrap();
-        let frames =
-            Array2::from_shape_fn((90, 24), |(t, c)| ((t * 7 + c * 3) % 11) as f32 / 5.0 - 1.0);
-        let feats = gdp_core::SpeechFeatures::new(frames.clone(), 60.0, "ramp").unwrap();
-        let style = net.style("F2").unwrap();
-        let sliding = net.animate(&feats, &style).unwrap();
-        let windowed = net
-            .forward_windows(
-                gdp_core::model::windows::windows(frames.view(), 0, 90, 16, 8).view(),
-                &style,
-            )
-            .unwrap();
-        let err = (&sliding - &windowed)
+gdp_core::kernel_path_test! {
+    fn whole_clip_animation_equals_frame_by_frame_and_is_batch_independent() {
+        let mut largest = 0.0f32;
+        let net = GdpNet::load(data_dir().join("gdpnet.safetensors")).unwrap();
+        let feats = gdp_core::SpeechFeatures::new(
+            Array2::from_shape_fn((700, 24), |(t, c)| (t as f32 * 0.05 + c as f32).sin()),
+            50.0,
+            "sine",
+        )
+        .unwrap();
+        let style = net.style("M1").unwrap();
+        let all = net.animate(&feats, &style).unwrap();
+        assert_eq!(all.nrows(), 840, "14 s at 60 fps");
+        let frames = net.animation_features(&feats).unwrap();
+        let mut by_seven = Array2::zeros(all.dim());
+        net.animate_blocks(&frames, &style, 7, |first, block| {
+            by_seven
+                .slice_mut(ndarray::s![first..first + block.nrows(), ..])
+                .assign(block);
+        })
+        .unwrap();
+        let err = (&all - &by_seven)
             .mapv(f32::abs)
             .fold(0.0f32, |a, &v| a.max(v));
-        assert!(err < 1e-5, "{variant}: {err}");
+        largest = largest.max(err);
+        assert!(err < 1e-5, "batching changed the output by {err}");
+        eprintln!("measured: largest difference {largest:e} (bound 1e-5)");
+    }
+}
+
+gdp_core::kernel_path_test! {
+    fn sliding_clip_path_equals_explicit_windows() {
+        let mut largest = 0.0f32;
+        for variant in ["voca", "gdpnet"] {
+            let net = GdpNet::load(data_dir().join(format!("{variant}.safetensors"))).unwrap();
+            let frames =
+                Array2::from_shape_fn((90, 24), |(t, c)| ((t * 7 + c * 3) % 11) as f32 / 5.0 - 1.0);
+            let feats = gdp_core::SpeechFeatures::new(frames.clone(), 60.0, "ramp").unwrap();
+            let style = net.style("F2").unwrap();
+            let sliding = net.animate(&feats, &style).unwrap();
+            let windowed = net
+                .forward_windows(
+                    gdp_core::model::windows::windows(frames.view(), 0, 90, 16, 8).view(),
+                    &style,
+                )
+                .unwrap();
+            let err = (&sliding - &windowed)
+                .mapv(f32::abs)
+                .fold(0.0f32, |a, &v| a.max(v));
+            largest = largest.max(err);
+            assert!(err < 1e-5, "{variant}: {err}");
+        }
+        eprintln!("measured: largest difference {largest:e} (bound 1e-5)");
     }
 }

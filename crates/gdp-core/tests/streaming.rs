@@ -94,53 +94,60 @@ fn largest_difference(a: &[StreamFrame], b: &[StreamFrame]) -> f32 {
         .fold(0.0, f32::max)
 }
 
-#[test]
-fn chunking_does_not_change_the_frames_and_memory_stays_bounded() {
-    let clip = AudioClip::load(checkout().join("tests/data/speech/espeak_fox_16k.wav")).unwrap();
-    let samples = clip.samples();
-    let config = StreamConfig::DEFAULT;
-    let (reference, _) = run(samples, 48_000, config);
-    let offline_frames = ((samples.len() / 160).div_ceil(2) as f64 * 60.0 / 50.0).round() as usize;
-    assert_eq!(
-        reference.len(),
-        offline_frames,
-        "as many frames as `gdp animate`"
-    );
-    assert!(reference
-        .iter()
-        .enumerate()
-        .all(|(i, f)| f.index == i && f.weights.len() == 19));
-    // One pass's audio and the next hop (the last pass is kept for the stream's end).
-    let window = (config.window_frames() + config.hop_frames) * 320;
-    for chunk in [1usize, 17, 1_000, 7_919] {
-        let (frames, most_buffered) = run(samples, chunk, config);
-        assert_eq!(frames.len(), reference.len(), "chunks of {chunk}");
-        let diff = largest_difference(&frames, &reference);
-        assert!(
-            diff <= 1e-5,
-            "chunks of {chunk} samples: frames differ by up to {diff}"
+gdp_core::kernel_path_test! {
+    fn chunking_does_not_change_the_frames_and_memory_stays_bounded() {
+        let clip = AudioClip::load(checkout().join("tests/data/speech/espeak_fox_16k.wav")).unwrap();
+        let samples = clip.samples();
+        let config = StreamConfig::DEFAULT;
+        let (reference, _) = run(samples, 48_000, config);
+        let offline_frames = ((samples.len() / 160).div_ceil(2) as f64 * 60.0 / 50.0).round() as usize;
+        assert_eq!(
+            reference.len(),
+            offline_frames,
+            "as many frames as `gdp animate`"
         );
-        assert!(
-            most_buffered <= window + chunk,
-            "chunks of {chunk}: {most_buffered} samples held, the window is {window}"
-        );
-        eprintln!("chunks of {chunk} samples: largest difference from 3 s chunks {diff:e}; at most {most_buffered} samples held");
+        assert!(reference
+            .iter()
+            .enumerate()
+            .all(|(i, f)| f.index == i && f.weights.len() == 19));
+        // One pass's audio and the next hop (the last pass is kept for the stream's end).
+        let window = (config.window_frames() + config.hop_frames) * 320;
+        for chunk in [1usize, 17, 1_000, 7_919] {
+            let (frames, most_buffered) = run(samples, chunk, config);
+            assert_eq!(frames.len(), reference.len(), "chunks of {chunk}");
+            let diff = largest_difference(&frames, &reference);
+            assert!(
+                diff <= 1e-5,
+                "chunks of {chunk} samples: frames differ by up to {diff}"
+            );
+            assert!(
+                most_buffered <= window + chunk,
+                "chunks of {chunk}: {most_buffered} samples held, the window is {window}"
+            );
+            // Within one kernel path the passes are the same products whatever the chunking: 0
+            // measured on every path.
+            eprintln!("measured: chunks of {chunk} samples: largest difference from 3 s chunks {diff:e}; at most {most_buffered} samples held");
+        }
     }
 }
 
-#[test]
-fn the_stream_s_threads_do_not_change_its_frames() {
-    let clip = AudioClip::load(checkout().join("tests/data/speech/espeak_fox_16k.wav")).unwrap();
-    let config = StreamConfig::DEFAULT;
-    let one = streamer(config);
-    assert_eq!(one.threads(), gdp_core::stream::DEFAULT_THREADS);
-    let two = streamer(config).with_threads(2).unwrap();
-    assert_eq!(two.threads(), 2);
-    let (a, _) = run_with(one, clip.samples(), 1_600);
-    let (b, _) = run_with(two, clip.samples(), 1_600);
-    assert_eq!(a.len(), b.len());
-    let diff = largest_difference(&a, &b);
-    assert!(diff <= 1e-5, "1 and 2 threads differ by up to {diff}");
+gdp_core::kernel_path_test! {
+    fn the_stream_s_threads_do_not_change_its_frames() {
+        let clip = AudioClip::load(checkout().join("tests/data/speech/espeak_fox_16k.wav")).unwrap();
+        let config = StreamConfig::DEFAULT;
+        let one = streamer(config);
+        assert_eq!(one.threads(), gdp_core::stream::DEFAULT_THREADS);
+        let two = streamer(config).with_threads(2).unwrap();
+        assert_eq!(two.threads(), 2);
+        let (a, _) = run_with(one, clip.samples(), 1_600);
+        let (b, _) = run_with(two, clip.samples(), 1_600);
+        assert_eq!(a.len(), b.len());
+        let diff = largest_difference(&a, &b);
+        // The panels' column splits and the `gemm` crate's row blocks sum each output in the same
+        // order on 1 and 2 threads: 0 measured on every path.
+        eprintln!("measured: 1 and 2 threads differ by up to {diff:e}");
+        assert!(diff <= 1e-5, "1 and 2 threads differ by up to {diff}");
+    }
 }
 
 #[test]
@@ -251,62 +258,82 @@ fn measure_stream_windows() {
     }
 }
 
-#[test]
-fn every_pass_is_its_window_encoded_from_scratch() {
-    // Passes reuse the mel frames and stem rows of the pass before and compute the last block only
-    // from the first row asked for: each must still be that window's mel, normalised to the
-    // running peak, encoded whole (the rows from there on). A reused row off by one frame would be
-    // far off.
-    use gdp_core::features::mel::whisper_normalise;
-    use gdp_core::stream::PassStream;
-    let clip = AudioClip::load(checkout().join("tests/data/speech/espeak_fox_16k.wav")).unwrap();
-    let whisper = std::sync::Arc::new(WhisperEncoder::load(checkout().join(WHISPER)).unwrap());
-    for config in [
-        StreamConfig::DEFAULT,
-        StreamConfig::from_secs(0.5, 0.04, 0.02).unwrap(),
-    ] {
-        let mut passes = PassStream::new(StreamFrontEnd::Whisper(whisper.clone()), config);
-        let mut peak = f32::NEG_INFINITY;
-        let mut checked = 0;
-        let mut check = |pass: gdp_core::stream::EncoderPass| {
-            let segment =
-                &clip.samples()[pass.start * 320..(pass.end * 320).min(clip.samples().len())];
-            let mut mel = whisper.log10_mel(segment);
-            peak = mel.fold(peak, |a, &b| a.max(b));
-            whisper_normalise(&mut mel, peak);
-            let want = whisper.encode_mel(mel.view()).unwrap();
-            let want = want.slice(ndarray::s![pass.first_row - pass.start.., ..]);
-            assert_eq!(
-                pass.rows.dim(),
-                want.dim(),
-                "pass {}..{}",
-                pass.start,
-                pass.end
-            );
-            let err = (&pass.rows - &want)
-                .mapv(f32::abs)
-                .fold(0.0f32, |a, &b| a.max(b));
-            assert!(
-                err < 1e-4,
-                "pass {}..{} from {}: off by {err}",
-                pass.start,
-                pass.end,
-                pass.first_row
-            );
-            checked += 1;
-        };
-        for (k, chunk) in clip.samples().chunks(1_234).enumerate() {
-            passes.push(chunk).unwrap();
-            // Rows from a few frames before the pass's end, as a stream's frames read them.
-            while let Some(pass) = passes
-                .next_pass((k * 1_234 / 320).saturating_sub(30))
-                .unwrap()
-            {
-                check(pass);
+/// How far a stream's pass may be from its window encoded whole, relative to the features' largest
+/// magnitude. Largest measured on the fox clip, both configs: 1.52e-5 on the avx512 path (1.7e-4
+/// absolute; the AMD Zen 5 this failed on at 1e-4 absolute), 0 on gemm, avx2-f32 and avx2-f16
+/// (passes and windows both take the same kernel there). Not measured on amx.
+const RELATIVE_BOUND: f32 = 5e-5;
+
+gdp_core::kernel_path_test! {
+    fn every_pass_is_its_window_encoded_from_scratch() {
+        // Passes reuse the mel frames and stem rows of the pass before and compute the last block only
+        // from the first row asked for: each must still be that window's mel, normalised to the
+        // running peak, encoded whole (the rows from there on). A reused row off by one frame would be
+        // far off.
+        use gdp_core::features::mel::whisper_normalise;
+        use gdp_core::stream::PassStream;
+        let clip = AudioClip::load(checkout().join("tests/data/speech/espeak_fox_16k.wav")).unwrap();
+        let whisper = std::sync::Arc::new(WhisperEncoder::load(checkout().join(WHISPER)).unwrap());
+        for config in [
+            StreamConfig::DEFAULT,
+            StreamConfig::from_secs(0.5, 0.04, 0.02).unwrap(),
+        ] {
+            let mut passes = PassStream::new(StreamFrontEnd::Whisper(whisper.clone()), config);
+            let mut peak = f32::NEG_INFINITY;
+            let mut checked = 0;
+            let mut worst = 0.0f32;
+            let mut check = |pass: gdp_core::stream::EncoderPass| {
+                let segment =
+                    &clip.samples()[pass.start * 320..(pass.end * 320).min(clip.samples().len())];
+                let mut mel = whisper.log10_mel(segment);
+                peak = mel.fold(peak, |a, &b| a.max(b));
+                whisper_normalise(&mut mel, peak);
+                let want = whisper.encode_mel(mel.view()).unwrap();
+                let want = want.slice(ndarray::s![pass.first_row - pass.start.., ..]);
+                assert_eq!(
+                    pass.rows.dim(),
+                    want.dim(),
+                    "pass {}..{}",
+                    pass.start,
+                    pass.end
+                );
+                // Relative to the features' scale (they reach ±11): a pass and its window encoded
+                // whole are the same products only where both take the same kernel; on the AVX-512
+                // paths a pass's 32 rows or fewer take the panels and a whole window the `gemm`
+                // crate, so they differ by rounding (see RELATIVE_BOUND). A row reused off by one
+                // frame is off by the features' own size.
+                let scale = want.fold(0.0f32, |a, &b| a.max(b.abs()));
+                let err = (&pass.rows - &want)
+                    .mapv(f32::abs)
+                    .fold(0.0f32, |a, &b| a.max(b))
+                    / scale;
+                worst = worst.max(err);
+                assert!(
+                    err < RELATIVE_BOUND,
+                    "pass {}..{} from {}: off by {err:e} of the features' largest magnitude",
+                    pass.start,
+                    pass.end,
+                    pass.first_row
+                );
+                checked += 1;
+            };
+            for (k, chunk) in clip.samples().chunks(1_234).enumerate() {
+                passes.push(chunk).unwrap();
+                // Rows from a few frames before the pass's end, as a stream's frames read them.
+                while let Some(pass) = passes
+                    .next_pass((k * 1_234 / 320).saturating_sub(30))
+                    .unwrap()
+                {
+                    check(pass);
+                }
             }
+            passes.finish().unwrap();
+            check(passes.last_pass(0).unwrap());
+            assert!(checked > 50, "{checked} passes");
+            eprintln!(
+                "measured: {}: {checked} passes, largest difference {worst:e} of the features' scale",
+                config.name()
+            );
         }
-        passes.finish().unwrap();
-        check(passes.last_pass(0).unwrap());
-        assert!(checked > 50, "{checked} passes");
     }
 }

@@ -7,6 +7,8 @@ use std::path::PathBuf;
 
 use gdp_core::features::whisper::EncoderWindow;
 use gdp_core::features::{FrontEnd, WhisperEncoder};
+use gdp_core::nn::KernelPath;
+use gdp_core::testing::not_run;
 use gdp_core::{AudioClip, Weights};
 use ndarray::{s, Array2, ArrayView2};
 
@@ -77,28 +79,39 @@ fn log_mel_matches_whisper() {
     assert!(err < 2e-4, "log-mel max abs error {err}");
 }
 
-#[test]
-fn encoder_matches_ctranslate2() {
-    let (mel_ref, feats_ref) = golden();
-    let enc = encoder();
-    let feats = enc.encode_mel(mel_ref.view()).unwrap();
-    let cos = min_cosine(feats.view(), feats_ref.view());
-    let err = max_abs_error(feats.view(), feats_ref.view());
-    eprintln!("encoder vs ctranslate2 on the same mel: min per-frame cosine {cos:.6}, max abs error {err:.2e}");
-    assert!(cos >= 0.9999, "min per-frame cosine {cos}");
-    // Features reach ±11; the two sum in different orders (1.3e-4 measured on an AVX2 and an AVX-512 CPU).
-    assert!(
-        err < 1e-3,
-        "encoder max abs error {err} against ctranslate2"
-    );
+gdp_core::kernel_path_test! {
+    fn encoder_matches_ctranslate2() {
+        let (mel_ref, feats_ref) = golden();
+        let enc = encoder();
+        let feats = enc.encode_mel(mel_ref.view()).unwrap();
+        let cos = min_cosine(feats.view(), feats_ref.view());
+        let scale = feats_ref.fold(0.0f32, |a, &b| a.max(b.abs()));
+        let err = max_abs_error(feats.view(), feats_ref.view()) / scale;
+        eprintln!("measured: encoder vs ctranslate2 on the same mel: min per-frame cosine {cos:.6}, max abs error {err:.2e} of the features' largest magnitude {scale}");
+        assert!(cos >= 0.9999, "min per-frame cosine {cos}");
+        // Relative to the features' largest magnitude (±11): the two sum in different orders.
+        // Largest measured: 2.95e-6 on the gemm, avx2-f32, avx2-f16 and avx512 paths (AMD Zen 5;
+        // the 30 s window's products are too tall for the panels, so all take `gemm`); 1.2e-5
+        // (1.3e-4 absolute) on the AVX2 Zen 3 and the AMX Xeon before the paths were split.
+        assert!(
+            err < 1e-4,
+            "encoder max abs error {err} of the features' scale against ctranslate2"
+        );
+    }
 }
 
 #[test]
 fn bf16_tiles_stay_close_to_ctranslate2() {
+    if let Some(lacking) = KernelPath::Amx.missing() {
+        return not_run("bf16 tiles against ctranslate2", lacking);
+    }
     let enc = encoder_as_loaded();
     if !enc.uses_bf16_tiles() {
-        eprintln!("skipped: no AMX tiles on this CPU (or GDP_AMX=0)");
-        return;
+        let path = gdp_core::nn::kernel_path::selected();
+        return not_run(
+            "bf16 tiles against ctranslate2",
+            &format!("the process's kernel path is {path}, not amx"),
+        );
     }
     let (mel_ref, feats_ref) = golden();
     let feats = enc.encode_mel(mel_ref.view()).unwrap();
@@ -114,135 +127,155 @@ fn bf16_tiles_stay_close_to_ctranslate2() {
     );
 }
 
-#[test]
-fn whole_front_end_from_the_wav_matches_the_reference() {
-    let clip = AudioClip::load(root().join("tests/data/speech/espeak_fox_16k.wav")).unwrap();
-    let (_, feats_ref) = golden();
-    let feats = encoder_30s().features(&clip).unwrap();
-    assert_eq!(feats.fps, 50.0);
-    let cos = min_cosine(feats.frames.view(), feats_ref.view());
-    eprintln!("WAV → features vs reference: min per-frame cosine {cos:.6}");
-    assert!(cos >= 0.999, "min per-frame cosine {cos}");
-}
-
-#[test]
-fn long_clips_are_chunked_and_match_per_chunk_features_away_from_the_seams() {
-    let clip = AudioClip::load(root().join("tests/data/speech/espeak_fox_16k.wav")).unwrap();
-    // 13 copies of a 5.1 s clip: 66 s, three 30 s chunks. (Equal loudness, so the log-mel's
-    // clip-wide "max − 8" floor is the same for the whole clip and for one chunk cut from it.)
-    let samples: Vec<f32> = (0..13)
-        .flat_map(|_| clip.samples().iter().copied())
-        .collect();
-    let long = AudioClip::from_samples(samples, 16_000, "long").unwrap();
-    let enc = encoder_30s();
-    let feats = enc.features(&long).unwrap();
-    assert_eq!(feats.num_frames(), enc.log_mel(&long).nrows().div_ceil(2));
-    // Chunks start at 0, 25 s and (the last one moved back to end at the clip's end) 36.34 s. The second
-    // one's cross-fades span 25–30 s and 36.34–55 s; between them (30.5–36 s, inside the chunk's own
-    // context) the features are the chunk's own.
-    let chunk = long.slice_secs(25.0, 55.0).unwrap();
-    let own = enc.features(&chunk).unwrap();
-    assert_eq!(
-        EncoderWindow::from_secs(30.0, 5.0)
-            .unwrap()
-            .starts(enc.log_mel(&long).nrows()),
-        vec![0, 2500, 3634]
-    );
-    let (a, b) = (1525, 36 * 50);
-    let cos = min_cosine(
-        feats.frames.slice(s![a..b, ..]),
-        own.frames.slice(s![a - 1250..b - 1250, ..]),
-    );
-    eprintln!("long clip vs its own chunk away from the seams: min cosine {cos:.6}");
-    assert!(cos >= 0.999, "{cos}");
-    // Across the seams the output is the cross-fade of the two chunks' own encodings.
-    let mel = enc.log_mel(&long);
-    let first = enc.encode_mel(mel.slice(s![0..3000, ..])).unwrap();
-    let second = enc.encode_mel(mel.slice(s![2500..5500, ..])).unwrap();
-    for j in [1250usize, 1300, 1499] {
-        let w = (j - 1250) as f32 / 250.0 + 0.5 / 250.0;
-        let want = &first.row(j) * (1.0 - w) + &second.row(j - 1250) * w;
-        let err = max_abs_error(feats.frames.row(j), want.view());
-        assert!(err < 1e-4, "frame {j}: cross-fade off by {err}");
+gdp_core::kernel_path_test! {
+    fn whole_front_end_from_the_wav_matches_the_reference() {
+        let clip = AudioClip::load(root().join("tests/data/speech/espeak_fox_16k.wav")).unwrap();
+        let (_, feats_ref) = golden();
+        let feats = encoder_30s().features(&clip).unwrap();
+        assert_eq!(feats.fps, 50.0);
+        let cos = min_cosine(feats.frames.view(), feats_ref.view());
+        eprintln!("WAV → features vs reference: min per-frame cosine {cos:.6}");
+        assert!(cos >= 0.999, "min per-frame cosine {cos}");
     }
 }
 
-#[test]
-fn default_window_cuts_clips_into_5s_windows_cross_faded() {
-    let clip = AudioClip::load(root().join("tests/data/speech/espeak_fox_16k.wav")).unwrap();
-    // 12.0 s: windows at 0, 4 and 7 s (the last moved back to end at the clip's end).
-    let samples: Vec<f32> = (0..3)
-        .flat_map(|_| clip.samples().iter().copied())
-        .take(12 * 16_000)
-        .collect();
-    let long = AudioClip::from_samples(samples, 16_000, "long").unwrap();
-    let enc = encoder();
-    assert_eq!(enc.window(), EncoderWindow::DEFAULT);
-    let mel = enc.log_mel(&long);
-    assert_eq!(
-        EncoderWindow::DEFAULT.starts(mel.nrows()),
-        vec![0, 400, 700]
-    );
-    let feats = enc.features(&long).unwrap();
-    let windows: Vec<_> = [0usize, 400, 700]
-        .iter()
-        .map(|&s| enc.encode_mel(mel.slice(s![s..s + 500, ..])).unwrap())
-        .collect();
-    // Inside a window's own span (no overlap) the features are that window's.
-    for (j, w, first) in [(100usize, 0usize, 0usize), (300, 1, 200), (560, 2, 350)] {
-        let err = max_abs_error(feats.frames.row(j), windows[w].row(j - first));
-        assert!(
-            err < 1e-5,
-            "frame {j}: {err} from window {w}'s own encoding"
+gdp_core::kernel_path_test! {
+    fn long_clips_are_chunked_and_match_per_chunk_features_away_from_the_seams() {
+        let mut largest_in_fades = 0.0f32;
+        let clip = AudioClip::load(root().join("tests/data/speech/espeak_fox_16k.wav")).unwrap();
+        // 13 copies of a 5.1 s clip: 66 s, three 30 s chunks. (Equal loudness, so the log-mel's
+        // clip-wide "max − 8" floor is the same for the whole clip and for one chunk cut from it.)
+        let samples: Vec<f32> = (0..13)
+            .flat_map(|_| clip.samples().iter().copied())
+            .collect();
+        let long = AudioClip::from_samples(samples, 16_000, "long").unwrap();
+        let enc = encoder_30s();
+        let feats = enc.features(&long).unwrap();
+        assert_eq!(feats.num_frames(), enc.log_mel(&long).nrows().div_ceil(2));
+        // Chunks start at 0, 25 s and (the last one moved back to end at the clip's end) 36.34 s. The second
+        // one's cross-fades span 25–30 s and 36.34–55 s; between them (30.5–36 s, inside the chunk's own
+        // context) the features are the chunk's own.
+        let chunk = long.slice_secs(25.0, 55.0).unwrap();
+        let own = enc.features(&chunk).unwrap();
+        assert_eq!(
+            EncoderWindow::from_secs(30.0, 5.0)
+                .unwrap()
+                .starts(enc.log_mel(&long).nrows()),
+            vec![0, 2500, 3634]
         );
-    }
-    // In an overlap, the linear cross-fade of the two.
-    for j in [200usize, 225, 249] {
-        let wt = (j - 200) as f32 / 50.0 + 0.5 / 50.0;
-        let want = &windows[0].row(j) * (1.0 - wt) + &windows[1].row(j - 200) * wt;
-        let err = max_abs_error(feats.frames.row(j), want.view());
-        assert!(err < 1e-4, "frame {j}: cross-fade off by {err}");
+        let (a, b) = (1525, 36 * 50);
+        let cos = min_cosine(
+            feats.frames.slice(s![a..b, ..]),
+            own.frames.slice(s![a - 1250..b - 1250, ..]),
+        );
+        eprintln!("long clip vs its own chunk away from the seams: min cosine {cos:.6}");
+        assert!(cos >= 0.999, "{cos}");
+        // Across the seams the output is the cross-fade of the two chunks' own encodings.
+        let mel = enc.log_mel(&long);
+        let first = enc.encode_mel(mel.slice(s![0..3000, ..])).unwrap();
+        let second = enc.encode_mel(mel.slice(s![2500..5500, ..])).unwrap();
+        for j in [1250usize, 1300, 1499] {
+            let w = (j - 1250) as f32 / 250.0 + 0.5 / 250.0;
+            let want = &first.row(j) * (1.0 - w) + &second.row(j - 1250) * w;
+            let err = max_abs_error(feats.frames.row(j), want.view());
+            largest_in_fades = largest_in_fades.max(err);
+            assert!(err < 1e-4, "frame {j}: cross-fade off by {err}");
+        }
+        eprintln!("measured: largest difference in the cross-fades {largest_in_fades:e} (bound 1e-4)");
     }
 }
 
-#[test]
-fn a_pass_computed_from_a_row_on_is_that_rows_on_of_the_whole_pass() {
-    // A stream's pass (1.06 s of mel) as the stream encodes it: the last block only for the rows
-    // its frames read. Every kernel path (f32 panels, bf16 tiles) must give those rows unchanged.
-    let clip = AudioClip::load(root().join("tests/data/speech/espeak_fox_16k.wav")).unwrap();
-    for enc in [encoder(), encoder_as_loaded()] {
+gdp_core::kernel_path_test! {
+    fn default_window_cuts_clips_into_5s_windows_cross_faded() {
+        let mut largest_in_fades = 0.0f32;
+        let mut largest = 0.0f32;
+        let clip = AudioClip::load(root().join("tests/data/speech/espeak_fox_16k.wav")).unwrap();
+        // 12.0 s: windows at 0, 4 and 7 s (the last moved back to end at the clip's end).
+        let samples: Vec<f32> = (0..3)
+            .flat_map(|_| clip.samples().iter().copied())
+            .take(12 * 16_000)
+            .collect();
+        let long = AudioClip::from_samples(samples, 16_000, "long").unwrap();
+        let enc = encoder();
+        assert_eq!(enc.window(), EncoderWindow::DEFAULT);
+        let mel = enc.log_mel(&long);
+        assert_eq!(
+            EncoderWindow::DEFAULT.starts(mel.nrows()),
+            vec![0, 400, 700]
+        );
+        let feats = enc.features(&long).unwrap();
+        let windows: Vec<_> = [0usize, 400, 700]
+            .iter()
+            .map(|&s| enc.encode_mel(mel.slice(s![s..s + 500, ..])).unwrap())
+            .collect();
+        // Inside a window's own span (no overlap) the features are that window's.
+        for (j, w, first) in [(100usize, 0usize, 0usize), (300, 1, 200), (560, 2, 350)] {
+            let err = max_abs_error(feats.frames.row(j), windows[w].row(j - first));
+            largest = largest.max(err);
+            assert!(
+                err < 1e-5,
+                "frame {j}: {err} from window {w}'s own encoding"
+            );
+        }
+        // In an overlap, the linear cross-fade of the two.
+        for j in [200usize, 225, 249] {
+            let wt = (j - 200) as f32 / 50.0 + 0.5 / 50.0;
+            let want = &windows[0].row(j) * (1.0 - wt) + &windows[1].row(j - 200) * wt;
+            let err = max_abs_error(feats.frames.row(j), want.view());
+            largest_in_fades = largest_in_fades.max(err);
+            assert!(err < 1e-4, "frame {j}: cross-fade off by {err}");
+        }
+        eprintln!("measured: largest difference in the cross-fades {largest_in_fades:e} (bound 1e-4)");
+        eprintln!("measured: largest difference {largest:e} (bound 1e-5)");
+    }
+}
+
+gdp_core::kernel_path_test! {
+    fn a_pass_computed_from_a_row_on_is_that_rows_on_of_the_whole_pass() {
+        let mut largest = 0.0f32;
+        // A stream's pass (1.06 s of mel) as the stream encodes it: the last block only for the rows
+        // its frames read. Every kernel path (f32 panels, bf16 tiles) must give those rows unchanged.
+        let clip = AudioClip::load(root().join("tests/data/speech/espeak_fox_16k.wav")).unwrap();
+        for enc in [encoder(), encoder_as_loaded()] {
+            let mel = enc.log_mel(&clip);
+            let pass = mel.slice(s![100..206, ..]);
+            let whole = enc.encode_mel(pass).unwrap();
+            assert_eq!(whole.nrows(), 53);
+            for first in [0usize, 1, 36, 52, 60] {
+                let part = enc.encode_mel_from(pass, first).unwrap();
+                let kept = first.min(52);
+                assert_eq!(part.nrows(), 53 - kept, "from row {first}");
+                let err = max_abs_error(part.view(), whole.slice(s![kept.., ..]));
+                largest = largest.max(err);
+                assert!(err < 1e-5, "from row {first}: off by {err}");
+            }
+        }
+        eprintln!("measured: largest difference {largest:e} (bound 1e-5)");
+    }
+}
+
+gdp_core::kernel_path_test! {
+    fn stem_rows_from_part_of_the_mel_are_the_whole_stems_rows() {
+        let mut largest = 0.0f32;
+        let clip = AudioClip::load(root().join("tests/data/speech/espeak_fox_16k.wav")).unwrap();
+        let enc = encoder();
         let mel = enc.log_mel(&clip);
-        let pass = mel.slice(s![100..206, ..]);
-        let whole = enc.encode_mel(pass).unwrap();
-        assert_eq!(whole.nrows(), 53);
-        for first in [0usize, 1, 36, 52, 60] {
-            let part = enc.encode_mel_from(pass, first).unwrap();
-            let kept = first.min(52);
-            assert_eq!(part.nrows(), 53 - kept, "from row {first}");
-            let err = max_abs_error(part.view(), whole.slice(s![kept.., ..]));
-            assert!(err < 1e-5, "from row {first}: off by {err}");
+        for len in [106usize, 105, 9] {
+            let pass = mel.slice(s![40..40 + len, ..]);
+            let n = len.div_ceil(2);
+            let whole = enc.stem(pass, 0..n).unwrap();
+            for (a, b) in [(0, 1), (0, 2), (1, 3), (2, n), (n - 5, n), (n - 1, n)] {
+                let part = enc.stem(pass, a..b).unwrap();
+                let err = max_abs_error(part.view(), whole.slice(s![a..b, ..]));
+                largest = largest.max(err);
+                assert!(err < 1e-5, "{len} mel frames, rows {a}..{b}: off by {err}");
+            }
         }
+        assert!(
+            enc.stem(mel.slice(s![0..10, ..]), 3..6).is_err(),
+            "past the stem's 5 rows"
+        );
+        assert!(enc.stem(mel.slice(s![0..10, ..]), 2..2).is_err(), "no rows");
+        eprintln!("measured: largest difference {largest:e} (bound 1e-5)");
     }
-}
-
-#[test]
-fn stem_rows_from_part_of_the_mel_are_the_whole_stems_rows() {
-    let clip = AudioClip::load(root().join("tests/data/speech/espeak_fox_16k.wav")).unwrap();
-    let enc = encoder();
-    let mel = enc.log_mel(&clip);
-    for len in [106usize, 105, 9] {
-        let pass = mel.slice(s![40..40 + len, ..]);
-        let n = len.div_ceil(2);
-        let whole = enc.stem(pass, 0..n).unwrap();
-        for (a, b) in [(0, 1), (0, 2), (1, 3), (2, n), (n - 5, n), (n - 1, n)] {
-            let part = enc.stem(pass, a..b).unwrap();
-            let err = max_abs_error(part.view(), whole.slice(s![a..b, ..]));
-            assert!(err < 1e-5, "{len} mel frames, rows {a}..{b}: off by {err}");
-        }
-    }
-    assert!(
-        enc.stem(mel.slice(s![0..10, ..]), 3..6).is_err(),
-        "past the stem's 5 rows"
-    );
-    assert!(enc.stem(mel.slice(s![0..10, ..]), 2..2).is_err(), "no rows");
 }

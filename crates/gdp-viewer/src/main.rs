@@ -195,6 +195,7 @@ fn open_window<A: eframe::App + 'static>(
 
 fn main() -> Result<()> {
     let args = Args::parse();
+    gdp_core::nn::kernel_path::check_environment()?;
     if args.mic || args.stream.is_some() {
         return run_live(&args);
     }

@@ -183,7 +183,8 @@ fn dense(weight: Array2<f32>, bias: Array1<f32>) -> Linear {
 impl WhisperEncoder {
     /// Loads `assets/models/whisper-tiny.en-encoder.safetensors` (see `training/gdp_train/whisper_convert.py`).
     /// On a CPU with AMX the convolutions' and dense layers' products run in bf16 on its tiles
-    /// (`nn::amx`; [`WhisperEncoder::in_f32`] or `GDP_AMX=0` keeps them in f32).
+    /// (`nn::amx`, on the `amx` kernel path; [`WhisperEncoder::in_f32`] or `GDP_KERNELS=avx512` keeps
+    /// them in f32).
     pub fn load(path: impl AsRef<Path>) -> Result<Self> {
         let w = Weights::open(path)?;
         let bad = |msg: String| GdpError::Weights {

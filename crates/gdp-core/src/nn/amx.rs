@@ -5,7 +5,8 @@
 //! 2-core Xeon, a plain 32 × 32 register-blocked loop runs at ~500 GFLOP/s on one core where the
 //! f32 AVX-512 kernels reach ~90. Inputs and weights are rounded to bf16 (8 significant bits), so
 //! products differ from f32 by ~0.3 % of their size; docs/results.md measures what that does to the
-//! features and the animation. `GDP_AMX=0` in the environment keeps every product in f32.
+//! features and the animation. They are used only on the `amx` kernel path
+//! ([`super::kernel_path`]; `GDP_KERNELS=avx512` keeps every product in f32 on such a CPU).
 //!
 //! Layouts: activations `[M, K]` are converted to bf16 rows; weights are packed once into the VNNI
 //! layout the tile unit reads, `[N / 16][K / 2][16 columns][2 consecutive k]`.
@@ -27,13 +28,16 @@ fn bf16_bits(x: f32) -> u16 {
     ((b + 0x7fff + ((b >> 16) & 1)) >> 16) as u16
 }
 
-/// Whether products can run on AMX: an x86-64 CPU with AMX-TILE and AMX-BF16, a kernel that grants
-/// the process the tile state, and `GDP_AMX` not set to `0`. Decided once per process.
-pub fn available() -> bool {
+/// Whether this process can run tile products: an x86-64 CPU with AMX-TILE and AMX-BF16 and a
+/// kernel that grants the process the tile state. Decided once per process.
+pub fn cpu_has_tiles() -> bool {
     static AVAILABLE: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
-    *AVAILABLE.get_or_init(|| {
-        std::env::var("GDP_AMX").map_or(true, |v| v != "0") && tiles::request_permission()
-    })
+    *AVAILABLE.get_or_init(tiles::request_permission)
+}
+
+/// Whether layers that opt in take the tiles: the `amx` kernel path is the process's.
+pub fn in_use() -> bool {
+    super::kernel_path::selected() == super::kernel_path::KernelPath::Amx
 }
 
 impl PackedBf16 {
@@ -64,12 +68,12 @@ impl PackedBf16 {
 const BLOCK_ROWS: usize = 32;
 
 /// `out = x · w`, `x` `[M, K]`, `out` `[M, N]`, spread over the rayon pool by 32-row blocks.
-/// Requires [`available`] (panics otherwise: a caller bug, not an input error).
+/// Requires [`cpu_has_tiles`] (panics otherwise: a caller bug, not an input error).
 pub fn matmul(x: ArrayView2<f32>, w: &PackedBf16, mut out: ArrayViewMut2<f32>) {
     use rayon::prelude::*;
     let (m, k) = x.dim();
     assert!(
-        available() && k == w.k && out.dim() == (m, w.n),
+        cpu_has_tiles() && k == w.k && out.dim() == (m, w.n),
         "amx::matmul: [{m}, {k}] · [{}, {}] into {:?}",
         w.k,
         w.n,
@@ -159,7 +163,7 @@ mod tiles {
         if m == 0 {
             return;
         }
-        // SAFETY: `available()` (asserted by the caller) means the CPU has AVX-512 (every AMX CPU
+        // SAFETY: `cpu_has_tiles()` (asserted by the caller) means the CPU has AVX-512 (every AMX CPU
         // does) and AMX, and the kernel granted the tile state. Every tile load reads 16 rows of
         // 64 bytes inside `a` (padded to whole blocks) or `w.data` ([N/16][K/2][16][2], K and N
         // multiples of 32); every store writes 16 rows of 64 bytes inside `c` (32 × N).
@@ -234,7 +238,7 @@ mod tiles {
     }
 
     pub fn matmul_serial(_: ArrayView2<f32>, _: &PackedBf16, _: ArrayViewMut2<f32>) {
-        unreachable!("AMX is x86-64 only; `available()` is false here")
+        unreachable!("AMX is x86-64 only; `cpu_has_tiles()` is false here")
     }
 }
 
@@ -268,9 +272,8 @@ mod tests {
     /// summation error), for row counts that are and are not whole blocks, on 1 and 2 threads.
     #[test]
     fn tile_product_is_the_product_of_the_rounded_inputs() {
-        if !available() {
-            eprintln!("skipped: no AMX on this CPU (or GDP_AMX=0)");
-            return;
+        if let Some(lacking) = super::super::kernel_path::KernelPath::Amx.missing() {
+            return crate::testing::not_run("nn::amx tile product", lacking);
         }
         let (k, n) = (96, 64);
         let w = Array2::from_shape_fn((k, n), |(i, j)| ((i * 31 + j * 17) % 23) as f32 / 7.0 - 1.5);

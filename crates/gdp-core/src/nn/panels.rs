@@ -4,8 +4,8 @@
 //! product amortises and a small one does not: GdpNet at batch 1 (16 rows) and a live stream's
 //! Whisper pass (53 rows) spend a large share of their time packing. Here the weights are packed
 //! once into panels `[K, cols]`, each contiguous, and each group of rows walks a panel front to
-//! back, one broadcast of `x` and one fused multiply-add per weight vector. The kernel is the CPU's
-//! ([`PanelKernel::for_this_cpu`]): 64-column panels with AVX-512 ([`super::few_rows`]), 16-column
+//! back, one broadcast of `x` and one fused multiply-add per weight vector. The kernel is the kernel
+//! path's ([`super::kernel_path`]): 64-column panels with AVX-512 ([`super::few_rows`]), 16-column
 //! panels with AVX2 and FMA ([`super::avx2_panels`]). Each output is the same k-ordered chain of
 //! fused multiply-adds whatever the kernel, the row count or the column split, so results depend
 //! on none of them.
@@ -20,6 +20,8 @@
 use half::f16;
 use ndarray::{ArrayView2, ArrayViewMut2, Axis};
 use rayon::prelude::*;
+
+use super::kernel_path;
 
 /// A product is split over the pool's threads when its weights are at least this big (they do not
 /// stay in one core's L2 beside the rest of the network, so the product waits on memory and two
@@ -102,16 +104,24 @@ pub struct PanelKernel {
 }
 
 impl PanelKernel {
-    /// The widest kernel this CPU runs, if any.
-    pub fn for_this_cpu() -> Option<&'static PanelKernel> {
-        if super::few_rows::available() {
-            return Some(&super::few_rows::KERNEL);
+    /// The kernel of the process's [`KernelPath`], if it has one.
+    pub(super) fn for_selected_path() -> Option<&'static PanelKernel> {
+        let path = kernel_path::selected();
+        if path.uses_avx512_panels() {
+            Some(&super::few_rows::KERNEL)
+        } else if path.uses_avx2_panels() {
+            Some(&super::avx2_panels::KERNEL)
+        } else {
+            None
         }
-        if super::avx2_panels::available() {
-            return Some(&super::avx2_panels::KERNEL);
-        }
-        None
     }
+}
+
+/// The most rows a product of a constant weight takes on the packed panels of the process's kernel
+/// path (32 with AVX-512, 128 with AVX2, 0 on the `gemm` path): products of this many rows or fewer
+/// have the same bits whatever their row count.
+pub fn max_rows() -> usize {
+    PanelKernel::for_selected_path().map_or(0, |k| k.max_rows)
 }
 
 /// A `[K, N]` matrix as `ceil(N / cols)` panels of `[K, cols]`, the last one zero-padded, for
@@ -165,9 +175,10 @@ fn pack_panels<W: Copy + Default>(
 }
 
 impl Panels {
-    /// For this CPU's kernel; `None` where it has none.
+    /// For the kernel path's panel kernel (f16 where the path allows); `None` where it has none.
     pub fn pack(w: ArrayView2<f32>) -> Option<Self> {
-        PanelKernel::for_this_cpu().map(|kernel| Self::pack_for(w, kernel, true))
+        let allow_f16 = kernel_path::selected().allows_f16_panels();
+        PanelKernel::for_selected_path().map(|kernel| Self::pack_for(w, kernel, allow_f16))
     }
 
     /// In f16 if `allow_f16`, the kernel reads f16 and every value is exactly one; else in f32.
@@ -300,6 +311,7 @@ fn matmul_serial<W>(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::nn::kernel_path::KernelPath;
     use ndarray::{s, Array, Array2};
 
     fn naive(x: &Array2<f32>, w: ArrayView2<f32>) -> Array2<f32> {
@@ -312,15 +324,19 @@ mod tests {
 
     /// Every kernel this CPU runs (AVX-512 CPUs run the AVX2 one too).
     fn kernels() -> Vec<&'static PanelKernel> {
+        // Every panel kernel this CPU has, whatever the process's kernel path.
         let mut all = Vec::new();
-        if super::super::few_rows::available() {
-            all.push(&super::super::few_rows::KERNEL);
-        }
-        if super::super::avx2_panels::available() {
-            all.push(&super::super::avx2_panels::KERNEL);
-        }
-        if all.is_empty() {
-            eprintln!("skipped: this CPU has neither AVX-512F nor AVX2 with FMA");
+        for (path, kernel) in [
+            (KernelPath::Avx512, &super::super::few_rows::KERNEL),
+            (KernelPath::Avx2F16, &super::super::avx2_panels::KERNEL),
+        ] {
+            match path.missing() {
+                None => all.push(kernel),
+                Some(lacking) => crate::testing::not_run(
+                    &format!("nn::panels tests of the {}-column kernel", kernel.cols),
+                    lacking,
+                ),
+            }
         }
         all
     }

@@ -11,9 +11,9 @@ use super::panels::{self, Panels};
 
 /// `[in, out]`, row-major, multiplied from the left by `[B, in]` rows.
 ///
-/// Which kernel a product takes: bf16 AMX tiles if the layer opted in ([`Weight::with_bf16_tiles`])
-/// and the CPU has them; else, up to the CPU's panel kernel's row limit (32 rows with AVX-512, 128
-/// with AVX2), the panels of [`panels`] (packed on the first such product, so layers that only
+/// Which kernel a product takes ([`super::kernel_path`] says which exist for the process): bf16 AMX
+/// tiles if the layer opted in ([`Weight::with_bf16_tiles`]) and the path is `amx`; else, up to the
+/// panel kernel's row limit (32 rows with AVX-512, 128 with AVX2), the panels of [`panels`] (packed on the first such product, so layers that only
 /// ever see many rows never pay for them; in f16 where every weight is exactly an f16 and the
 /// kernel reads f16); else the `gemm` crate.
 #[derive(Debug, Clone)]
@@ -37,10 +37,10 @@ impl Weight {
         &self.matrix
     }
 
-    /// The same weight with its products in bf16 on AMX tiles where the CPU has them and the
+    /// The same weight with its products in bf16 on AMX tiles on the `amx` kernel path where the
     /// sizes are whole tiles (see [`super::amx`]); elsewhere unchanged, in f32.
     pub fn with_bf16_tiles(mut self) -> Self {
-        if super::amx::available() {
+        if super::amx::in_use() {
             self.tiles = PackedBf16::pack(self.matrix.view());
         }
         self
@@ -67,7 +67,7 @@ impl Weight {
             super::amx::matmul(x, tiles, out.view_mut());
             return add_bias_and_activate(out, bias, act);
         }
-        let fits = panels::PanelKernel::for_this_cpu().is_some_and(|k| x.nrows() <= k.max_rows);
+        let fits = x.nrows() <= panels::max_rows();
         if fits {
             let panels = self.panels.get_or_init(|| Panels::pack(self.matrix.view()));
             if let Some(panels) = panels {
@@ -85,20 +85,21 @@ mod tests {
     use super::*;
     use ndarray::Array;
 
-    #[test]
-    fn every_kernel_gives_the_same_layer() {
-        let w = Array::from_shape_fn((70, 90), |(i, o)| {
-            ((i * 7 + o * 3) % 17) as f32 / 17.0 - 0.5
-        });
-        let bias = Array::from_shape_fn(90, |o| (o % 5) as f32 * 0.1);
-        let weight = Weight::new(w.clone());
-        for rows in [1, 4, 32, 33, 100, 128, 129, 300] {
-            let x = Array::from_shape_fn((rows, 70), |(r, i)| ((r + 2 * i) % 9) as f32 / 9.0 - 0.4);
-            let mut got = Array2::zeros((rows, 90));
-            weight.matmul_into(x.view(), Some(&bias), Activation::Tanh, got.view_mut());
-            let want = (x.dot(&w) + &bias).mapv(f32::tanh);
-            let err = (&got - &want).mapv(f32::abs).fold(0.0f32, |a, &v| a.max(v));
-            assert!(err < 1e-5, "{rows} rows: max error {err}");
+    crate::kernel_path_test! {
+        fn every_kernel_gives_the_same_layer() {
+            let w = Array::from_shape_fn((70, 90), |(i, o)| {
+                ((i * 7 + o * 3) % 17) as f32 / 17.0 - 0.5
+            });
+            let bias = Array::from_shape_fn(90, |o| (o % 5) as f32 * 0.1);
+            let weight = Weight::new(w.clone());
+            for rows in [1, 4, 32, 33, 100, 128, 129, 300] {
+                let x = Array::from_shape_fn((rows, 70), |(r, i)| ((r + 2 * i) % 9) as f32 / 9.0 - 0.4);
+                let mut got = Array2::zeros((rows, 90));
+                weight.matmul_into(x.view(), Some(&bias), Activation::Tanh, got.view_mut());
+                let want = (x.dot(&w) + &bias).mapv(f32::tanh);
+                let err = (&got - &want).mapv(f32::abs).fold(0.0f32, |a, &v| a.max(v));
+                assert!(err < 1e-5, "{rows} rows: max error {err}");
+            }
         }
     }
 }

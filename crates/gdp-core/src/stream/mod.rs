@@ -291,11 +291,10 @@ impl Streamer {
     }
 
     /// Blended frames (each its own W-row window) that go through GdpNet together: as many as the
-    /// CPU's panel kernel takes rows for (8 with AVX2, 2 with AVX-512), so that each product has
+    /// kernel path's panels take rows for (8 with AVX2, 2 with AVX-512), so that each product has
     /// the same bits as the frames one at a time; one where the products go to the `gemm` crate.
     fn blended_batch_frames(&self) -> usize {
-        let rows = crate::nn::panels::PanelKernel::for_this_cpu().map_or(0, |k| k.max_rows);
-        (rows / self.net.config().window_frames).max(1)
+        (crate::nn::panels::max_rows() / self.net.config().window_frames).max(1)
     }
 
     /// Where window row `r` (an animation frame, `past` before the one animated) falls in the

@@ -28,12 +28,14 @@ fn speech_features(input: &InputArgs, front_end: &str) -> Result<SpeechFeatures>
 pub struct AnimateArgs {
     #[command(flatten)]
     pub input: InputArgs,
-    /// Speaking style: a subject name, its index, or a blend `F1=0.5,M2=0.5`. Default: subject 0.
+    /// Speaking style: a subject name (S00–S07 for the shipped model; `gdp info` lists a model's),
+    /// its index, or a blend `S01=0.5,S04=0.5`. Default: subject 0.
     #[arg(long, default_value = "0")]
     pub style: String,
     /// Output, by extension: `.npy` ([T, N, 3] float32 positions); `.glb` (the rig's morph targets and a
     /// weights animation at 60 fps; with --character, that character animated); `.csv` (Live Link
-    /// Face's columns); `.json` (ARKit curves); anything else is a folder for an OBJ sequence.
+    /// Face's columns); `.json` (ARKit curves); a name without an extension is a folder for an OBJ
+    /// sequence (frame_00000.obj, …). Any other extension is refused.
     #[arg(
         long,
         short,
@@ -48,9 +50,10 @@ pub struct AnimateArgs {
     /// skipped (a rerun resumes), each written atomically.
     #[arg(long)]
     pub out_dir: Option<PathBuf>,
-    /// The output kind for --out-dir: npy, glb, csv or json.
-    #[arg(long, default_value = "npy", value_parser = ["npy", "glb", "csv", "json"])]
-    pub format: String,
+    /// The output kind for --out-dir: npy, glb, csv or json [default: npy]. (--out takes its kind
+    /// from its extension.)
+    #[arg(long, value_parser = ["npy", "glb", "csv", "json"])]
+    pub format: Option<String>,
     /// With --out-dir, only clips `i`, `i + n`, `i + 2n`, … of those given (0-based): `--shard i/n`
     /// splits one list across machines or array jobs.
     #[arg(long, value_name = "I/N", value_parser = parse_shard)]
@@ -59,6 +62,13 @@ pub struct AnimateArgs {
     /// animate: `--character avatar.glb --out avatar_talking.glb`.
     #[arg(long)]
     pub character: Option<PathBuf>,
+    /// With --out-dir: go on past clips that cannot be read or animated, list them with their
+    /// errors at the end, and exit non-zero.
+    #[arg(long)]
+    pub keep_going: bool,
+    /// With --out-dir: redo every output, even those a rerun would skip as done.
+    #[arg(long)]
+    pub force: bool,
     /// The rig (glTF, metres) whose neutral is the template: the solve's targets for .glb/.csv/.json.
     /// Default: the shipped face's, when the template is the shipped face.
     #[arg(long)]
@@ -81,7 +91,7 @@ fn parse_shard(s: &str) -> Result<(usize, usize), String> {
 
 /// What `--out`'s extension asks for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum OutputKind {
+pub(crate) enum OutputKind {
     Npy,
     Glb,
     LiveLinkCsv,
@@ -90,20 +100,47 @@ enum OutputKind {
 }
 
 impl OutputKind {
-    fn of(path: &std::path::Path) -> Self {
-        match path
-            .extension()
-            .and_then(|e| e.to_str())
-            .map(str::to_ascii_lowercase)
-            .as_deref()
-        {
-            Some("npy") => Self::Npy,
-            Some("glb") => Self::Glb,
-            Some("csv") => Self::LiveLinkCsv,
-            Some("json") => Self::CurvesJson,
-            _ => Self::ObjSequence,
-        }
+    /// The kind `path`'s extension names; an error for an extension that names none.
+    pub(crate) fn of(path: &std::path::Path) -> Result<Self> {
+        let Some(ext) = path.extension() else {
+            return Ok(Self::ObjSequence);
+        };
+        Ok(match ext.to_string_lossy().to_ascii_lowercase().as_str() {
+            "npy" => Self::Npy,
+            "glb" => Self::Glb,
+            "csv" => Self::LiveLinkCsv,
+            "json" => Self::CurvesJson,
+            other => bail!(
+                "{}: gdp animate writes no .{other} files: give .npy, .glb, .csv, .json, or a folder name without an extension for OBJ frames{}",
+                path.display(),
+                if matches!(other, "mp4" | "mov" | "mkv" | "webm") {
+                    " (for a video: gdp-viewer CLIP --video OUT.mp4)"
+                } else {
+                    ""
+                }
+            ),
+        })
     }
+}
+
+/// That `out` can be written before any work starts: its folder exists, and it is not a folder
+/// itself unless it is an OBJ sequence's.
+pub(crate) fn check_writable(out: &std::path::Path, kind: OutputKind) -> Result<()> {
+    let parent = match out.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => std::path::Path::new("."),
+    };
+    if !parent.is_dir() {
+        bail!(
+            "cannot write {}: the folder {} does not exist",
+            out.display(),
+            parent.display()
+        );
+    }
+    if kind != OutputKind::ObjSequence && out.is_dir() {
+        bail!("cannot write {}: it is a folder", out.display());
+    }
+    Ok(())
 }
 
 /// The rig the template is the neutral of (in mm, as the template), or `None` when there is none.
@@ -143,7 +180,7 @@ impl OutputWriter {
         template: &Template,
         out: &std::path::Path,
     ) -> Result<Self> {
-        let kind = OutputKind::of(out);
+        let kind = OutputKind::of(out)?;
         if args.character.is_some() && kind != OutputKind::Glb {
             bail!("--character writes the animated character as glTF: give --out NAME.glb");
         }
@@ -257,15 +294,43 @@ pub fn run(args: AnimateArgs) -> Result<()> {
         return crate::animate_many::run(&args, dir);
     }
     let out = args.out.clone().context("give --out or --out-dir")?;
+    // Everything the options say is checked before any long work.
+    if let Some(more) = args.more_clips.first() {
+        bail!(
+            "--out writes one clip's animation, and {} more clip(s) were given ({} …): use --out-dir DIR for many",
+            args.more_clips.len(),
+            more.display()
+        );
+    }
+    if let Some(format) = &args.format {
+        bail!(
+            "--format {format} applies to --out-dir; --out takes its kind from its extension ({})",
+            out.display()
+        );
+    }
+    if args.shard.is_some() {
+        bail!("--shard splits an --out-dir batch; --out animates one clip");
+    }
+    if args.keep_going || args.force {
+        bail!("--keep-going and --force apply to --out-dir batches");
+    }
+    check_writable(&out, OutputKind::of(&out)?)?;
     let net = GdpNet::load(args.input.model_path()?)?;
     let template = Template::load(args.input.template_path()?)?;
     let style = net.style(&args.style)?;
+    let writer = OutputWriter::new(&args, &template, &out)?;
     let started = std::time::Instant::now();
+    let progress = crate::progress::Spinner::start(match &args.input.clip {
+        Some(clip) => format!("animating {}", clip.display()),
+        None => "animating the features".into(),
+    });
     let features = speech_features(&args.input, &net.config().front_end)?;
     let front_end_secs = started.elapsed().as_secs_f64();
     let animation = net.animate_template(&features, &style, &template)?;
     let total_secs = started.elapsed().as_secs_f64();
-    OutputWriter::new(&args, &template, &out)?.write(&out, &template, &animation, true)?;
+    progress.set_message(format!("writing {}", out.display()));
+    writer.write(&out, &template, &animation, true)?;
+    progress.finish();
     eprintln!(
         "{} frames ({:.2} s at {} fps, {} vertices) in {:.3} s (front-end {:.3} s) -> {}",
         animation.num_frames(),
@@ -281,7 +346,7 @@ pub fn run(args: AnimateArgs) -> Result<()> {
 
 #[derive(clap::Args)]
 pub struct FeaturesArgs {
-    /// Speech clip (WAV or FLAC); or use --list.
+    /// Speech clip (WAV, FLAC, MP3, M4A/AAC or Ogg Vorbis); or use --list.
     #[arg(required_unless_present = "list")]
     pub audio: Option<PathBuf>,
     /// `whisper-tiny.en` (384-d) or `mfcc` (39-d), both at 50 fps.

@@ -6,6 +6,8 @@ mod bench;
 mod bench_front_end;
 mod bench_solve;
 mod bench_stream;
+mod output_record;
+mod progress;
 mod stream;
 
 use clap::{Parser, Subcommand};
@@ -23,7 +25,7 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Animate a face from speech and write the result (.npy [T, N, 3] or a folder of OBJ frames).
+    /// Animate a face from speech: .npy [T, N, 3], .glb, Live Link .csv, ARKit .json, or OBJ frames.
     Animate(animate::AnimateArgs),
     /// Animate live speech: raw PCM on stdin → one JSON line per frame (time, ARKit weights) as soon as it is final.
     Stream(stream::StreamArgs),
@@ -53,6 +55,9 @@ enum Command {
 
 fn main() -> anyhow::Result<()> {
     let cli = Cli::parse();
+    // The shipped model, face and encoders travel inside the binary: an installed `gdp` needs
+    // nothing beside it (files in its asset folders or GDP_ASSETS still override them).
+    gdp_core::shipped::use_embedded(gdp_core::embedded_assets!());
     // A bad GDP_KERNELS is refused here rather than warned about at the first product.
     let path = gdp_core::nn::kernel_path::check_environment()?;
     match cli.command {

@@ -8,13 +8,17 @@ use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context, Result};
+use gdp_core::audio::clip::{MAX_RATE_HZ, MIN_RATE_HZ};
 use gdp_core::audio::resample::StreamResampler;
 use gdp_core::cli::{LiveReceiverArgs, StreamWindowArgs};
 use gdp_core::export::live_receivers::LiveReceivers;
+use gdp_core::npy_recorder::NpyRecorder;
 use gdp_core::rig::arkit::in_arkit_spelling;
 use gdp_core::shipped::Shipped;
 use gdp_core::stream::{StreamFrame, Streamer};
-use gdp_core::{Animation, AudioClip};
+use gdp_core::AudioClip;
+
+use crate::animate::{check_writable, OutputKind};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum PcmFormat {
@@ -45,7 +49,7 @@ pub struct StreamArgs {
     /// Sample format of the PCM on stdin.
     #[arg(long, value_enum, default_value = "s16le")]
     pub format: PcmFormat,
-    /// Sample rate of the PCM on stdin (resampled to 16 kHz as it arrives).
+    /// Sample rate of the PCM on stdin, 8000–192000 (resampled to 16 kHz as it arrives).
     #[arg(long, default_value_t = 16_000)]
     pub rate: u32,
     /// Interleaved channels on stdin (mixed to mono).
@@ -54,15 +58,19 @@ pub struct StreamArgs {
     /// Read this WAV/FLAC instead of stdin, paced at real time like a live source (for demos).
     #[arg(long, value_name = "CLIP")]
     pub realtime: Option<PathBuf>,
-    /// Also write the whole animation, [T, N, 3] float32, at the end (as `gdp animate --out x.npy`).
+    /// Also record the animation to this .npy ([T, N, 3] float32, as `gdp animate --out x.npy`),
+    /// written as it goes: after every frame it is a valid file of the frames so far, so Ctrl-C or
+    /// a closed pipe keeps everything streamed.
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Speaking style: a subject name, its index, or a blend.
+    /// Speaking style: a subject name (S00–S07 for the shipped model), its index, or a blend
+    /// `S01=0.5,S04=0.5`.
     #[arg(long, default_value = "0")]
     pub style: String,
     /// Model weights. Default: the shipped model (the one `gdp animate` uses).
     #[arg(long)]
     pub model: Option<PathBuf>,
+    /// Neutral face mesh (.obj or .ply) with the model's vertex count. Default: the shipped face.
     #[arg(long)]
     pub template: Option<PathBuf>,
     /// Whisper encoder weights. Default: the shipped streaming encoder
@@ -83,16 +91,28 @@ pub struct StreamArgs {
 /// Appends the next piece of mono samples; `false` once the input has ended.
 type PcmSource = Box<dyn FnMut(&mut Vec<f32>) -> Result<bool>>;
 
-/// Writes frames as JSON lines, sends them to live receivers, and keeps them for `--out`.
+/// Writes frames as JSON lines, sends them to live receivers, and records them for `--out`.
 struct Sink<W: Write> {
     out: W,
     names: Vec<String>,
     live: LiveReceivers,
-    kept: Option<Vec<Vec<[f32; 3]>>>,
+    recorder: Option<NpyRecorder>,
+    /// stdout was closed by its reader (`gdp stream | head`): the stream stops, the recording is kept.
+    stdout_closed: bool,
 }
 
 impl<W: Write> Sink<W> {
     fn write(&mut self, frames: Vec<StreamFrame>) -> Result<()> {
+        match self.write_frames(frames) {
+            Err(e) if is_broken_pipe(&e) => {
+                self.stdout_closed = true;
+                Ok(())
+            }
+            other => other,
+        }
+    }
+
+    fn write_frames(&mut self, frames: Vec<StreamFrame>) -> Result<()> {
         for f in frames {
             let weights: serde_json::Map<String, serde_json::Value> = self
                 .names
@@ -110,19 +130,41 @@ impl<W: Write> Sink<W> {
             for e in self.live.send(&f) {
                 eprintln!("warning: {e} (the stream goes on; later failures are counted)");
             }
+            // The recording first too: it must hold every frame a reader has seen.
+            if let Some(recorder) = &mut self.recorder {
+                recorder.push(&f.vertices)?;
+            }
             writeln!(self.out, "{line}")?;
             self.out.flush()?;
-            if let Some(kept) = &mut self.kept {
-                kept.push(f.vertices);
-            }
         }
         Ok(())
     }
 }
 
+/// Whether `e` is a write to a pipe whose reader has gone.
+fn is_broken_pipe(e: &anyhow::Error) -> bool {
+    e.downcast_ref::<std::io::Error>()
+        .is_some_and(|e| e.kind() == std::io::ErrorKind::BrokenPipe)
+}
+
 pub fn run(args: StreamArgs) -> Result<()> {
-    if args.channels == 0 || args.rate == 0 {
-        bail!("--channels and --rate must be positive");
+    if !(MIN_RATE_HZ..=MAX_RATE_HZ).contains(&args.rate) {
+        bail!(
+            "--rate {} Hz is outside the supported {MIN_RATE_HZ}–{MAX_RATE_HZ} Hz",
+            args.rate
+        );
+    }
+    if !(1..=64).contains(&args.channels) {
+        bail!("--channels {} is not 1–64", args.channels);
+    }
+    if let Some(out) = &args.out {
+        match OutputKind::of(out)? {
+            OutputKind::Npy => check_writable(out, OutputKind::Npy)?,
+            _ => bail!(
+                "{}: gdp stream records .npy only; write the .npy, then `gdp animate` makes the other files",
+                out.display()
+            ),
+        }
     }
     let template_path = Shipped::Template.or_default(args.template.clone())?;
     let rig = Shipped::FaceRig.or_default(None).ok();
@@ -162,43 +204,62 @@ pub fn run(args: StreamArgs) -> Result<()> {
         c.right_frames * 20,
         if input_lookahead_ms > 0.0 { format!(", of which {input_lookahead_ms:.1} ms for resampling {rate} Hz") } else { String::new() }
     );
+    let recorder = args
+        .out
+        .as_deref()
+        .map(|path| NpyRecorder::create(path, streamer.template().num_vertices()))
+        .transpose()?;
     let stdout = std::io::stdout();
     let mut sink = Sink {
         out: BufWriter::new(stdout.lock()),
         names,
         live,
-        kept: args.out.as_ref().map(|_| Vec::new()),
+        recorder,
+        stdout_closed: false,
     };
+    let streamed = stream_all(&mut streamer, &mut resampler, &mut source, &mut sink);
+    for (receiver, failed) in sink.live.failures() {
+        eprintln!("warning: {failed} frames could not be sent to the {receiver}");
+    }
+    if sink.stdout_closed {
+        eprintln!("stdout was closed: the stream stopped there");
+    }
+    if let Some(recorder) = sink.recorder.take() {
+        let path = recorder.path().to_path_buf();
+        if recorder.frames() == 0 && streamed.is_err() {
+            // Nothing was streamed: no empty recording left behind.
+            let _ = std::fs::remove_file(&path);
+        } else {
+            let frames = recorder.finish()?;
+            eprintln!("{frames} frames -> {}", path.display());
+        }
+    }
+    streamed
+}
+
+/// Feeds the source through the stream into the sink until the input ends or stdout is closed.
+fn stream_all<W: Write>(
+    streamer: &mut Streamer,
+    resampler: &mut StreamResampler,
+    source: &mut PcmSource,
+    sink: &mut Sink<W>,
+) -> Result<()> {
     let mut chunk = Vec::new();
     loop {
         chunk.clear();
         let more = source(&mut chunk)?;
         let samples = resampler.push(&chunk);
         sink.write(streamer.push(&samples)?)?;
+        if sink.stdout_closed {
+            return Ok(());
+        }
         if !more {
             break;
         }
     }
     let tail = resampler.finish();
     sink.write(streamer.push(&tail)?)?;
-    sink.write(streamer.finish()?)?;
-    for (receiver, failed) in sink.live.failures() {
-        eprintln!("warning: {failed} frames could not be sent to the {receiver}");
-    }
-    if let (Some(path), Some(kept)) = (&args.out, sink.kept.take()) {
-        let n = streamer.template().num_vertices();
-        let flat: Vec<f32> = kept.iter().flatten().flatten().copied().collect();
-        let frames = ndarray::Array3::from_shape_vec((kept.len(), n, 3), flat)
-            .context("frames of one size")?;
-        let animation = Animation {
-            frames,
-            fps: streamer.fps() as f32,
-            triangles: streamer.template().triangles.clone(),
-        };
-        animation.write_npy(path)?;
-        eprintln!("{} frames -> {}", animation.num_frames(), path.display());
-    }
-    Ok(())
+    sink.write(streamer.finish()?)
 }
 
 /// Reads stdin in pieces of up to 10 ms at 48 kHz; `false` at the end of input. A trailing partial
@@ -208,9 +269,19 @@ fn stdin_pcm(format: PcmFormat, channels: usize) -> PcmSource {
     let mut pending: Vec<u8> = Vec::new();
     let mut stdin = std::io::stdin();
     let mut buf = vec![0u8; 480 * frame_bytes];
+    let mut first = true;
     Box::new(move |out| {
         let n = stdin.read(&mut buf).context("reading PCM from stdin")?;
         pending.extend_from_slice(&buf[..n]);
+        if first && (pending.len() >= 12 || n == 0) {
+            first = false;
+            if let Some(kind) = container_on_stdin(&pending) {
+                bail!("stdin starts with a {kind} header, and gdp stream reads raw PCM: give the file with --realtime FILE, or pipe raw samples (ffmpeg -i FILE -f s16le -ac 1 -ar 16000 -)");
+            }
+        }
+        if first {
+            return Ok(true);
+        }
         let whole = pending.len() / frame_bytes * frame_bytes;
         for frame in pending[..whole].chunks_exact(frame_bytes) {
             let sum: f32 = frame
@@ -228,6 +299,22 @@ fn stdin_pcm(format: PcmFormat, channels: usize) -> PcmSource {
         }
         Ok(n > 0)
     })
+}
+
+/// The audio file format whose header `bytes` start with, if any (read as PCM, a header would be
+/// a burst of noise).
+fn container_on_stdin(bytes: &[u8]) -> Option<&'static str> {
+    if bytes.starts_with(b"RIFF") || bytes.starts_with(b"RIFX") {
+        Some("WAV")
+    } else if bytes.starts_with(b"fLaC") {
+        Some("FLAC")
+    } else if bytes.starts_with(b"OggS") {
+        Some("Ogg")
+    } else if bytes.starts_with(b"ID3") {
+        Some("MP3")
+    } else {
+        None
+    }
 }
 
 /// A clip handed out 10 ms at a time, each piece when the wall clock reaches it.

@@ -1,5 +1,7 @@
-//! An installed `gdp` finds its assets without the checkout's path: `GDP_ASSETS`, or
-//! `../share/gdp/assets` beside the executable (`cargo install --root PREFIX` + the assets copied).
+//! An installed `gdp` needs nothing beside it: its built-in copies of the shipped files are used
+//! (written to the cache folder) when no asset folder beside the executable holds them;
+//! `../share/gdp/assets` beside it overrides them, and `GDP_ASSETS`, when set, is the only folder
+//! searched.
 
 #![allow(clippy::unwrap_used)]
 
@@ -38,6 +40,7 @@ fn animate(exe: &Path, cwd: &Path, assets_env: Option<&Path>) -> std::process::O
         .args(["animate"])
         .arg(clip)
         .args(["--out", "anim.npy"])
+        .env("XDG_CACHE_HOME", cwd.join("cache"))
         .env_remove("GDP_ASSETS");
     if let Some(dir) = assets_env {
         cmd.env("GDP_ASSETS", dir);
@@ -46,7 +49,7 @@ fn animate(exe: &Path, cwd: &Path, assets_env: Option<&Path>) -> std::process::O
 }
 
 #[test]
-fn installed_binary_uses_the_installed_assets_then_gdp_assets() {
+fn installed_binary_uses_its_built_in_assets_the_installed_ones_then_gdp_assets() {
     let root = std::env::temp_dir().join(format!("gdp-installed-{}", std::process::id()));
     if root.exists() {
         std::fs::remove_dir_all(&root).unwrap();
@@ -55,6 +58,24 @@ fn installed_binary_uses_the_installed_assets_then_gdp_assets() {
     let exe = install(&prefix);
     let work = root.join("work");
     std::fs::create_dir_all(&work).unwrap();
+
+    // Nothing installed beside it: the built-in copies, written to the cache folder, animate.
+    let out = animate(&exe, &work, None);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let model = std::fs::read_dir(work.join("cache/gdp"))
+        .unwrap()
+        .map(|d| d.unwrap().path().join(ASSETS[0]))
+        .find(|p| p.is_file())
+        .expect("the built-in model written to the cache");
+    assert_eq!(
+        std::fs::read(model).unwrap(),
+        std::fs::read(checkout().join("assets").join(ASSETS[0])).unwrap()
+    );
+    std::fs::remove_file(work.join("anim.npy")).unwrap();
 
     // Installed assets beside the executable win over the checkout it was built from: here the
     // installed "default model" is a golden test model made for precomputed features, so its own

@@ -97,6 +97,8 @@ impl Animation {
                 w.write_all(faces.as_bytes())
             })?;
         }
+        // A longer sequence written here before must not leave its last frames behind.
+        crate::atomic::remove_stale_frames(dir, "frame_", "obj", self.num_frames())?;
         Ok(self.num_frames())
     }
 }

@@ -31,7 +31,8 @@ impl EncoderWindowArgs {
 /// Where the speech and the model come from.
 #[derive(Debug, Clone, clap::Args)]
 pub struct InputArgs {
-    /// Speech clip: WAV (8/16/24/32-bit PCM or 32-bit float, any rate 8–192 kHz, any channels) or FLAC.
+    /// Speech clip: WAV (8/16/24/32-bit PCM or 32-bit float), FLAC, MP3, M4A/AAC or Ogg Vorbis; any
+    /// rate 8–192 kHz, any channels.
     pub clip: Option<PathBuf>,
     /// Precomputed speech features, a [T, D] float .npy (e.g. DeepSpeech), instead of (or checked against) the clip.
     #[arg(long)]
@@ -80,7 +81,7 @@ impl InputArgs {
             (None, Some(clip)) => Ok(SpeechInput::Clip(clip)),
             (None, None) => Err(GdpError::Features {
                 source_name: "command line".into(),
-                msg: "give a speech clip (WAV or FLAC) or --features F.npy".into(),
+                msg: "give a speech clip (WAV, FLAC, MP3, M4A or Ogg) or --features F.npy".into(),
             }),
         }
     }

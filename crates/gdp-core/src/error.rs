@@ -5,10 +5,12 @@ use std::path::{Path, PathBuf};
 /// Everything that can go wrong in `gdp-core`. Library code never panics on user input.
 #[derive(Debug, thiserror::Error)]
 pub enum GdpError {
-    #[error("{path}: {source}")]
+    /// The I/O error is in the message, not a `source()`: error reporters that print the chain
+    /// (anyhow's `Caused by:`) would say it twice.
+    #[error("{path}: {error}")]
     Io {
         path: PathBuf,
-        source: std::io::Error,
+        error: std::io::Error,
     },
 
     #[error("{path}: not a usable audio file: {msg}")]
@@ -76,7 +78,7 @@ impl GdpError {
     pub(crate) fn io(path: &Path, source: std::io::Error) -> Self {
         Self::Io {
             path: path.to_path_buf(),
-            source,
+            error: source,
         }
     }
 }

@@ -32,6 +32,7 @@ pub mod features;
 pub mod mesh;
 pub mod model;
 pub mod nn;
+pub mod npy_recorder;
 pub mod rig;
 pub mod shipped;
 pub mod stream;

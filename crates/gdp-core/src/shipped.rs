@@ -1,12 +1,15 @@
 //! The files the project ships under `assets/` — default model, face, Whisper encoder, babble clip —
 //! and the fallback every binary uses when the user names none.
 //!
-//! Where they are found, first match wins: the folder `GDP_ASSETS` names (and only it, when set);
-//! `assets/` next to the executable, or `../share/gdp/assets` from it (an installed layout:
-//! `cargo install --path crates/gdp-cli --root PREFIX`, then copy `assets/` to
-//! `PREFIX/share/gdp/assets`); last, the checkout the binary was built from.
+//! Where they are found, first match wins. When `GDP_ASSETS` is set, only the folder it names.
+//! Otherwise: `assets/` next to the executable, or `../share/gdp/assets` from it (files put there
+//! override the shipped ones); then the copies built into the binary, if it has them
+//! ([`embedded_assets!`], [`use_embedded`]: `gdp` and `gdp-viewer` do, so an installed binary works
+//! with nothing copied), written once to the user's cache folder to be opened as files; last, the
+//! checkout the binary was built from.
 
 use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
 
 use crate::error::{GdpError, Result};
 
@@ -41,19 +44,51 @@ impl Shipped {
         }
     }
 
-    /// Where it is: the first asset folder (see the module doc) that holds it, else where the last
-    /// one would (whether or not it is there).
+    /// Where it is: the first place (see the module doc) that holds it, else where the last asset
+    /// folder would (whether or not it is there).
     pub fn path(self) -> PathBuf {
         let dirs = asset_dirs();
-        dirs.iter()
-            .map(|d| d.join(self.relative()))
-            .find(|p| p.is_file())
-            .unwrap_or_else(|| {
-                dirs.last().map_or_else(
-                    || PathBuf::from(self.relative()),
-                    |d| d.join(self.relative()),
-                )
-            })
+        let found = |dirs: &[PathBuf]| {
+            dirs.iter()
+                .map(|d| d.join(self.relative()))
+                .find(|p| p.is_file())
+        };
+        if std::env::var_os("GDP_ASSETS").is_some() {
+            return found(&dirs).unwrap_or_else(|| dirs[0].join(self.relative()));
+        }
+        // The executable's folders, then the built-in copy, then the checkout.
+        let (beside_exe, checkout) = dirs.split_at(dirs.len() - 1);
+        found(beside_exe)
+            .or_else(|| self.extracted())
+            .or_else(|| found(checkout))
+            .unwrap_or_else(|| checkout[0].join(self.relative()))
+    }
+
+    /// The copy built into this binary, written to the cache folder (once per content), if the
+    /// binary has one and it could be written.
+    fn extracted(self) -> Option<PathBuf> {
+        let bytes = EMBEDDED.get()?.iter().find(|(s, _)| *s == self)?.1;
+        let path = cache_dir()
+            .join(format!("gdp/assets-{:016x}", fnv1a(bytes)))
+            .join(self.relative());
+        if std::fs::metadata(&path).is_ok_and(|m| m.len() == bytes.len() as u64) {
+            return Some(path);
+        }
+        let written = std::fs::create_dir_all(path.parent()?)
+            .map_err(|e| GdpError::io(&path, e))
+            .and_then(|()| {
+                crate::atomic::write_atomically(&path, |w| std::io::Write::write_all(w, bytes))
+            });
+        match written {
+            Ok(()) => Some(path),
+            Err(e) => {
+                eprintln!(
+                    "warning: the built-in {} could not be written: {e}",
+                    self.relative()
+                );
+                None
+            }
+        }
     }
 
     fn describe(self) -> (&'static str, &'static str) {
@@ -75,11 +110,14 @@ impl Shipped {
         let path = self.path();
         if !path.is_file() {
             let (what, flag) = self.describe();
-            let searched = asset_dirs()
+            let mut searched = asset_dirs()
                 .iter()
                 .map(|d| d.display().to_string())
                 .collect::<Vec<_>>()
                 .join(", ");
+            if std::env::var_os("GDP_ASSETS").is_some() {
+                searched += " (GDP_ASSETS is set: only it is searched)";
+            }
             return Err(GdpError::MissingDefault {
                 relative: self.relative(),
                 searched,
@@ -89,6 +127,65 @@ impl Shipped {
         }
         Ok(path)
     }
+}
+
+/// The copies of the shipped files a binary carries (see [`embedded_assets!`]).
+static EMBEDDED: OnceLock<&'static [(Shipped, &'static [u8])]> = OnceLock::new();
+
+/// Makes `assets` (from [`embedded_assets!`]) the fallback for shipped files no asset folder
+/// beside the executable holds. Call once, at the start of `main`.
+pub fn use_embedded(assets: &'static [(Shipped, &'static [u8])]) {
+    let _ = EMBEDDED.set(assets);
+}
+
+/// Every shipped file, built into the calling crate (which must sit at `crates/NAME` of this
+/// workspace): `gdp_core::shipped::use_embedded(gdp_core::embedded_assets!())`.
+#[macro_export]
+macro_rules! embedded_assets {
+    () => {{
+        use $crate::shipped::Shipped;
+        macro_rules! asset {
+            ($relative:literal) => {
+                include_bytes!(concat!(
+                    env!("CARGO_MANIFEST_DIR"),
+                    "/../../assets/",
+                    $relative
+                ))
+                .as_slice()
+            };
+        }
+        const ASSETS: &[(Shipped, &[u8])] = &[
+            (Shipped::Model, asset!("models/gdpnet-default.safetensors")),
+            (Shipped::Template, asset!("face/mediapipe_face.obj")),
+            (Shipped::FaceRig, asset!("face/mediapipe_face.glb")),
+            (
+                Shipped::Whisper,
+                asset!("models/whisper-tiny.en-encoder.safetensors"),
+            ),
+            (
+                Shipped::StreamWhisper,
+                asset!("models/whisper-tiny.en-stream-encoder.safetensors"),
+            ),
+            (Shipped::Babble, asset!("noise/babble.wav")),
+        ];
+        ASSETS
+    }};
+}
+
+/// The user's cache folder: `XDG_CACHE_HOME`, else `~/.cache`, else the temporary folder.
+fn cache_dir() -> PathBuf {
+    std::env::var_os("XDG_CACHE_HOME")
+        .filter(|d| !d.is_empty())
+        .map(PathBuf::from)
+        .or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".cache")))
+        .unwrap_or_else(std::env::temp_dir)
+}
+
+/// 64-bit FNV-1a: the cache folder's name, so that other contents never reuse it.
+fn fnv1a(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
+    })
 }
 
 /// The workspace this crate was built from.
@@ -133,6 +230,16 @@ mod tests {
                 "{} missing",
                 s.relative()
             );
+        }
+    }
+
+    #[test]
+    fn the_built_in_copies_are_the_shipped_files() {
+        let built_in = crate::embedded_assets!();
+        assert_eq!(built_in.len(), 6);
+        for (s, bytes) in built_in {
+            let on_disk = std::fs::read(workspace_dir().join("assets").join(s.relative())).unwrap();
+            assert!(on_disk == *bytes, "{}", s.relative());
         }
     }
 }

@@ -1,4 +1,5 @@
-//! AudioClip decoding: every supported WAV flavour, FLAC, and a clear error for every bad input.
+//! AudioClip decoding: every supported WAV flavour, FLAC, MP3, M4A/AAC and Ogg Vorbis, and a clear
+//! error for every bad input.
 
 #![allow(clippy::unwrap_used)]
 
@@ -109,7 +110,8 @@ fn error_for(name: &str, bytes: &[u8]) -> String {
 #[test]
 fn bad_files_give_clear_errors() {
     assert!(error_for("empty.wav", b"").contains("the file is empty"));
-    assert!(error_for("text.wav", b"hello, I am not audio").contains("not a WAV or FLAC file"));
+    assert!(error_for("text.wav", b"hello, I am not audio")
+        .contains("not a WAV, FLAC, MP3, M4A/AAC or Ogg Vorbis file"));
     let good = std::fs::read(write_wav("good.wav", 16_000, 1, 16, false)).unwrap();
     assert!(error_for("truncated.wav", &good[..good.len() / 2]).contains("truncated"));
     assert!(error_for("header.wav", &good[..30]).contains("bad WAV header"));
@@ -187,11 +189,13 @@ fn flac_decodes_when_the_shared_recording_is_present() {
     let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .join("../../../shared/data/real_speech/mfa_michael.flac");
     if !p.exists() {
-        eprintln!(
-            "skipping: {} is absent (../shared is not beside the checkout)",
-            p.display()
+        return gdp_core::testing::not_run(
+            "FLAC of the shared recording",
+            &format!(
+                "{} is absent (../shared is not beside the checkout)",
+                p.display()
+            ),
         );
-        return;
     }
     let clip = AudioClip::load(&p).unwrap();
     assert!(clip.duration_secs() > 1.0);
@@ -201,4 +205,91 @@ fn flac_decodes_when_the_shared_recording_is_present() {
     let mut bad = std::fs::read(&p).unwrap();
     bad.truncate(bad.len() / 2);
     assert!(error_for("half.flac", &bad).contains("FLAC"));
+}
+
+/// `ffmpeg -i WAV ARGS OUT`, or `None` (reported as not run) where ffmpeg is absent and the clients
+/// are not required.
+fn ffmpeg_encode(wav: &std::path::Path, out: &std::path::Path, args: &[&str]) -> Option<()> {
+    let run = std::process::Command::new("ffmpeg")
+        .args(["-loglevel", "error", "-y", "-i"])
+        .arg(wav)
+        .args(args)
+        .arg(out)
+        .status();
+    match run {
+        Ok(s) if s.success() => Some(()),
+        Ok(s) => panic!("ffmpeg {args:?} -> {}: {s}", out.display()),
+        Err(e) if std::env::var_os("GDP_REQUIRE_CLIENTS").is_none() => {
+            gdp_core::testing::not_run(
+                "MP3/M4A/Ogg decoding",
+                &format!("no ffmpeg to encode the clips ({e})"),
+            );
+            None
+        }
+        Err(e) => panic!("ffmpeg is required (GDP_REQUIRE_CLIENTS): {e}"),
+    }
+}
+
+#[test]
+fn mp3_m4a_and_ogg_vorbis_decode_to_the_speech_of_the_wav() {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/data/speech");
+    let wav_path = dir.join("espeak_fox_16k.wav");
+    let wav = AudioClip::load(&wav_path).unwrap();
+    for (name, args) in [
+        ("fox.mp3", &["-c:a", "libmp3lame", "-b:a", "64k"][..]),
+        ("fox.m4a", &["-c:a", "aac", "-b:a", "64k"][..]),
+        ("fox.ogg", &["-c:a", "libvorbis", "-q:a", "4"][..]),
+        // A stereo 44.1 kHz MP3, as most music players write them.
+        (
+            "fox_stereo_44k.mp3",
+            &["-ac", "2", "-ar", "44100", "-c:a", "libmp3lame"][..],
+        ),
+    ] {
+        let path = tmp(name);
+        if ffmpeg_encode(&wav_path, &path, args).is_none() {
+            return;
+        }
+        let clip = AudioClip::load(&path).unwrap_or_else(|e| panic!("{name}: {e}"));
+        // Lossy codecs pad the start and end by a frame or two (MP3's 1152 samples, AAC's 1024).
+        let pad = (clip.samples().len() as f64 - wav.samples().len() as f64) / 16.0;
+        assert!(
+            (-5.0..=120.0).contains(&pad),
+            "{name}: {pad:.1} ms longer than the WAV"
+        );
+        // The same speech: the best correlation over the codec's delay (0–150 ms).
+        let best = (0..2_400)
+            .map(|lag| correlation(&clip.samples()[lag..], wav.samples()))
+            .fold(f64::MIN, f64::max);
+        assert!(best > 0.95, "{name}: correlation with the WAV {best:.3}");
+    }
+    // Ogg Opus is named, not mistaken for garbage.
+    let opus = tmp("fox.opus");
+    if ffmpeg_encode(&wav_path, &opus, &["-c:a", "libopus"]).is_some() {
+        let e = AudioClip::load(&opus).unwrap_err().to_string();
+        assert!(e.contains("Opus") && e.contains("fox.opus"), "{e}");
+    }
+    // A truncated MP3 still decodes what it holds or names the file; never a panic.
+    let mut half = std::fs::read(tmp("fox.mp3")).unwrap();
+    half.truncate(half.len() / 2);
+    let path = tmp("half.mp3");
+    std::fs::write(&path, half).unwrap();
+    match AudioClip::load(&path) {
+        Ok(clip) => assert!(clip.duration_secs() < wav.duration_secs() * 0.6),
+        Err(e) => assert!(e.to_string().contains("half.mp3"), "{e}"),
+    }
+}
+
+fn correlation(a: &[f32], b: &[f32]) -> f64 {
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let mean = |x: &[f32]| x.iter().map(|&v| f64::from(v)).sum::<f64>() / n as f64;
+    let (ma, mb) = (mean(a), mean(b));
+    let (mut ab, mut aa, mut bb) = (0.0, 0.0, 0.0);
+    for (&x, &y) in a.iter().zip(b) {
+        let (x, y) = (f64::from(x) - ma, f64::from(y) - mb);
+        ab += x * y;
+        aa += x * x;
+        bb += y * y;
+    }
+    ab / (aa * bb).sqrt()
 }

@@ -1,6 +1,7 @@
 //! `--render-frames DIR` and `--video OUT.mp4`: the animation rendered offscreen, one PNG per
 //! frame, and (with ffmpeg on PATH) an MP4 with the clip's audio muxed in.
 
+use std::io::IsTerminal;
 use std::path::Path;
 use std::process::Command;
 
@@ -43,6 +44,14 @@ pub fn render_frames(
     );
     let camera = OrbitCamera::framing(lo, hi);
     let mut render_secs = 0.0;
+    let bar = std::io::stderr().is_terminal().then(|| {
+        let bar = indicatif::ProgressBar::new(animation.num_frames() as u64);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} frames, ETA {eta}")
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        bar
+    });
     for t in 0..animation.num_frames() {
         let started = std::time::Instant::now();
         let image = match character {
@@ -58,7 +67,15 @@ pub fn render_frames(
             .save_with_format(&tmp, image::ImageFormat::Png)
             .with_context(|| format!("writing {}", tmp.display()))?;
         std::fs::rename(&tmp, &path).with_context(|| format!("writing {}", path.display()))?;
+        if let Some(bar) = &bar {
+            bar.inc(1);
+        }
     }
+    if let Some(bar) = bar {
+        bar.finish_and_clear();
+    }
+    // A longer sequence rendered here before must not leave its last frames behind.
+    gdp_core::atomic::remove_stale_frames(dir, "frame_", "png", animation.num_frames())?;
     eprintln!(
         "{}×{}: {:.1} ms a frame to render and read back (normals, caps, draw), PNG encoding not counted",
         size.0,
@@ -66,6 +83,29 @@ pub fn render_frames(
         render_secs * 1e3 / animation.num_frames().max(1) as f64
     );
     Ok(animation.num_frames())
+}
+
+/// That a video can be written to `out`, before any frame is rendered: ffmpeg is on PATH, `out`'s
+/// folder exists and `out` is not a folder.
+pub fn check_video_output(out: &Path) -> Result<()> {
+    if Command::new("ffmpeg").arg("-version").output().is_err() {
+        bail!("--video needs ffmpeg on PATH (Debian: apt install ffmpeg); --render-frames DIR writes PNGs without it");
+    }
+    let parent = match out.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    if !parent.is_dir() {
+        bail!(
+            "cannot write {}: the folder {} does not exist",
+            out.display(),
+            parent.display()
+        );
+    }
+    if out.is_dir() {
+        bail!("cannot write {}: it is a folder", out.display());
+    }
+    Ok(())
 }
 
 /// Renders to a temporary folder and encodes `out` with ffmpeg, muxing `clip` when given.
@@ -77,9 +117,7 @@ pub fn render_video(
     size: (u32, u32),
     wireframe: bool,
 ) -> Result<()> {
-    if Command::new("ffmpeg").arg("-version").output().is_err() {
-        bail!("--video needs ffmpeg on PATH (Debian: apt install ffmpeg); --render-frames DIR writes PNGs without it");
-    }
+    check_video_output(out)?;
     let dir = std::env::temp_dir().join(format!("gdp-video-{}", std::process::id()));
     render_frames(animation, character, &dir, size, wireframe)?;
     let mut cmd = Command::new("ffmpeg");

@@ -27,7 +27,8 @@ pub struct Args {
     /// Frame rate of --animation.
     #[arg(long, default_value_t = 60.0)]
     pub animation_fps: f32,
-    /// Speaking style: subject name, index, or blend `A=0.5,B=0.5`.
+    /// Speaking style: a subject name (S00–S07 for the shipped model), its index, or a blend
+    /// `S01=0.5,S04=0.5`.
     #[arg(long, default_value = "0")]
     pub style: String,
     /// Write one PNG per frame into DIR instead of opening a window.
@@ -195,6 +196,7 @@ fn open_window<A: eframe::App + 'static>(
 
 fn main() -> Result<()> {
     let args = Args::parse();
+    gdp_core::shipped::use_embedded(gdp_core::embedded_assets!());
     gdp_core::nn::kernel_path::check_environment()?;
     if args.mic || args.stream.is_some() {
         return run_live(&args);
@@ -205,6 +207,13 @@ fn main() -> Result<()> {
     let headless = args.render_frames.is_some() || args.video.is_some();
     if args.animation.is_some() && !headless {
         bail!("--animation renders headless: add --render-frames DIR or --video OUT.mp4");
+    }
+    // Where the output goes is checked before any work.
+    if let Some(out) = &args.video {
+        headless::check_video_output(out)?;
+    }
+    if let Some(dir) = &args.render_frames {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     }
     if let Some(animation) = precomputed_animation(&args)? {
         let mut character = scene(
@@ -277,6 +286,10 @@ fn run_window(
     measure_fps: Option<usize>,
 ) -> Result<()> {
     let first = pipeline.animate(&style, Noise::None)?;
+    let duration = first.animation.duration_secs();
+    if let Some(at) = paused_at.filter(|&at| at > duration) {
+        bail!("--paused-at {at} s is past the clip's end ({duration:.2} s)");
+    }
     open_window(
         "GDPnet viewer",
         "run under xvfb-run, or use --render-frames DIR",

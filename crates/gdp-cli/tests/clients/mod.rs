@@ -17,7 +17,7 @@ fn missing(what: &str) -> Option<serde_json::Value> {
         std::env::var("GDP_REQUIRE_CLIENTS").as_deref() != Ok("1"),
         "{what} is required (GDP_REQUIRE_CLIENTS=1) but missing"
     );
-    eprintln!("SKIPPED: {what} not installed");
+    gdp_core::testing::not_run(what, "not installed");
     None
 }
 

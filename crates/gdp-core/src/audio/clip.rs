@@ -1,5 +1,6 @@
-//! `AudioClip`: speech as f32 mono samples at 16 kHz, decoded from WAV (hound) or FLAC (claxon),
-//! mixed down and resampled; never silently truncated.
+//! `AudioClip`: speech as f32 mono samples at 16 kHz, decoded from WAV (hound), FLAC (claxon), or
+//! MP3, M4A/AAC and Ogg Vorbis (symphonia, [`super::compressed`]), mixed down and resampled; never
+//! silently truncated.
 
 use std::io::{BufReader, Read};
 use std::path::{Path, PathBuf};
@@ -16,9 +17,9 @@ pub struct AudioClip {
     pub source: PathBuf,
 }
 
-/// Sample rates accepted from files.
-const MIN_RATE_HZ: u32 = 8_000;
-const MAX_RATE_HZ: u32 = 192_000;
+/// Sample rates accepted from files (and from `gdp stream`'s PCM).
+pub const MIN_RATE_HZ: u32 = 8_000;
+pub const MAX_RATE_HZ: u32 = 192_000;
 
 impl AudioClip {
     /// The rate every clip is converted to (Whisper's).
@@ -26,8 +27,9 @@ impl AudioClip {
     /// The shortest usable clip: one 25 ms analysis window.
     pub const MIN_SAMPLES: usize = 400;
 
-    /// Decodes a WAV (8/16/24/32-bit integer or 32-bit float PCM) or FLAC file, any channel count,
-    /// any rate from 8 to 192 kHz.
+    /// Decodes a WAV (8/16/24/32-bit integer or 32-bit float PCM), FLAC, MP3, M4A/AAC or Ogg
+    /// Vorbis file, any channel count, any rate from 8 to 192 kHz. The format is read from the
+    /// file's first bytes, not its name.
     pub fn load(path: impl AsRef<Path>) -> Result<Self> {
         let path = path.as_ref();
         let bytes = std::fs::read(path).map_err(|e| GdpError::io(path, e))?;
@@ -42,8 +44,12 @@ impl AudioClip {
             decode_flac(&bytes).map_err(bad)?
         } else if bytes.starts_with(b"RIFF") || bytes.starts_with(b"RIFX") {
             decode_wav(&bytes).map_err(bad)?
+        } else if super::compressed::looks_compressed(&bytes) {
+            super::compressed::decode(bytes).map_err(bad)?
         } else {
-            return Err(bad("not a WAV or FLAC file (no RIFF or fLaC header)".into()));
+            return Err(bad(
+                "not a WAV, FLAC, MP3, M4A/AAC or Ogg Vorbis file (none of their headers)".into(),
+            ));
         };
         if !(MIN_RATE_HZ..=MAX_RATE_HZ).contains(&rate) {
             return Err(bad(format!(
@@ -121,8 +127,7 @@ impl AudioClip {
     }
 }
 
-/// Interleaved samples scaled to [-1, 1], channel count, sample rate.
-type Decoded = (Vec<f32>, u16, u32);
+use super::compressed::Decoded;
 
 fn decode_wav(bytes: &[u8]) -> std::result::Result<Decoded, String> {
     let reader =

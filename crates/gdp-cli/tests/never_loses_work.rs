@@ -433,3 +433,36 @@ fn stream_recording_survives_sigint_and_a_closed_pipe() {
     );
     assert!(recorded_frames(&out) >= 1);
 }
+
+#[test]
+fn case_15_an_mp3_clip_animates_like_its_wav() {
+    let dir = temp("c15");
+    let mp3 = dir.join("fox.mp3");
+    let made = Command::new("ffmpeg")
+        .args([
+            "-loglevel",
+            "error",
+            "-y",
+            "-i",
+            s(&fox()),
+            "-c:a",
+            "libmp3lame",
+            s(&mp3),
+        ])
+        .status();
+    match made {
+        Ok(status) => assert!(status.success()),
+        Err(e) if std::env::var_os("GDP_REQUIRE_CLIENTS").is_none() => {
+            return gdp_core::testing::not_run("gdp animate on an MP3", &format!("no ffmpeg ({e})"))
+        }
+        Err(e) => panic!("ffmpeg is required (GDP_REQUIRE_CLIENTS): {e}"),
+    }
+    let out = dir.join("fox.json");
+    let o = gdp(&["animate", s(&mp3), "--out", s(&out)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let curves: serde_json::Value = serde_json::from_slice(&std::fs::read(&out).unwrap()).unwrap();
+    let jaw = curves["curves"]["jawOpen"].as_array().unwrap();
+    // The fox clip's 306 frames, give or take the MP3's padding, and a jaw that moves.
+    assert!((300..=320).contains(&jaw.len()), "{} frames", jaw.len());
+    assert!(jaw.iter().any(|v| v.as_f64().unwrap() > 0.1));
+}

@@ -31,6 +31,7 @@ pub mod export;
 pub mod features;
 pub mod mesh;
 pub mod model;
+pub mod motion;
 pub mod nn;
 pub mod npy_recorder;
 pub mod rig;

@@ -1,0 +1,89 @@
+//! The layer put on a mesh: the rig's eye and brow shapes (eyeBlink, eyeLook, browInnerUp,
+//! browOuterUp, where the rig has them) added to each frame, then the whole face turned by the
+//! head rotation about a neck pivot. Both leave the mouth's shape alone: the shapes move no lip
+//! vertex of a rig whose eye and brow targets are local (checked for the shipped face), and a rigid
+//! rotation keeps every distance, so lip gaps and lip-sync scores are the same with the layer on.
+
+use glam::{EulerRot, Mat3, Vec3};
+
+use super::arkit::curves;
+use super::MotionFrame;
+use crate::animation::Animation;
+use crate::rig::arkit::arkit_name;
+use crate::rig::Rig;
+
+/// The head's rotation as a matrix (yaw about +y, then pitch about +x, then roll about +z; pitch > 0
+/// moves the chin down, toward −y, for a face looking along +z).
+pub fn head_rotation(f: &MotionFrame) -> Mat3 {
+    let [yaw, pitch, roll] = f.head;
+    Mat3::from_euler(EulerRot::YXZ, yaw, pitch, -roll)
+}
+
+/// Where a head turns about, for a face mesh with y up and z toward the viewer: below the face's
+/// centre by 0.8 of its height and behind it by its depth (about the top of the neck).
+pub fn neck_pivot(vertices: impl Iterator<Item = [f32; 3]>) -> Vec3 {
+    let (mut lo, mut hi) = (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN));
+    for v in vertices {
+        let v = Vec3::from(v);
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
+    let size = hi - lo;
+    let centre = (lo + hi) / 2.0;
+    Vec3::new(centre.x, centre.y - 0.8 * size.y, centre.z - size.z)
+}
+
+/// `animation` with `motion` (a frame per animation frame; missing frames are rest) put on it:
+/// the shapes of `rig` (same vertices as the animation; `None`: none) and the head rotation.
+pub fn apply_to_animation(animation: &mut Animation, motion: &[MotionFrame], rig: Option<&Rig>) {
+    let n = animation.num_vertices();
+    // The rig's shapes the layer drives, as (curve index in `curves`, deltas).
+    let shapes: Vec<(usize, &[[f32; 3]])> = match rig.filter(|r| r.num_vertices() == n) {
+        Some(rig) => rig
+            .targets
+            .iter()
+            .filter_map(|t| {
+                let name = arkit_name(&t.name)?;
+                let k = curves(&MotionFrame::default())
+                    .iter()
+                    .position(|(c, _)| *c == name)?;
+                Some((k, t.deltas.as_slice()))
+            })
+            .collect(),
+        None => Vec::new(),
+    };
+    let pivot = neck_pivot(
+        animation
+            .frames
+            .outer_iter()
+            .next()
+            .into_iter()
+            .flat_map(|f| {
+                f.outer_iter()
+                    .map(|v| [v[0], v[1], v[2]])
+                    .collect::<Vec<_>>()
+            }),
+    );
+    for (mut frame, m) in animation.frames.outer_iter_mut().zip(motion) {
+        let weights = curves(m);
+        for &(k, deltas) in &shapes {
+            let w = weights[k].1;
+            if w != 0.0 {
+                for (mut v, d) in frame.outer_iter_mut().zip(deltas) {
+                    v[0] += w * d[0];
+                    v[1] += w * d[1];
+                    v[2] += w * d[2];
+                }
+            }
+        }
+        let r = head_rotation(m);
+        if r != Mat3::IDENTITY {
+            for mut v in frame.outer_iter_mut() {
+                let p = r * (Vec3::new(v[0], v[1], v[2]) - pivot) + pivot;
+                v[0] = p.x;
+                v[1] = p.y;
+                v[2] = p.z;
+            }
+        }
+    }
+}

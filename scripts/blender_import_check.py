@@ -1,10 +1,12 @@
 """Imports a glTF file in Blender (headless) and prints one JSON line of what an animator would see:
-each mesh object with its shape keys, and each shape-key action with its keyed curves and key counts.
+each mesh object with its shape keys, and each shape-key action with its keyed curves and key counts;
+and every object whose rotation is animated, with its key count and largest turn in degrees.
 
     blender --background --factory-startup --python scripts/blender_import_check.py -- FILE.glb
 """
 
 import json
+import math
 import sys
 
 import bpy
@@ -36,4 +38,19 @@ for obj in bpy.data.objects:
         "curves": curves,
         "materials": [m.name for m in obj.data.materials if m],
     })
-print("GDP_BLENDER " + json.dumps({"file": path, "meshes": meshes, "images": [i.name for i in bpy.data.images]}))
+turning = {}
+for obj in bpy.data.objects:
+    action = obj.animation_data.action if obj.animation_data else None
+    if not action:
+        continue
+    curves = [fc for fc in action.fcurves if fc.data_path == "rotation_quaternion"]
+    if len(curves) != 4:
+        continue
+    keys = len(curves[0].keyframe_points)
+    largest = 0.0
+    for i in range(keys):
+        w = curves[0].keyframe_points[i].co[1]
+        largest = max(largest, 2.0 * math.degrees(math.acos(max(-1.0, min(1.0, abs(w))))))
+    turning[obj.name] = {"type": obj.type, "keys": keys, "largest_deg": largest}
+print("GDP_BLENDER " + json.dumps({"file": path, "meshes": meshes, "turning": turning,
+                                   "images": [i.name for i in bpy.data.images]}))

@@ -4,23 +4,33 @@ use std::path::PathBuf;
 
 use anyhow::{bail, Context, Result};
 use gdp_core::audio::{Noise, NoiseInjector};
-use gdp_core::cli::{EncoderWindowArgs, InputArgs, SpeechInput};
+use gdp_core::cli::{EncoderWindowArgs, InputArgs, MotionArgs, SpeechInput};
 use gdp_core::export::{pca, principal_component_rig, write_rig_glb, ArkitCurves, RetargetPlan};
 use gdp_core::features::front_end_by_name;
+use gdp_core::motion::apply::apply_to_animation;
+use gdp_core::motion::arkit::override_solved;
+use gdp_core::motion::{face_motion, MotionConfig, MotionFrame};
 use gdp_core::rig::{BlendshapeSolver, SolverConfig, MILLIMETRES_PER_METRE};
 use gdp_core::shipped::Shipped;
 use gdp_core::{Animation, AudioClip, GdpNet, Rig, SpeechFeatures, Template};
 
-/// The speech features for a model trained with the `front_end` front-end.
-fn speech_features(input: &InputArgs, front_end: &str) -> Result<SpeechFeatures> {
+/// The speech features for a model trained with the `front_end` front-end, and the clip's 16 kHz
+/// samples (empty for features without a clip).
+fn speech_features(input: &InputArgs, front_end: &str) -> Result<(SpeechFeatures, Vec<f32>)> {
     Ok(match input.speech_input()? {
-        SpeechInput::Clip(clip) => front_end_by_name(
-            front_end,
-            &input.whisper_path()?,
-            input.encoder_window.window()?,
-        )?
-        .features(&clip)?,
-        SpeechInput::Features { features, .. } => features,
+        SpeechInput::Clip(clip) => (
+            front_end_by_name(
+                front_end,
+                &input.whisper_path()?,
+                input.encoder_window.window()?,
+            )?
+            .features(&clip)?,
+            clip.samples().to_vec(),
+        ),
+        SpeechInput::Features { features, clip } => (
+            features,
+            clip.map(|c| c.samples().to_vec()).unwrap_or_default(),
+        ),
     })
 }
 
@@ -69,6 +79,8 @@ pub struct AnimateArgs {
     /// With --out-dir: redo every output, even those a rerun would skip as done.
     #[arg(long)]
     pub force: bool,
+    #[command(flatten)]
+    pub motion: MotionArgs,
     /// The rig (glTF, metres) whose neutral is the template: the solve's targets for .glb/.csv/.json.
     /// Default: the shipped face's, when the template is the shipped face.
     #[arg(long)]
@@ -171,6 +183,9 @@ pub(crate) struct OutputWriter {
     solver: Option<(Rig, BlendshapeSolver)>,
     /// Where a .glb's weights go: the user's --character, else the rig's own file.
     plan: Option<RetargetPlan>,
+    /// For .npy and OBJ: the template's rig, whose eye and brow shapes the motion layer moves.
+    shapes: Option<Rig>,
+    pub(crate) motion: MotionConfig,
 }
 
 impl OutputWriter {
@@ -181,6 +196,7 @@ impl OutputWriter {
         out: &std::path::Path,
     ) -> Result<Self> {
         let kind = OutputKind::of(out)?;
+        let motion = args.motion.config()?;
         if args.character.is_some() && kind != OutputKind::Glb {
             bail!("--character writes the animated character as glTF: give --out NAME.glb");
         }
@@ -189,11 +205,13 @@ impl OutputWriter {
                 kind,
                 solver: None,
                 plan: None,
+                shapes: template_rig(args, template)?,
+                motion,
             });
         }
         let rig = match template_rig(args, template)? {
             Some(rig) => rig,
-            None if kind == OutputKind::Glb => return Ok(Self { kind, solver: None, plan: None }),
+            None if kind == OutputKind::Glb => return Ok(Self { kind, solver: None, plan: None, shapes: None, motion }),
             None => bail!("{} has no ARKit rig to solve for; pass --rig RIG.glb (its neutral must be the template)", template.path.display()),
         };
         let solver = BlendshapeSolver::new(&rig, SolverConfig::default())?;
@@ -225,7 +243,18 @@ impl OutputWriter {
             kind,
             solver: Some((rig, solver)),
             plan,
+            shapes: None,
+            motion,
         })
+    }
+
+    /// The motion layer's frames for `animation`, from the clip's 16 kHz `samples` (silence when
+    /// there are none); none when the layer is off.
+    pub(crate) fn motion_for(&self, animation: &Animation, samples: &[f32]) -> Vec<MotionFrame> {
+        if !self.motion.enabled {
+            return Vec::new();
+        }
+        face_motion(samples, animation.fps, animation.num_frames(), self.motion)
     }
 
     /// Writes one clip's animation to `out`; `verbose` says how close the rig comes.
@@ -234,19 +263,27 @@ impl OutputWriter {
         out: &std::path::Path,
         template: &Template,
         animation: &Animation,
+        motion: &[MotionFrame],
         verbose: bool,
     ) -> Result<()> {
+        // Meshes carry the motion in their vertices; rigs carry it in their curves and nodes.
+        let moved = || {
+            let mut moved = animation.clone();
+            apply_to_animation(&mut moved, motion, self.shapes.as_ref());
+            moved
+        };
         match (self.kind, &self.solver) {
-            (OutputKind::Npy, _) => animation.write_npy(out)?,
+            (OutputKind::Npy, _) => moved().write_npy(out)?,
             (OutputKind::ObjSequence, _) => {
-                animation
+                moved()
                     .write_obj_sequence(out)
                     .with_context(|| format!("writing OBJ frames to {}", out.display()))?;
             }
             (_, None) => {
+                let moved = moved();
                 let (pcs, solved) = principal_component_rig(
                     template,
-                    animation.frames.view(),
+                    moved.frames.view(),
                     animation.fps,
                     pca::MAX_COMPONENTS,
                 )?;
@@ -265,7 +302,8 @@ impl OutputWriter {
             }
             (kind, Some((_, solver))) => {
                 let started = std::time::Instant::now();
-                let solved = solver.solve(animation.frames.view(), animation.fps)?;
+                let mut solved = solver.solve(animation.frames.view(), animation.fps)?;
+                override_solved(&mut solved, motion);
                 if verbose {
                     eprintln!(
                         "blendshape solve: {} targets, {} frames in {:.1} ms; residual {:.3} mm rms, {:.3} mm max",
@@ -277,11 +315,19 @@ impl OutputWriter {
                     );
                 }
                 match (kind, &self.plan) {
-                    (OutputKind::Glb, Some(plan)) => plan.write_glb(&solved, out)?,
-                    (OutputKind::LiveLinkCsv, _) => {
-                        ArkitCurves::from_solved(&solved).write_live_link_csv(out)?
+                    (OutputKind::Glb, Some(plan)) => {
+                        for note in plan.write_glb(&solved, motion, out)? {
+                            if verbose {
+                                eprintln!("{note}");
+                            }
+                        }
                     }
-                    _ => ArkitCurves::from_solved(&solved).write_json(out)?,
+                    (OutputKind::LiveLinkCsv, _) => ArkitCurves::from_solved(&solved)
+                        .with_motion(motion)
+                        .write_live_link_csv(out)?,
+                    _ => ArkitCurves::from_solved(&solved)
+                        .with_motion(motion)
+                        .write_json(out)?,
                 }
             }
         }
@@ -324,12 +370,13 @@ pub fn run(args: AnimateArgs) -> Result<()> {
         Some(clip) => format!("animating {}", clip.display()),
         None => "animating the features".into(),
     });
-    let features = speech_features(&args.input, &net.config().front_end)?;
+    let (features, samples) = speech_features(&args.input, &net.config().front_end)?;
     let front_end_secs = started.elapsed().as_secs_f64();
     let animation = net.animate_template(&features, &style, &template)?;
+    let motion = writer.motion_for(&animation, &samples);
     let total_secs = started.elapsed().as_secs_f64();
     progress.set_message(format!("writing {}", out.display()));
-    writer.write(&out, &template, &animation, true)?;
+    writer.write(&out, &template, &animation, &motion, true)?;
     progress.finish();
     eprintln!(
         "{} frames ({:.2} s at {} fps, {} vertices) in {:.3} s (front-end {:.3} s) -> {}",

@@ -69,6 +69,7 @@ fn batch_recipe(
         ("model", file_sha256(model)?),
         ("template", file_sha256(template)?),
         ("style", args.style.clone()),
+        ("motion", format!("{:?}", args.motion.config()?)),
         ("format", format.to_string()),
         (
             "encoder window",
@@ -182,9 +183,10 @@ pub fn run(args: &AnimateArgs, dir: &Path) -> Result<()> {
         let writer = writer
             .as_ref()
             .context("a writer exists while clips remain")?;
+        let motion = writer.motion_for(&animation, audio.samples());
         forget(job.out)?;
         writer
-            .write(job.out, &template, &animation, false)
+            .write(job.out, &template, &animation, &motion, false)
             .with_context(|| format!("writing {}", job.out.display()))?;
         record(job.out, &recipe, &job.clip_sha256)?;
         audio_ms.fetch_add(

@@ -459,3 +459,118 @@ fn a_character_without_arkit_shapes_is_refused_with_what_is_needed() {
         "{stderr}"
     );
 }
+
+/// The inner-lip gap (MediaPipe vertices 13 and 14) of each frame of an `[T, N, 3]` .npy, mm.
+fn lip_gaps(path: &Path) -> Vec<f32> {
+    let a: ndarray::Array3<f32> = ndarray_npy::read_npy(path).unwrap();
+    a.outer_iter()
+        .map(|f| {
+            let d: f32 = (0..3).map(|c| (f[[13, c]] - f[[14, c]]).powi(2)).sum();
+            d.sqrt()
+        })
+        .collect()
+}
+
+#[test]
+fn the_face_lives_in_every_file_and_the_mouth_is_the_network_s() {
+    let dir = temp("motion");
+    // Seed 5 blinks twice in the fox clip.
+    let seed = ["--motion-seed", "5"];
+    animate(&seed, &dir.join("fox.glb"));
+    assert_valid_gltf(&dir.join("fox.glb"));
+    let doc = glb_json(&dir.join("fox.glb"));
+    let rotated: Vec<&str> = doc["animations"][0]["channels"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|c| c["target"]["path"] == "rotation")
+        .map(|c| {
+            doc["nodes"][c["target"]["node"].as_u64().unwrap() as usize]["name"]
+                .as_str()
+                .unwrap()
+        })
+        .collect();
+    assert_eq!(
+        rotated,
+        ["gdp_head", "gdp_eye_R", "gdp_eye_L"],
+        "{rotated:?}"
+    );
+    if let Some(blender) = blender_import(&dir.join("fox.glb")) {
+        let head = &blender["turning"]["gdp_head"];
+        assert_eq!(head["keys"], FRAMES, "{blender}");
+        let deg = head["largest_deg"].as_f64().unwrap();
+        assert!(
+            (0.5..=8.0).contains(&deg),
+            "the head turns {deg}°: {blender}"
+        );
+        let face = blender["meshes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|m| m["object"] == "face")
+            .unwrap();
+        assert!(
+            face["curves"]["eyeBlinkLeft"]["max"].as_f64().unwrap() > 0.9,
+            "a blink: {blender}"
+        );
+        assert!(
+            face["curves"]["browInnerUp"]["max"].as_f64().unwrap() > 0.1,
+            "{blender}"
+        );
+    }
+
+    animate(&seed, &dir.join("fox.csv"));
+    let csv = std::fs::read_to_string(dir.join("fox.csv")).unwrap();
+    let rows: Vec<Vec<&str>> = csv.lines().map(|l| l.split(',').collect()).collect();
+    let col = |name: &str| rows[0].iter().position(|c| *c == name).unwrap();
+    let largest = |name: &str| {
+        rows[1..]
+            .iter()
+            .map(|r| r[col(name)].parse::<f32>().unwrap().abs())
+            .fold(0.0f32, f32::max)
+    };
+    assert!(largest("EyeBlinkLeft") > 0.9 && largest("EyeBlinkRight") > 0.8);
+    assert!(
+        largest("HeadPitch") > 0.01 && largest("HeadPitch") < 0.15,
+        "radians"
+    );
+    assert!(largest("HeadYaw") > 0.0 && largest("LeftEyeYaw") > 0.0);
+    assert!(largest("EyeLookOutLeft") > 0.0 && largest("BrowInnerUp") > 0.1);
+
+    animate(&seed, &dir.join("fox.json"));
+    let doc: Value = serde_json::from_slice(&std::fs::read(dir.join("fox.json")).unwrap()).unwrap();
+    assert_eq!(doc["angles"]["HeadRoll"].as_array().unwrap().len(), FRAMES);
+
+    // Meshes: the head turns and the eyes blink in the vertices, the lips' gap is the same.
+    animate(&seed, &dir.join("moving.npy"));
+    animate(&["--no-motion"], &dir.join("still.npy"));
+    let (moving, still) = (
+        lip_gaps(&dir.join("moving.npy")),
+        lip_gaps(&dir.join("still.npy")),
+    );
+    let worst = moving
+        .iter()
+        .zip(&still)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0f32, f32::max);
+    eprintln!("measured: lip gap with and without the motion layer differs by up to {worst:e} mm");
+    assert!(
+        worst < 1e-3,
+        "the motion layer moved the lips apart by {worst} mm"
+    );
+    let a: ndarray::Array3<f32> = ndarray_npy::read_npy(dir.join("moving.npy")).unwrap();
+    let b: ndarray::Array3<f32> = ndarray_npy::read_npy(dir.join("still.npy")).unwrap();
+    assert!(
+        (&a - &b).mapv(f32::abs).fold(0.0f32, |m, &v| m.max(v)) > 1.0,
+        "the head moved"
+    );
+
+    // Off: no rotation channel and no head angle.
+    animate(&["--no-motion"], &dir.join("still.glb"));
+    let doc = glb_json(&dir.join("still.glb"));
+    assert!(doc["animations"][0]["channels"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .all(|c| c["target"]["path"] == "weights"));
+}

@@ -169,3 +169,33 @@ impl LiveReceiverArgs {
         }
     }
 }
+
+/// The motion layer (`gdp_core::motion`): blinks, gaze, brows and head motion from the speech.
+#[derive(clap::Args, Debug, Clone)]
+pub struct MotionArgs {
+    /// Leave all but the mouth still: no blinks, gaze, brow or head motion.
+    #[arg(long)]
+    pub no_motion: bool,
+    /// How much the motion layer moves the face: 0 still, 1 natural, up to 2 lively.
+    #[arg(long, default_value_t = 1.0)]
+    pub motion_amount: f32,
+    /// Seed of the motion layer's blinks and glances: the same seed gives the same motion.
+    #[arg(long, default_value_t = 0)]
+    pub motion_seed: u64,
+}
+
+impl MotionArgs {
+    pub fn config(&self) -> Result<crate::motion::MotionConfig> {
+        if !(0.0..=2.0).contains(&self.motion_amount) {
+            return Err(GdpError::Config(format!(
+                "--motion-amount {} is not 0–2",
+                self.motion_amount
+            )));
+        }
+        Ok(crate::motion::MotionConfig {
+            enabled: !self.no_motion,
+            amount: self.motion_amount,
+            seed: self.motion_seed,
+        })
+    }
+}

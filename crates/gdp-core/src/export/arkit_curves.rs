@@ -8,11 +8,13 @@ use ndarray::Array2;
 
 use crate::atomic::write_atomically;
 use crate::error::Result;
+use crate::motion::MotionFrame;
 use crate::rig::arkit::{arkit_name, pascal_case, ARKIT_NAMES};
 use crate::rig::SolvedWeights;
 
-/// Live Link Face's columns after the 52 blendshapes (we animate none of them: 0).
-const HEAD_AND_EYES: [&str; 9] = [
+/// Live Link Face's columns after the 52 blendshapes: the motion layer's head and eye angles
+/// (radians), 0 without it.
+pub const HEAD_AND_EYES: [&str; 9] = [
     "HeadYaw",
     "HeadPitch",
     "HeadRoll",
@@ -24,11 +26,13 @@ const HEAD_AND_EYES: [&str; 9] = [
     "RightEyeRoll",
 ];
 
-/// `[T, 52]` ARKit weights in [`ARKIT_NAMES`] order; shapes the rig lacks are 0.
+/// `[T, 52]` ARKit weights in [`ARKIT_NAMES`] order; shapes the rig lacks are 0. `angles` `[T, 9]`:
+/// [`HEAD_AND_EYES`], 0 without the motion layer.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ArkitCurves {
     pub fps: f32,
     pub values: Array2<f32>,
+    pub angles: Array2<f32>,
 }
 
 impl ArkitCurves {
@@ -44,8 +48,28 @@ impl ArkitCurves {
         }
         Self {
             fps: solved.fps,
+            angles: Array2::zeros((values.nrows(), HEAD_AND_EYES.len())),
             values,
         }
+    }
+
+    /// The motion layer's curves (eyes, brows) in their columns, and its head and eye angles; a
+    /// frame per row (rows past `motion`'s end keep what they had).
+    pub fn with_motion(mut self, motion: &[MotionFrame]) -> Self {
+        for (t, m) in motion.iter().enumerate().take(self.values.nrows()) {
+            for (name, v) in crate::motion::arkit::curves(m) {
+                if let Some(k) = ARKIT_NAMES.iter().position(|n| *n == name) {
+                    self.values[[t, k]] = v;
+                }
+            }
+            for (k, a) in crate::motion::arkit::head_and_eye_angles(m)
+                .into_iter()
+                .enumerate()
+            {
+                self.angles[[t, k]] = a;
+            }
+        }
+        self
     }
 
     /// `Timecode,BlendShapeCount,EyeBlinkLeft,…,TongueOut,HeadYaw,…,RightEyeRoll`, a row per frame, as
@@ -59,7 +83,12 @@ impl ArkitCurves {
                 .collect();
             writeln!(w, "Timecode,BlendShapeCount,{}", names.join(","))?;
             let per_second = self.fps.round().max(1.0) as usize;
-            for (i, row) in self.values.outer_iter().enumerate() {
+            for (i, (row, angles)) in self
+                .values
+                .outer_iter()
+                .zip(self.angles.outer_iter())
+                .enumerate()
+            {
                 let (seconds, frame) = (i / per_second, i % per_second);
                 let timecode = format!(
                     "{:02}:{:02}:{:02}:{:02}.000",
@@ -71,7 +100,7 @@ impl ArkitCurves {
                 let values: Vec<String> = row
                     .iter()
                     .map(|v| format!("{v:.6}"))
-                    .chain(HEAD_AND_EYES.iter().map(|_| "0".into()))
+                    .chain(angles.iter().map(|v| format!("{v:.6}")))
                     .collect();
                 writeln!(w, "{timecode},{},{}", names.len(), values.join(","))?;
             }
@@ -79,15 +108,20 @@ impl ArkitCurves {
         })
     }
 
-    /// `{"fps": 60, "frames": T, "curves": {"eyeBlinkLeft": [T values], …}}`, all 52 names.
+    /// `{"fps": 60, "frames": T, "curves": {"eyeBlinkLeft": [T values], …}, "angles": {"HeadYaw":
+    /// [T radians], …}}`: all 52 ARKit names, and Live Link Face's nine head and eye angles.
     pub fn write_json(&self, path: &Path) -> Result<()> {
         let curves: serde_json::Map<String, serde_json::Value> = ARKIT_NAMES
             .iter()
             .enumerate()
             .map(|(k, n)| (n.to_string(), self.values.column(k).to_vec().into()))
             .collect();
-        let doc =
-            serde_json::json!({"fps": self.fps, "frames": self.values.nrows(), "curves": curves});
+        let angles: serde_json::Map<String, serde_json::Value> = HEAD_AND_EYES
+            .iter()
+            .enumerate()
+            .map(|(k, n)| (n.to_string(), self.angles.column(k).to_vec().into()))
+            .collect();
+        let doc = serde_json::json!({"fps": self.fps, "frames": self.values.nrows(), "curves": curves, "angles": angles});
         write_atomically(path, |w| {
             serde_json::to_writer(&mut *w, &doc).map_err(std::io::Error::other)
         })

@@ -7,6 +7,7 @@ pub mod arkit_curves;
 pub mod glb_builder;
 pub mod live_link;
 pub mod live_receivers;
+pub mod motion_glb;
 pub mod osc;
 pub mod pca;
 pub mod retarget;

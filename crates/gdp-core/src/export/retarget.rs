@@ -13,9 +13,11 @@ use std::sync::OnceLock;
 use ndarray::Array2;
 
 use super::glb_builder::GlbBuilder;
+use super::motion_glb::add_head_and_eyes;
 use super::rig_glb::add_weights_animation;
 use crate::atomic::write_atomically;
 use crate::error::{GdpError, Result};
+use crate::motion::MotionFrame;
 use crate::rig::arkit::{arkit_name, name_key};
 use crate::rig::{GltfFile, SolvedWeights};
 
@@ -108,8 +110,15 @@ impl RetargetPlan {
             .collect()
     }
 
-    /// The character with the animation "speech" added, as one `.glb` at `out`.
-    pub fn write_glb(&self, solved: &SolvedWeights, out: &Path) -> Result<()> {
+    /// The character with the animation "speech" added, as one `.glb` at `out`; with `motion` (a
+    /// frame per solved frame, or empty for none), its head and eyes turn too
+    /// ([`super::motion_glb`]). Returns what the motion drove and did not, in words.
+    pub fn write_glb(
+        &self,
+        solved: &SolvedWeights,
+        motion: &[MotionFrame],
+        out: &Path,
+    ) -> Result<Vec<String>> {
         let mut builder = match self.document.get() {
             Some(document) => document.clone(),
             None => {
@@ -117,14 +126,21 @@ impl RetargetPlan {
                 self.document.get_or_init(|| document).clone()
             }
         };
-        add_weights_animation(
+        let animation = add_weights_animation(
             &mut builder,
             "speech",
             solved.fps,
             &self.node_weights(solved),
         )?;
+        let notes = if motion.is_empty() {
+            Vec::new()
+        } else {
+            let file = GltfFile::read(&self.character)?;
+            add_head_and_eyes(&mut builder, &file, animation, solved.fps, motion)?
+        };
         let bytes = builder.to_bytes()?;
-        write_atomically(out, |w| std::io::Write::write_all(w, &bytes))
+        write_atomically(out, |w| std::io::Write::write_all(w, &bytes))?;
+        Ok(notes)
     }
 }
 

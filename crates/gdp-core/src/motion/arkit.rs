@@ -38,3 +38,22 @@ pub fn head_and_eye_angles(f: &MotionFrame) -> [f32; 9] {
     let [ey, ep] = f.gaze;
     [hy, hp, hr, ey, ep, 0.0, ey, ep, 0.0]
 }
+
+/// `solved`'s columns for the shapes the layer drives (by ARKit name, in any spelling) set to the
+/// layer's values, a frame per row: the layer owns the eyes and brows, the network the mouth.
+pub fn override_solved(solved: &mut crate::rig::SolvedWeights, motion: &[MotionFrame]) {
+    for (k, name) in solved.names.iter().enumerate() {
+        let Some(name) = crate::rig::arkit::arkit_name(name) else {
+            continue;
+        };
+        let Some(c) = curves(&MotionFrame::default())
+            .iter()
+            .position(|(n, _)| *n == name)
+        else {
+            continue;
+        };
+        for (t, m) in motion.iter().enumerate().take(solved.weights.nrows()) {
+            solved.weights[[t, k]] = curves(m)[c].1;
+        }
+    }
+}

@@ -4,6 +4,7 @@ per weight, then /VMC/Ext/Blend/Apply) and PyLiveLinkFace the Live Link Face pac
 Live Link Face source would); each frame must carry the weights of its JSON line."""
 
 import json
+import math
 import socket
 import subprocess
 import threading
@@ -51,6 +52,11 @@ class Receiver:
         return self.datagrams
 
 
+# The motion layer's shapes the shipped rig lacks, as --vmc-names pascal writes them.
+MOTION_ONLY = {"EyeLookOutLeft", "EyeLookInLeft", "EyeLookInRight", "EyeLookOutRight", "EyeLookDownLeft",
+               "EyeLookDownRight", "EyeLookUpLeft", "EyeLookUpRight", "BrowOuterUpLeft", "BrowOuterUpRight"}
+
+
 def camel(name: str) -> str:
     return name[0].lower() + name[1:]
 
@@ -70,7 +76,7 @@ def test_each_frame_reaches_vmc_and_live_link_receivers_with_its_weights():
     lines = [json.loads(l) for l in done.stdout.decode().splitlines()]
     assert len(lines) > 250, len(lines)
     assert len(vmc_datagrams) == len(live_link_datagrams) == len(lines), (len(vmc_datagrams), len(live_link_datagrams), len(lines))
-    jaw = []
+    jaw, turns = [], []
     for line, datagram in zip(lines, vmc_datagrams):
         assert OscBundle.dgram_is_bundle(datagram)
         messages = [m for m in OscBundle(datagram)]
@@ -79,19 +85,35 @@ def test_each_frame_reaches_vmc_and_live_link_receivers_with_its_weights():
         assert messages[0].params == [1]
         assert abs(messages[1].params[0] - line["time"]) < 1e-3
         assert messages[-1].address == "/VMC/Ext/Blend/Apply" and messages[-1].params == []
-        assert all(m.address == "/VMC/Ext/Blend/Val" for m in messages[2:-1])
-        blends = {m.params[0]: m.params[1] for m in messages[2:-1]}
+        body = messages[2:-1]
+        assert {m.address for m in body} == {"/VMC/Ext/Blend/Val", "/VMC/Ext/Bone/Pos"}
+        blends = {m.params[0]: m.params[1] for m in body if m.address == "/VMC/Ext/Blend/Val"}
         want = {name[0].upper() + name[1:]: w for name, w in line["weights"].items()}
-        assert blends.keys() == want.keys()
+        # The rig's weights, and the motion layer's shapes the rig lacks (eye looks, outer brows).
+        assert set(want) <= set(blends) and set(blends) - set(want) == MOTION_ONLY, set(blends) - set(want)
         assert max(abs(blends[k] - want[k]) for k in want) <= 1e-5
         jaw.append(blends["JawOpen"])
-    # The mouth moves: speech opens the jaw, and not in every frame alike.
+        bones = {m.params[0]: m.params[1:] for m in body if m.address == "/VMC/Ext/Bone/Pos"}
+        assert sorted(bones) == ["Head", "LeftEye", "RightEye"]
+        # The head bone turns by the frame's head angles (small: the quaternion's angle is their norm).
+        qx, qy, qz, qw = bones["Head"][3:]
+        angle = 2 * math.acos(min(1.0, abs(qw)))
+        assert abs(angle - math.sqrt(sum(a * a for a in line["head"]))) <= 0.05 * angle + 1e-4, (angle, line["head"])
+        turns.append(angle)
+    # The mouth moves: speech opens the jaw, and not in every frame alike; the head turns.
     assert max(jaw) > 0.1 and min(jaw) < 0.5 * max(jaw), (min(jaw), max(jaw))
+    assert math.radians(0.5) < max(turns) < math.radians(8), max(turns)
     for line, datagram in zip(lines, live_link_datagrams):
         found, face = PyLiveLinkFace.decode(datagram)
         assert found and face.name == "Speaker" and face.fps == 60 and face._frames == line["frame"]
         curves = {camel(shape.name): face.get_blendshape(shape) for shape in FaceBlendShape}
-        # The shipped face rig's shapes are all ARKit's (19 of the 52); the rest of the curves, the
-        # head's and the eyes' rotations among them, stay 0.
+        # The shipped face rig's shapes are all ARKit's (19 of the 52); the motion layer's eye and
+        # brow curves and its head and eye rotations (radians) fill their slots; the rest stay 0.
         assert all(abs(curves[name] - w) <= 1e-5 for name, w in line["weights"].items()), line
-        assert all(v == 0.0 for name, v in curves.items() if name not in line["weights"])
+        for name, angle in [("headYaw", line["head"][0]), ("headPitch", line["head"][1]), ("headRoll", line["head"][2]),
+                            ("leftEyeYaw", line["gaze"][0]), ("leftEyePitch", line["gaze"][1]),
+                            ("rightEyeYaw", line["gaze"][0]), ("rightEyePitch", line["gaze"][1])]:
+            assert abs(curves[name] - angle) <= 1e-5, (name, curves[name], angle)
+        driven = set(line["weights"]) | {camel(n) for n in MOTION_ONLY} | {
+            "headYaw", "headPitch", "headRoll", "leftEyeYaw", "leftEyePitch", "rightEyeYaw", "rightEyePitch"}
+        assert all(v == 0.0 for name, v in curves.items() if name not in driven), line

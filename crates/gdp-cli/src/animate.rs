@@ -269,7 +269,7 @@ impl OutputWriter {
         // Meshes carry the motion in their vertices; rigs carry it in their curves and nodes.
         let moved = || {
             let mut moved = animation.clone();
-            apply_to_animation(&mut moved, motion, self.shapes.as_ref());
+            apply_to_animation(&mut moved, &template.vertices, motion, self.shapes.as_ref());
             moved
         };
         match (self.kind, &self.solver) {

@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 use anyhow::{bail, Context, Result};
 use gdp_core::audio::clip::{MAX_RATE_HZ, MIN_RATE_HZ};
 use gdp_core::audio::resample::StreamResampler;
-use gdp_core::cli::{LiveReceiverArgs, StreamWindowArgs};
+use gdp_core::cli::{LiveReceiverArgs, MotionArgs, StreamWindowArgs};
 use gdp_core::export::live_receivers::LiveReceivers;
 use gdp_core::npy_recorder::NpyRecorder;
 use gdp_core::rig::arkit::in_arkit_spelling;
@@ -85,6 +85,8 @@ pub struct StreamArgs {
     #[command(flatten)]
     pub live: LiveReceiverArgs,
     #[command(flatten)]
+    pub motion: MotionArgs,
+    #[command(flatten)]
     pub window: StreamWindowArgs,
 }
 
@@ -125,7 +127,12 @@ impl<W: Write> Sink<W> {
                     )
                 })
                 .collect();
-            let line = serde_json::json!({"frame": f.index, "time": (f.time_secs * 1e4).round() / 1e4, "weights": weights});
+            let mut line = serde_json::json!({"frame": f.index, "time": (f.time_secs * 1e4).round() / 1e4, "weights": weights});
+            if let Some(m) = &f.motion {
+                let r = |v: f32| (f64::from(v) * 1e5).round() / 1e5;
+                line["head"] = serde_json::json!(m.head.map(r));
+                line["gaze"] = serde_json::json!(m.gaze.map(r));
+            }
             // The live receivers first: they animate a character now, stdout may be a slow pipe.
             for e in self.live.send(&f) {
                 eprintln!("warning: {e} (the stream goes on; later failures are counted)");
@@ -168,7 +175,7 @@ pub fn run(args: StreamArgs) -> Result<()> {
     }
     let template_path = Shipped::Template.or_default(args.template.clone())?;
     let rig = Shipped::FaceRig.or_default(None).ok();
-    let mut streamer = Streamer::load(
+    let streamer = Streamer::load(
         &Shipped::Model.or_default(args.model.clone())?,
         args.whisper.as_deref(),
         &template_path,
@@ -177,6 +184,12 @@ pub fn run(args: StreamArgs) -> Result<()> {
         args.window.config()?,
     )?
     .with_threads(args.threads)?;
+    // The motion layer's eye and brow shapes come from the face's rig, when it has one.
+    let shapes = match &rig {
+        Some(path) => Some(gdp_core::Rig::load(path)?.in_millimetres()),
+        None => None,
+    };
+    let mut streamer = streamer.with_motion(args.motion.config()?, shapes.as_ref());
     let names = in_arkit_spelling(&streamer.weight_names());
     let live = LiveReceivers::new(&args.live.spec(), &names, streamer.fps())?;
     for receiver in live.names() {

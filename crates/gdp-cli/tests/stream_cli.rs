@@ -97,3 +97,91 @@ fn a_vmc_target_that_is_not_an_address_is_refused_before_any_speech_is_read() {
         "{err}"
     );
 }
+
+#[test]
+fn the_live_face_moves_as_the_offline_one_and_causally() {
+    // The motion layer is causal: the stream's head and eyes are gdp animate's, frame for frame,
+    // with no look-ahead of their own.
+    let clip = checkout().join("tests/data/speech/espeak_fox_16k.wav");
+    let audio = AudioClip::load(&clip).unwrap();
+    let s16: Vec<u8> = audio
+        .samples()
+        .iter()
+        .flat_map(|s| ((s.clamp(-1.0, 1.0) * 32767.0) as i16).to_le_bytes())
+        .collect();
+    let dir = std::env::temp_dir().join(format!("gdp-stream-motion-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // The offline path reads the same 16-bit samples the stream gets.
+    let wav = dir.join("fox16.wav");
+    let spec = hound::WavSpec {
+        channels: 1,
+        sample_rate: 16_000,
+        bits_per_sample: 16,
+        sample_format: hound::SampleFormat::Int,
+    };
+    let mut w = hound::WavWriter::create(&wav, spec).unwrap();
+    for pair in s16.chunks_exact(2) {
+        w.write_sample(i16::from_le_bytes([pair[0], pair[1]]))
+            .unwrap();
+    }
+    w.finalize().unwrap();
+    let json = dir.join("offline.json");
+    let offline = Command::new(env!("CARGO_BIN_EXE_gdp"))
+        .args([
+            "animate",
+            wav.to_str().unwrap(),
+            "--motion-seed",
+            "5",
+            "--out",
+            json.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        offline.status.success(),
+        "{}",
+        String::from_utf8_lossy(&offline.stderr)
+    );
+    let doc: serde_json::Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
+    let done = stream(&["--motion-seed", "5"], s16.clone());
+    assert!(
+        done.status.success(),
+        "{}",
+        String::from_utf8_lossy(&done.stderr)
+    );
+    let lines: Vec<serde_json::Value> = String::from_utf8_lossy(&done.stdout)
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    let mut worst = 0.0f64;
+    for (t, line) in lines.iter().enumerate() {
+        for (k, name) in ["HeadYaw", "HeadPitch", "HeadRoll"].iter().enumerate() {
+            let a = line["head"][k].as_f64().unwrap();
+            let b = doc["angles"][name][t].as_f64().unwrap();
+            worst = worst.max((a - b).abs());
+        }
+        let blink = line["weights"]["eyeBlinkLeft"].as_f64().unwrap();
+        worst = worst.max((blink - doc["curves"]["eyeBlinkLeft"][t].as_f64().unwrap()).abs());
+    }
+    // (The JSON lines round to 1e-5.)
+    assert!(worst <= 2e-5, "stream and offline motion differ by {worst}");
+    assert!(
+        lines
+            .iter()
+            .any(|l| l["weights"]["eyeBlinkLeft"].as_f64().unwrap() > 0.9),
+        "a blink"
+    );
+    // Off: no head or gaze in the lines.
+    let done = stream(&["--no-motion"], s16);
+    let first: serde_json::Value = serde_json::from_str(
+        String::from_utf8_lossy(&done.stdout)
+            .lines()
+            .next()
+            .unwrap(),
+    )
+    .unwrap();
+    assert!(
+        first.get("head").is_none() && first.get("gaze").is_none(),
+        "{first}"
+    );
+}

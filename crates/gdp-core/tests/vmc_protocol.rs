@@ -40,7 +40,7 @@ fn a_frame_arrives_as_one_bundle_a_vmc_receiver_applies() {
         VmcNames::Pascal,
     )
     .unwrap();
-    sender.send(1.25, &[0.5, 0.0, 0.125]).unwrap();
+    sender.send(1.25, &[0.5, 0.0, 0.125], None).unwrap();
     let mut buf = [0u8; 65_536];
     let n = receiver.recv(&mut buf).expect("a datagram");
     let got = messages(&buf[..n]);
@@ -71,7 +71,7 @@ proptest! {
     ) {
         let names: Vec<String> = pairs.iter().map(|(n, _)| n.clone()).collect();
         let weights: Vec<f32> = pairs.iter().map(|(_, w)| *w).collect();
-        let got = messages(&frame_bundle(&names, time, &weights));
+        let got = messages(&frame_bundle(&names, time, &weights, None));
         prop_assert_eq!(got.len(), names.len() + 3);
         prop_assert_eq!(&got[1].1, &vec![OscType::Float(time as f32)]);
         for ((addr, args), (name, w)) in got[2..].iter().zip(&pairs) {

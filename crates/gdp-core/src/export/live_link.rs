@@ -8,13 +8,14 @@
 //! many UTF-8 bytes; the frame time (int32 frame number, float32 sub-frame); the frame rate
 //! (int32 numerator, int32 denominator); a count byte (61) and as many float32 values, the 52
 //! ARKit blendshapes in [`ARKIT_NAMES`] order then the head's and both eyes' yaw, pitch and roll
-//! (not animated here: 0).
+//! (the motion layer's, in radians; 0 without it).
 
 use std::hash::{BuildHasher, Hasher};
 use std::net::SocketAddr;
 
 use super::udp_target::UdpTarget;
 use crate::error::Result;
+use crate::motion::MotionFrame;
 use crate::rig::arkit::{arkit_name, ARKIT_NAMES};
 
 /// The port Unreal's Live Link Face source listens on unless set otherwise.
@@ -100,13 +101,23 @@ impl LiveLinkSender {
         self.target.addr()
     }
 
-    /// Sends frame number `frame` with `weights` (in the order of the names given).
-    pub fn send(&self, frame: usize, weights: &[f32]) -> Result<()> {
+    /// Sends frame number `frame` with `weights` (in the order of the names given) and, with the
+    /// motion layer, its eye and brow curves and the head's and eyes' rotations.
+    pub fn send(&self, frame: usize, weights: &[f32], motion: Option<&MotionFrame>) -> Result<()> {
         let mut curves = [0f32; CURVES];
         for (column, &w) in self.columns.iter().zip(weights) {
             if let Some(c) = column {
                 curves[*c] = w;
             }
+        }
+        if let Some(m) = motion {
+            for (name, v) in crate::motion::arkit::curves(m) {
+                if let Some(c) = ARKIT_NAMES.iter().position(|n| *n == name) {
+                    curves[c] = v;
+                }
+            }
+            curves[ARKIT_NAMES.len()..]
+                .copy_from_slice(&crate::motion::arkit::head_and_eye_angles(m));
         }
         // A stream of 2^31 frames is 414 days at 60 fps.
         let frame = i32::try_from(frame).unwrap_or(i32::MAX);

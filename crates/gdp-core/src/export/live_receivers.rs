@@ -74,8 +74,8 @@ impl LiveReceivers {
         let mut first_failures = Vec::new();
         for r in &mut self.receivers {
             let sent = match &r.sender {
-                Sender::Vmc(s) => s.send(frame.time_secs, &frame.weights),
-                Sender::LiveLink(s) => s.send(frame.index, &frame.weights),
+                Sender::Vmc(s) => s.send(frame.time_secs, &frame.weights, frame.motion.as_ref()),
+                Sender::LiveLink(s) => s.send(frame.index, &frame.weights, frame.motion.as_ref()),
             };
             if let Err(e) = sent {
                 if r.failed == 0 {

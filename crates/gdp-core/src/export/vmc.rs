@@ -4,14 +4,18 @@
 //!
 //! Each frame is one OSC bundle, so that a receiver applies its weights together: `/VMC/Ext/OK 1`
 //! (a model is loaded), `/VMC/Ext/T` (seconds of speech), `/VMC/Ext/Blend/Val name value` per
-//! weight, then `/VMC/Ext/Blend/Apply`. UDP from an unbound local port, to the receiver's
-//! (39539 by VMC's convention).
+//! weight, then `/VMC/Ext/Blend/Apply`; with the motion layer, also its eye and brow shapes the rig
+//! lacks (eyeLook…) and `/VMC/Ext/Bone/Pos` for the `Head`, `LeftEye` and `RightEye` bones
+//! (position 0, the rotation as a quaternion in Unity's left-handed frame, which VMC uses: ours
+//! mirrored in z, so x and y of the quaternion change sign). UDP from an unbound local port, to
+//! the receiver's (39539 by VMC's convention).
 
 use std::net::SocketAddr;
 
 use super::osc::{encode_bundle, OscArg, OscMessage, IMMEDIATELY};
 use super::udp_target::UdpTarget;
 use crate::error::Result;
+use crate::motion::MotionFrame;
 use crate::rig::arkit::pascal_case;
 
 /// The port VMC receivers listen on unless set otherwise.
@@ -29,8 +33,14 @@ pub enum VmcNames {
     Pascal,
 }
 
-/// The bundle for one frame: `names[k]` takes `weights[k]` (extra weights or names are left out).
-pub fn frame_bundle(names: &[String], time_secs: f64, weights: &[f32]) -> Vec<u8> {
+/// The bundle for one frame: `names[k]` takes `weights[k]` (extra weights or names are left out);
+/// with `motion`, the bones and the shapes it drives that `names` lacks (named in `spelling`).
+pub fn frame_bundle(
+    names: &[String],
+    time_secs: f64,
+    weights: &[f32],
+    motion: Option<(&MotionFrame, VmcNames)>,
+) -> Vec<u8> {
     let mut messages = Vec::with_capacity(names.len() + 3);
     messages.push(OscMessage::new("/VMC/Ext/OK", vec![OscArg::Int(1)]));
     messages.push(OscMessage::new(
@@ -43,8 +53,36 @@ pub fn frame_bundle(names: &[String], time_secs: f64, weights: &[f32]) -> Vec<u8
             vec![OscArg::Str(name.clone()), OscArg::Float(w)],
         )
     }));
+    if let Some((m, spelling)) = motion {
+        for (name, v) in crate::motion::arkit::curves(m) {
+            let name = spelling.write(name);
+            if !names.contains(&name) {
+                messages.push(OscMessage::new(
+                    "/VMC/Ext/Blend/Val",
+                    vec![OscArg::Str(name), OscArg::Float(v)],
+                ));
+            }
+        }
+        let head = glam::Quat::from_mat3(&crate::motion::apply::head_rotation(m));
+        let eyes = glam::Quat::from_euler(glam::EulerRot::YXZ, m.gaze[0], m.gaze[1], 0.0);
+        for (bone, q) in [("Head", head), ("LeftEye", eyes), ("RightEye", eyes)] {
+            let mut args = vec![OscArg::Str(bone.into())];
+            args.extend([0.0, 0.0, 0.0, -q.x, -q.y, q.z, q.w].map(OscArg::Float));
+            messages.push(OscMessage::new("/VMC/Ext/Bone/Pos", args));
+        }
+    }
     messages.push(OscMessage::new("/VMC/Ext/Blend/Apply", vec![]));
     encode_bundle(IMMEDIATELY, &messages)
+}
+
+impl VmcNames {
+    /// `arkit_name` in this spelling.
+    pub fn write(self, arkit_name: &str) -> String {
+        match self {
+            VmcNames::Arkit => arkit_name.to_string(),
+            VmcNames::Pascal => pascal_case(arkit_name),
+        }
+    }
 }
 
 /// Sends frames to one VMC receiver.
@@ -52,6 +90,7 @@ pub fn frame_bundle(names: &[String], time_secs: f64, weights: &[f32]) -> Vec<u8
 pub struct VmcSender {
     target: UdpTarget,
     names: Vec<String>,
+    spelling: VmcNames,
 }
 
 impl VmcSender {
@@ -59,14 +98,12 @@ impl VmcSender {
     /// `arkit_names` (ARKit's spelling), written as `spelling` says.
     pub fn new(target: &str, arkit_names: &[String], spelling: VmcNames) -> Result<Self> {
         let target = UdpTarget::new("VMC receiver", target, DEFAULT_PORT)?;
-        let names = arkit_names
-            .iter()
-            .map(|n| match spelling {
-                VmcNames::Arkit => n.clone(),
-                VmcNames::Pascal => pascal_case(n),
-            })
-            .collect();
-        Ok(Self { target, names })
+        let names = arkit_names.iter().map(|n| spelling.write(n)).collect();
+        Ok(Self {
+            target,
+            names,
+            spelling,
+        })
     }
 
     /// Where the frames go.
@@ -80,9 +117,18 @@ impl VmcSender {
     }
 
     /// Sends one frame (a datagram; nothing waits for the receiver, which may not be listening).
-    pub fn send(&self, time_secs: f64, weights: &[f32]) -> Result<()> {
-        self.target
-            .send(&frame_bundle(&self.names, time_secs, weights))
+    pub fn send(
+        &self,
+        time_secs: f64,
+        weights: &[f32],
+        motion: Option<&MotionFrame>,
+    ) -> Result<()> {
+        self.target.send(&frame_bundle(
+            &self.names,
+            time_secs,
+            weights,
+            motion.map(|m| (m, self.spelling)),
+        ))
     }
 }
 

@@ -33,43 +33,45 @@ pub fn neck_pivot(vertices: impl Iterator<Item = [f32; 3]>) -> Vec3 {
     Vec3::new(centre.x, centre.y - 0.8 * size.y, centre.z - size.z)
 }
 
-/// `animation` with `motion` (a frame per animation frame; missing frames are rest) put on it:
-/// the shapes of `rig` (same vertices as the animation; `None`: none) and the head rotation.
-pub fn apply_to_animation(animation: &mut Animation, motion: &[MotionFrame], rig: Option<&Rig>) {
-    let n = animation.num_vertices();
-    // The rig's shapes the layer drives, as (curve index in `curves`, deltas).
-    let shapes: Vec<(usize, &[[f32; 3]])> = match rig.filter(|r| r.num_vertices() == n) {
-        Some(rig) => rig
-            .targets
-            .iter()
-            .filter_map(|t| {
-                let name = arkit_name(&t.name)?;
-                let k = curves(&MotionFrame::default())
-                    .iter()
-                    .position(|(c, _)| *c == name)?;
-                Some((k, t.deltas.as_slice()))
-            })
-            .collect(),
-        None => Vec::new(),
-    };
-    let pivot = neck_pivot(
-        animation
-            .frames
-            .outer_iter()
-            .next()
-            .into_iter()
-            .flat_map(|f| {
-                f.outer_iter()
-                    .map(|v| [v[0], v[1], v[2]])
-                    .collect::<Vec<_>>()
-            }),
-    );
-    for (mut frame, m) in animation.frames.outer_iter_mut().zip(motion) {
+/// Puts motion frames on one mesh's frames: the rig's shapes the layer drives, then the head's
+/// rotation about the neck pivot of the rest face.
+#[derive(Debug, Clone)]
+pub struct MotionApplier {
+    /// (curve index in [`curves`], the rig target's deltas).
+    shapes: Vec<(usize, Vec<[f32; 3]>)>,
+    pivot: Vec3,
+}
+
+impl MotionApplier {
+    /// For meshes like `rest` (its vertices); `rig` (same vertices; else ignored) gives the shapes.
+    pub fn new(rest: &[[f32; 3]], rig: Option<&Rig>) -> Self {
+        let shapes = match rig.filter(|r| r.num_vertices() == rest.len()) {
+            Some(rig) => rig
+                .targets
+                .iter()
+                .filter_map(|t| {
+                    let name = arkit_name(&t.name)?;
+                    let k = curves(&MotionFrame::default())
+                        .iter()
+                        .position(|(c, _)| *c == name)?;
+                    Some((k, t.deltas.clone()))
+                })
+                .collect(),
+            None => Vec::new(),
+        };
+        Self {
+            shapes,
+            pivot: neck_pivot(rest.iter().copied()),
+        }
+    }
+
+    /// Moves `vertices` `[N, 3]` by `m`.
+    pub fn apply(&self, mut vertices: ndarray::ArrayViewMut2<f32>, m: &MotionFrame) {
         let weights = curves(m);
-        for &(k, deltas) in &shapes {
-            let w = weights[k].1;
+        for (k, deltas) in &self.shapes {
+            let w = weights[*k].1;
             if w != 0.0 {
-                for (mut v, d) in frame.outer_iter_mut().zip(deltas) {
+                for (mut v, d) in vertices.outer_iter_mut().zip(deltas) {
                     v[0] += w * d[0];
                     v[1] += w * d[1];
                     v[2] += w * d[2];
@@ -78,12 +80,26 @@ pub fn apply_to_animation(animation: &mut Animation, motion: &[MotionFrame], rig
         }
         let r = head_rotation(m);
         if r != Mat3::IDENTITY {
-            for mut v in frame.outer_iter_mut() {
-                let p = r * (Vec3::new(v[0], v[1], v[2]) - pivot) + pivot;
+            for mut v in vertices.outer_iter_mut() {
+                let p = r * (Vec3::new(v[0], v[1], v[2]) - self.pivot) + self.pivot;
                 v[0] = p.x;
                 v[1] = p.y;
                 v[2] = p.z;
             }
         }
+    }
+}
+
+/// `animation` of the face `rest` with `motion` (a frame per animation frame; frames past its end
+/// are left) put on it, the shapes from `rig` (same vertices as the animation; `None`: none).
+pub fn apply_to_animation(
+    animation: &mut Animation,
+    rest: &[[f32; 3]],
+    motion: &[MotionFrame],
+    rig: Option<&Rig>,
+) {
+    let applier = MotionApplier::new(rest, rig);
+    for (frame, m) in animation.frames.outer_iter_mut().zip(motion) {
+        applier.apply(frame, m);
     }
 }

@@ -36,10 +36,15 @@ use crate::features::whisper::EncoderWindow;
 use crate::features::{front_end_by_name, WhisperEncoder};
 use crate::features::{resample_position, resample_step};
 use crate::mesh::Template;
+use crate::motion::apply::MotionApplier;
+use crate::motion::arkit::curves;
+use crate::motion::{MotionConfig, MotionFrame, MotionGenerator};
+use crate::rig::arkit::arkit_name;
 use crate::rig::{BlendshapeSolver, Rig, SolverConfig};
 use crate::shipped::Shipped;
 use crate::{GdpNet, Style};
 use config::{last_feature_read, FEATURE_FPS};
+use std::collections::VecDeque;
 use std::path::Path;
 use std::sync::Arc;
 
@@ -66,8 +71,40 @@ pub struct StreamFrame {
     pub time_secs: f64,
     /// `[N]` positions.
     pub vertices: Vec<[f32; 3]>,
-    /// The rig's weights (empty without a solver), in the solver's target order.
+    /// The rig's weights (empty without a solver), in the solver's target order; the shapes the
+    /// motion layer drives (eyes, brows) take its values.
     pub weights: Vec<f32>,
+    /// The motion layer's frame (`None` when it is off): already in `vertices` and `weights`,
+    /// here for what they cannot carry (the head's and eyes' rotations, eyeLook curves).
+    pub motion: Option<MotionFrame>,
+}
+
+/// The motion layer of a stream: frames made as the audio comes, applied as the frames are.
+struct StreamMotion {
+    generator: MotionGenerator,
+    /// Motion frames from `first` on, not yet used.
+    ready: VecDeque<MotionFrame>,
+    first: usize,
+    applier: MotionApplier,
+    /// For each rig weight, the motion curve that sets it.
+    weight_curves: Vec<Option<usize>>,
+}
+
+impl StreamMotion {
+    /// Motion frame `index` (frames before it are dropped). Past the audio's end (only when the
+    /// stream finishes), silence stands in.
+    fn frame(&mut self, index: usize) -> MotionFrame {
+        while self.first + self.ready.len() <= index {
+            let have = self.first + self.ready.len();
+            let more = self.generator.finish_to(have + 1);
+            self.ready.extend(more);
+        }
+        while self.first < index {
+            self.ready.pop_front();
+            self.first += 1;
+        }
+        self.ready.front().copied().unwrap_or_default()
+    }
 }
 
 pub struct Streamer {
@@ -85,6 +122,7 @@ pub struct Streamer {
     previous_pass: Option<EncoderPass>,
     /// The stream's own threads ([`DEFAULT_THREADS`]), whatever pool the caller runs in.
     pool: Arc<rayon::ThreadPool>,
+    motion: Option<StreamMotion>,
 }
 
 fn thread_pool(threads: usize) -> Result<Arc<rayon::ThreadPool>> {
@@ -127,7 +165,33 @@ impl Streamer {
             previous_weights: None,
             previous_pass: None,
             pool: thread_pool(DEFAULT_THREADS)?,
+            motion: None,
         })
+    }
+
+    /// The same stream with the motion layer (blinks, gaze, brows, head) on its frames, causally:
+    /// each frame's motion from the audio up to its time, no look-ahead of its own. `rig` (the
+    /// template's, as the solver's) gives the eye and brow shapes for the vertices.
+    pub fn with_motion(mut self, config: MotionConfig, rig: Option<&Rig>) -> Self {
+        self.motion = config.enabled.then(|| {
+            let defaults = curves(&MotionFrame::default());
+            let weight_curves = self
+                .weight_names()
+                .iter()
+                .map(|n| {
+                    let n = arkit_name(n)?;
+                    defaults.iter().position(|(c, _)| *c == n)
+                })
+                .collect();
+            StreamMotion {
+                generator: MotionGenerator::new(config, self.fps() as f32),
+                ready: VecDeque::new(),
+                first: 0,
+                applier: MotionApplier::new(&self.template.vertices, rig),
+                weight_curves,
+            }
+        });
+        self
     }
 
     /// The same stream on `threads` threads of its own (at least one; the frames are the same).
@@ -248,6 +312,10 @@ impl Streamer {
     /// Adds 16 kHz mono samples; returns the frames that became final.
     pub fn push(&mut self, samples: &[f32]) -> Result<Vec<StreamFrame>> {
         self.passes.push(samples)?;
+        if let Some(m) = &mut self.motion {
+            let frames = m.generator.push(samples);
+            m.ready.extend(frames);
+        }
         if !self.passes.pass_due() {
             return Ok(Vec::new());
         }
@@ -435,11 +503,28 @@ impl Streamer {
                     None => Vec::new(),
                 };
                 let index = first + k;
+                let (mut vertices, mut weights) = (vertices, weights);
+                let motion = self.motion.as_mut().map(|m| {
+                    let frame = m.frame(index);
+                    let values = curves(&frame);
+                    for (w, c) in weights.iter_mut().zip(&m.weight_curves) {
+                        if let Some(c) = c {
+                            *w = values[*c].1;
+                        }
+                    }
+                    let n = vertices.len();
+                    let flat = vertices.as_flattened_mut();
+                    if let Ok(view) = ndarray::ArrayViewMut2::from_shape((n, 3), flat) {
+                        m.applier.apply(view, &frame);
+                    }
+                    frame
+                });
                 out.push(StreamFrame {
                     index,
                     time_secs: index as f64 / self.fps(),
                     vertices,
                     weights,
+                    motion,
                 });
             }
             self.next_frame += count;

@@ -129,7 +129,9 @@ fn shards_split_the_clips_and_clashing_names_are_refused() {
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .collect();
     written.sort();
-    assert_eq!(written, ["clip1.npy", "clip3.npy"]);
+    // (Beside them, the hidden folder of what made each: see the resume test.)
+    assert_eq!(written, [".gdp-made", "clip1.npy", "clip3.npy"]);
+    assert!(out.join(".gdp-made/clip1.npy.json").is_file());
 
     let other = dir.join("elsewhere");
     std::fs::create_dir_all(&other).unwrap();

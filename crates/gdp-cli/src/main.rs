@@ -4,6 +4,7 @@ mod animate;
 mod animate_many;
 mod bench;
 mod bench_front_end;
+mod bench_motion;
 mod bench_solve;
 mod bench_stream;
 mod output_record;
@@ -35,6 +36,8 @@ enum Command {
     Bench(bench::BenchArgs),
     /// Time the Rust Whisper front-end against ctranslate2 on the same audio, in one run.
     BenchFrontEnd(bench_front_end::BenchFrontEndArgs),
+    /// Time the motion layer (blinks, gaze, brows, head) beside the network on the same clip.
+    BenchMotion(bench_motion::BenchMotionArgs),
     /// Time the blendshape solve (frames/s on one thread) on the shipped face.
     BenchSolve(bench_solve::BenchSolveArgs),
     /// Time the live path: latency from speech to frame (p50, p99) and CPU per second of speech.
@@ -67,6 +70,7 @@ fn main() -> anyhow::Result<()> {
         Command::Bench(args) => bench::run(args),
         Command::BenchFrontEnd(args) => bench_front_end::run(args),
         Command::BenchSolve(args) => bench_solve::run(args),
+        Command::BenchMotion(args) => bench_motion::run(args),
         Command::BenchStream(args) => bench_stream::run(args),
         Command::Kernels { names } => {
             print_kernel_paths(path, names);

@@ -104,8 +104,8 @@ struct Sink<W: Write> {
 }
 
 impl<W: Write> Sink<W> {
-    fn write(&mut self, frames: Vec<StreamFrame>) -> Result<()> {
-        match self.write_frames(frames) {
+    fn write(&mut self, frames: Vec<StreamFrame>, streamer: &Streamer) -> Result<()> {
+        match self.write_frames(frames, streamer) {
             Err(e) if is_broken_pipe(&e) => {
                 self.stdout_closed = true;
                 Ok(())
@@ -114,7 +114,7 @@ impl<W: Write> Sink<W> {
         }
     }
 
-    fn write_frames(&mut self, frames: Vec<StreamFrame>) -> Result<()> {
+    fn write_frames(&mut self, frames: Vec<StreamFrame>, streamer: &Streamer) -> Result<()> {
         for f in frames {
             let weights: serde_json::Map<String, serde_json::Value> = self
                 .names
@@ -139,7 +139,7 @@ impl<W: Write> Sink<W> {
             }
             // The recording first too: it must hold every frame a reader has seen.
             if let Some(recorder) = &mut self.recorder {
-                recorder.push(&f.vertices)?;
+                recorder.push(&streamer.moved(&f))?;
             }
             writeln!(self.out, "{line}")?;
             self.out.flush()?;
@@ -262,7 +262,8 @@ fn stream_all<W: Write>(
         chunk.clear();
         let more = source(&mut chunk)?;
         let samples = resampler.push(&chunk);
-        sink.write(streamer.push(&samples)?)?;
+        let frames = streamer.push(&samples)?;
+        sink.write(frames, streamer)?;
         if sink.stdout_closed {
             return Ok(());
         }
@@ -271,8 +272,10 @@ fn stream_all<W: Write>(
         }
     }
     let tail = resampler.finish();
-    sink.write(streamer.push(&tail)?)?;
-    sink.write(streamer.finish()?)
+    let frames = streamer.push(&tail)?;
+    sink.write(frames, streamer)?;
+    let frames = streamer.finish()?;
+    sink.write(frames, streamer)
 }
 
 /// Reads stdin in pieces of up to 10 ms at 48 kHz; `false` at the end of input. A trailing partial

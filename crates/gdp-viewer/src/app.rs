@@ -13,12 +13,14 @@ use gdp_core::{Animation, Style};
 
 use crate::character_view::CharacterView;
 use crate::panel;
+use crate::pipeline::with_motion_in_vertices;
 use crate::pipeline::{Animated, Pipeline};
 use crate::playback::{AudioOut, Playback};
 use crate::render::colormap::{colormap, COMPARE_MAX_MM};
 use crate::render::framing::{bounds, frame_points};
 use crate::render::{FaceGeometry, MeshRenderer, OrbitCamera, Uniforms};
 use crate::state::{NoiseChoice, Readout, ViewState};
+use gdp_core::motion::MotionConfig;
 
 /// A background run: the animation for the chosen noise, and the clean one to compare with when the
 /// style changed (a noise change alone keeps the clean animation already held).
@@ -61,6 +63,7 @@ impl ViewerApp {
         pipeline: Pipeline,
         style: Style,
         first: Animated,
+        motion: MotionConfig,
         paused_at: Option<f64>,
         mut character: Option<CharacterView>,
     ) -> anyhow::Result<Self> {
@@ -70,7 +73,7 @@ impl ViewerApp {
             .ok_or_else(|| anyhow::anyhow!("eframe started without wgpu"))?;
         let (geometry, (lo, hi)) = match &mut character {
             Some(c) => {
-                c.retarget(&first.animation)?;
+                c.retarget(&first.animation, &first.motion)?;
                 (c.geometry(), c.bounds())
             }
             None => (
@@ -93,7 +96,10 @@ impl ViewerApp {
             },
             None => (None, "audio: none (precomputed features)".to_string()),
         };
-        let animation = Arc::new(first.animation);
+        let animation = Arc::new(match &character {
+            Some(_) => first.animation,
+            None => with_motion_in_vertices(&first.animation, &first.motion),
+        });
         let last_inference = format!(
             "front-end {:.0} ms, network {:.0} ms",
             first.front_end_secs * 1e3,
@@ -119,6 +125,7 @@ impl ViewerApp {
             state: ViewState {
                 style_weights: style.weights().to_vec(),
                 noise: NoiseChoice::default(),
+                motion,
                 compare: false,
                 wireframe: false,
                 camera: OrbitCamera::framing(lo, hi),
@@ -171,14 +178,15 @@ impl ViewerApp {
             }
         };
         let noise = self.state.noise.to_noise();
+        let motion = self.state.motion;
         let need_clean = noise != Noise::None && self.state.style_weights != self.clean_style;
         let pipeline = Arc::clone(&self.pipeline);
         let (tx, rx) = channel();
         let job_style = self.state.style_weights.clone();
         std::thread::spawn(move || {
-            let result = pipeline.animate(&style, noise).and_then(|noisy| {
+            let result = pipeline.animate(&style, noise, motion).and_then(|noisy| {
                 let clean = if need_clean {
-                    Some(pipeline.animate(&style, Noise::None)?.animation)
+                    Some(pipeline.animate(&style, Noise::None, motion)?.animation)
                 } else {
                     None
                 };
@@ -215,12 +223,15 @@ impl ViewerApp {
                     wall * 1e3
                 );
                 if let Some(c) = &mut self.character {
-                    if let Err(e) = c.retarget(&animated.animation) {
+                    if let Err(e) = c.retarget(&animated.animation, &animated.motion) {
                         self.status = format!("error: {e:#}");
                         return;
                     }
                 }
-                self.animation = Arc::new(animated.animation);
+                self.animation = Arc::new(match &self.character {
+                    Some(_) => animated.animation,
+                    None => with_motion_in_vertices(&animated.animation, &animated.motion),
+                });
                 if noise == Noise::None {
                     self.clean = Arc::clone(&self.animation);
                     self.clean_style = style;

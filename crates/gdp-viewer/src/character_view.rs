@@ -19,6 +19,9 @@ use std::ops::Range;
 
 use crate::render::geometry::SKIN;
 use crate::render::FaceGeometry;
+use crate::scene_motion::SceneMotion;
+use gdp_core::motion::arkit::override_solved;
+use gdp_core::motion::MotionFrame;
 
 pub struct CharacterView {
     /// In mm, like the default face, so the camera and lights see the same scale.
@@ -31,6 +34,9 @@ pub struct CharacterView {
     pub triangles: Vec<[u32; 3]>,
     /// The part that is the model's own face (the default face), shown as the animation has it.
     face_part: Option<usize>,
+    /// The motion layer's frames of the current animation (empty: none), and how they move the scene.
+    motion: Vec<MotionFrame>,
+    scene_motion: SceneMotion,
 }
 
 /// sRGB-encoded 8-bit → linear.
@@ -109,6 +115,7 @@ impl CharacterView {
         let colors = vertex_colors(&character)?;
         let triangles = character.triangles();
         let weights = Array2::zeros((1, solver.names().len()));
+        let scene_motion = SceneMotion::new(&character, None);
         Ok(Self {
             character,
             solver,
@@ -116,6 +123,8 @@ impl CharacterView {
             colors,
             triangles,
             face_part: None,
+            motion: Vec::new(),
+            scene_motion,
         })
     }
 
@@ -137,6 +146,7 @@ impl CharacterView {
         });
         Ok(face.map(|i| {
             view.face_part = Some(i);
+            view.scene_motion = SceneMotion::new(&view.character, Some(i));
             view
         }))
     }
@@ -178,12 +188,13 @@ impl CharacterView {
         }
     }
 
-    /// Solves `animation` (the default face's) into the weights the character plays.
-    pub fn retarget(&mut self, animation: &Animation) -> Result<()> {
-        self.weights = self
-            .solver
-            .solve(animation.frames.view(), animation.fps)?
-            .weights;
+    /// Solves `animation` (the default face's) into the weights the character plays, with the
+    /// motion layer's `motion` (a frame per animation frame; empty for none) on top.
+    pub fn retarget(&mut self, animation: &Animation, motion: &[MotionFrame]) -> Result<()> {
+        let mut solved = self.solver.solve(animation.frames.view(), animation.fps)?;
+        override_solved(&mut solved, motion);
+        self.weights = solved.weights;
+        self.motion = motion.to_vec();
         Ok(())
     }
 
@@ -202,14 +213,24 @@ impl CharacterView {
             t.min(animation.num_frames().saturating_sub(1)),
         );
         let face: Vec<[f32; 3]> = frame.outer_iter().map(|v| [v[0], v[1], v[2]]).collect();
-        self.compose(&face, row.as_slice().unwrap_or(&[]))
+        let motion = self.motion.get(t.min(self.motion.len().saturating_sub(1)));
+        self.compose(&face, row.as_slice().unwrap_or(&[]), motion)
     }
 
-    /// World positions (mm) for one live frame: the face's vertices and the rig weights solved from them.
-    pub fn compose(&self, face: &[[f32; 3]], weights: &[f32]) -> Vec<[f32; 3]> {
+    /// World positions (mm) for one frame: the face's vertices (without the motion layer), the rig
+    /// weights solved from them, and the motion layer's frame when it is on.
+    pub fn compose(
+        &self,
+        face: &[[f32; 3]],
+        weights: &[f32],
+        motion: Option<&MotionFrame>,
+    ) -> Vec<[f32; 3]> {
         let mut points = self.character.pose(weights);
         if let Some(range) = self.face_range().filter(|r| r.len() == face.len()) {
             points[range].copy_from_slice(face);
+        }
+        if let Some(m) = motion {
+            self.scene_motion.apply(&mut points, m);
         }
         points
     }

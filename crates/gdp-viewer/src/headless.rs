@@ -6,6 +6,7 @@ use std::path::Path;
 use std::process::Command;
 
 use anyhow::{bail, Context, Result};
+use gdp_core::motion::MotionFrame;
 use gdp_core::{Animation, AudioClip};
 
 use crate::character_view::CharacterView;
@@ -16,6 +17,7 @@ use crate::render::{FaceGeometry, OrbitCamera};
 /// Renders every frame of `animation` (with `character`, that scene driven by it) as PNGs into `dir`.
 pub fn render_frames(
     animation: &Animation,
+    motion: &[MotionFrame],
     character: Option<&mut CharacterView>,
     dir: &Path,
     size: (u32, u32),
@@ -31,7 +33,7 @@ pub fn render_frames(
     };
     let character = match character {
         Some(c) => {
-            c.retarget(animation)?;
+            c.retarget(animation, motion)?;
             Some(&*c)
         }
         None => None,
@@ -43,6 +45,10 @@ pub fn render_frames(
         offscreen.adapter
     );
     let camera = OrbitCamera::framing(lo, hi);
+    let moved = match character {
+        Some(_) => animation.clone(),
+        None => crate::pipeline::with_motion_in_vertices(animation, motion),
+    };
     let mut render_secs = 0.0;
     let bar = std::io::stderr().is_terminal().then(|| {
         let bar = indicatif::ProgressBar::new(animation.num_frames() as u64);
@@ -58,7 +64,7 @@ pub fn render_frames(
             Some(c) => {
                 offscreen.render(&c.frame(t, animation), Some(&c.colors), &camera, wireframe)?
             }
-            None => offscreen.render(&frame_points(animation, t), None, &camera, wireframe)?,
+            None => offscreen.render(&frame_points(&moved, t), None, &camera, wireframe)?,
         };
         render_secs += started.elapsed().as_secs_f64();
         let path = dir.join(format!("frame_{t:05}.png"));
@@ -111,6 +117,7 @@ pub fn check_video_output(out: &Path) -> Result<()> {
 /// Renders to a temporary folder and encodes `out` with ffmpeg, muxing `clip` when given.
 pub fn render_video(
     animation: &Animation,
+    motion: &[MotionFrame],
     character: Option<&mut CharacterView>,
     clip: Option<&AudioClip>,
     out: &Path,
@@ -119,7 +126,7 @@ pub fn render_video(
 ) -> Result<()> {
     check_video_output(out)?;
     let dir = std::env::temp_dir().join(format!("gdp-video-{}", std::process::id()));
-    render_frames(animation, character, &dir, size, wireframe)?;
+    render_frames(animation, motion, character, &dir, size, wireframe)?;
     let mut cmd = Command::new("ffmpeg");
     cmd.args([
         "-loglevel",

@@ -12,4 +12,5 @@ pub mod panel;
 pub mod pipeline;
 pub mod playback;
 pub mod render;
+pub mod scene_motion;
 pub mod state;

@@ -128,14 +128,14 @@ impl LiveApp {
         if response.double_clicked() {
             self.camera.reset();
         }
-        let (face, weights): (&[[f32; 3]], &[f32]) = match &self.live.latest {
-            Some(f) => (&f.vertices, &f.weights),
-            None => (&self.template.vertices, &[]),
+        let (face, weights, motion): (&[[f32; 3]], &[f32], _) = match &self.live.latest {
+            Some(f) => (&f.vertices, &f.weights, f.motion.as_ref()),
+            None => (&self.template.vertices, &[], None),
         };
         let geometry_vertices = match &self.scene {
             Some(c) => self
                 .geometry
-                .vertices(&c.compose(face, weights), Some(&c.colors)),
+                .vertices(&c.compose(face, weights, motion), Some(&c.colors)),
             None => self.geometry.vertices(face, None),
         };
         let uniforms = Uniforms::new(

@@ -66,6 +66,8 @@ pub struct Args {
     /// (With --mic or --stream.)
     #[command(flatten)]
     pub live: gdp_core::cli::LiveReceiverArgs,
+    #[command(flatten)]
+    pub motion: gdp_core::cli::MotionArgs,
 }
 
 fn parse_secs(s: &str) -> Result<f64, String> {
@@ -139,6 +141,11 @@ fn run_live(args: &Args) -> Result<()> {
         &args.style,
         args.window.config()?,
     )?;
+    let shapes = match &rig {
+        Some(path) => Some(gdp_core::Rig::load(path)?.in_millimetres()),
+        None => None,
+    };
+    let streamer = streamer.with_motion(args.motion.config()?, shapes.as_ref());
     let template = streamer.template().clone();
     let receivers = gdp_core::export::live_receivers::LiveReceivers::new(
         &args.live.spec(),
@@ -230,13 +237,41 @@ fn main() -> Result<()> {
                 .transpose()?,
             None => None,
         };
-        return render_headless(&args, &animation, character.as_mut(), clip.as_ref());
+        // The motion layer from the clip when one is given (for the video's sound or alone),
+        // else from silence.
+        let motion_clip = match &clip {
+            Some(c) => Some(c.clone()),
+            None => args
+                .input
+                .clip
+                .as_ref()
+                .map(gdp_core::AudioClip::load)
+                .transpose()?,
+        };
+        let config = args.motion.config()?;
+        let motion = if config.enabled {
+            gdp_core::motion::face_motion(
+                motion_clip.as_ref().map_or(&[][..], |c| c.samples()),
+                animation.fps,
+                animation.num_frames(),
+                config,
+            )
+        } else {
+            Vec::new()
+        };
+        return render_headless(
+            &args,
+            &animation,
+            &motion,
+            character.as_mut(),
+            clip.as_ref(),
+        );
     }
     let pipeline = pipeline::Pipeline::load(&args.input)?;
     let style = pipeline.net.style(&args.style)?;
     let mut character = scene(&args, &pipeline.template)?;
     if headless {
-        let animated = pipeline.animate(&style, Noise::None)?;
+        let animated = pipeline.animate(&style, Noise::None, args.motion.config()?)?;
         eprintln!(
             "{} frames: front-end {:.3} s, network {:.3} s",
             animated.animation.num_frames(),
@@ -246,11 +281,19 @@ fn main() -> Result<()> {
         return render_headless(
             &args,
             &animated.animation,
+            &animated.motion,
             character.as_mut(),
             pipeline.clip.as_ref(),
         );
     }
-    run_window(pipeline, style, args.paused_at, character, args.measure_fps)
+    run_window(
+        pipeline,
+        style,
+        args.motion.config()?,
+        args.paused_at,
+        character,
+        args.measure_fps,
+    )
 }
 
 /// Writes the frames (`--render-frames`) and the video (`--video`, with `clip`'s sound) that `args`
@@ -258,12 +301,14 @@ fn main() -> Result<()> {
 fn render_headless(
     args: &Args,
     animation: &gdp_core::Animation,
+    motion: &[gdp_core::motion::MotionFrame],
     mut character: Option<&mut CharacterView>,
     clip: Option<&gdp_core::AudioClip>,
 ) -> Result<()> {
     if let Some(dir) = &args.render_frames {
         let n = headless::render_frames(
             animation,
+            motion,
             character.as_deref_mut(),
             dir,
             args.size,
@@ -272,7 +317,15 @@ fn render_headless(
         eprintln!("wrote {n} frames to {}", dir.display());
     }
     if let Some(out) = &args.video {
-        headless::render_video(animation, character, clip, out, args.size, args.wireframe)?;
+        headless::render_video(
+            animation,
+            motion,
+            character,
+            clip,
+            out,
+            args.size,
+            args.wireframe,
+        )?;
         eprintln!("wrote {}", out.display());
     }
     Ok(())
@@ -281,11 +334,12 @@ fn render_headless(
 fn run_window(
     pipeline: pipeline::Pipeline,
     style: gdp_core::Style,
+    motion: gdp_core::motion::MotionConfig,
     paused_at: Option<f64>,
     character: Option<CharacterView>,
     measure_fps: Option<usize>,
 ) -> Result<()> {
-    let first = pipeline.animate(&style, Noise::None)?;
+    let first = pipeline.animate(&style, Noise::None, motion)?;
     let duration = first.animation.duration_secs();
     if let Some(at) = paused_at.filter(|&at| at > duration) {
         bail!("--paused-at {at} s is past the clip's end ({duration:.2} s)");
@@ -294,7 +348,7 @@ fn run_window(
         "GDPnet viewer",
         "run under xvfb-run, or use --render-frames DIR",
         |cc| {
-            app::ViewerApp::new(cc, pipeline, style, first, paused_at, character)
+            app::ViewerApp::new(cc, pipeline, style, first, motion, paused_at, character)
                 .map(|a| a.measuring_fps(measure_fps))
         },
     )

@@ -13,6 +13,8 @@ pub fn controls_ui(state: &mut ViewState, info: &Readout, ui: &mut egui::Ui) {
     ui.separator();
     noise_ui(state, info, ui);
     ui.separator();
+    motion_ui(state, ui);
+    ui.separator();
     playback_ui(state, ui);
     ui.separator();
     view_ui(state, ui);
@@ -200,4 +202,21 @@ fn view_ui(state: &mut ViewState, ui: &mut egui::Ui) {
         }
     });
     ui.label(egui::RichText::new("drag: orbit · scroll: zoom · double-click / R: reset\nSpace: play · Left/Right: seek 1 s · W wireframe · C compare · L loop").small());
+}
+
+/// The motion layer: on or off, how much, and the seed of its blinks and glances.
+fn motion_ui(state: &mut ViewState, ui: &mut egui::Ui) {
+    ui.strong("A face that lives");
+    let before = state.motion;
+    ui.checkbox(&mut state.motion.enabled, "blinks, gaze, brows, head");
+    ui.add_enabled_ui(state.motion.enabled, |ui| {
+        ui.add(egui::Slider::new(&mut state.motion.amount, 0.0..=2.0).text("amount"));
+        ui.horizontal(|ui| {
+            ui.label("seed");
+            ui.add(egui::DragValue::new(&mut state.motion.seed).range(0..=9999));
+        });
+    });
+    if state.motion != before {
+        state.needs_update = true;
+    }
 }

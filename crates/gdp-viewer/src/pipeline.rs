@@ -7,6 +7,8 @@ use anyhow::{bail, Context, Result};
 use gdp_core::audio::{Noise, NoiseInjector};
 use gdp_core::cli::{InputArgs, SpeechInput};
 use gdp_core::features::{front_end_by_name, FrontEnd};
+use gdp_core::motion::apply::apply_to_animation;
+use gdp_core::motion::{face_motion, MotionConfig, MotionFrame};
 use gdp_core::shipped::Shipped;
 use gdp_core::{Animation, AudioClip, GdpNet, SpeechFeatures, Style, Template};
 
@@ -15,7 +17,11 @@ const NOISE_SEED: u64 = 7;
 
 /// A finished animation and what it cost.
 pub struct Animated {
+    /// The network's face, without the motion layer.
     pub animation: Animation,
+    /// The motion layer's frames (a frame per animation frame; empty when it is off), from the
+    /// clean clip, so that noise changes the mouth only.
+    pub motion: Vec<MotionFrame>,
     /// The (possibly degraded) clip the features came from, for playback; none for precomputed features.
     pub clip: Option<AudioClip>,
     pub front_end_secs: f64,
@@ -84,8 +90,8 @@ impl Pipeline {
         Ok(Some(injector.apply(clip)?))
     }
 
-    /// Runs the front-end on the (noisy) clip and the network in `style`.
-    pub fn animate(&self, style: &Style, noise: Noise) -> Result<Animated> {
+    /// Runs the front-end on the (noisy) clip and the network in `style`, and the motion layer.
+    pub fn animate(&self, style: &Style, noise: Noise, motion: MotionConfig) -> Result<Animated> {
         let t0 = Instant::now();
         let (features, clip) = match (&self.precomputed, &self.front_end) {
             (Some(f), _) => (f.clone(), None),
@@ -100,11 +106,29 @@ impl Pipeline {
         let animation = self
             .net
             .animate_template(&features, style, &self.template)?;
+        let motion = if motion.enabled {
+            let samples = self.clip.as_ref().map_or(&[][..], |c| c.samples());
+            face_motion(samples, animation.fps, animation.num_frames(), motion)
+        } else {
+            Vec::new()
+        };
         Ok(Animated {
             animation,
+            motion,
             clip,
             front_end_secs,
             network_secs: t1.elapsed().as_secs_f64(),
         })
     }
+}
+
+/// `animation` with `motion` in its vertices (the head's turn about the neck of its first frame),
+/// for scenes drawn from the vertices alone (a template other than the shipped face).
+pub fn with_motion_in_vertices(animation: &Animation, motion: &[MotionFrame]) -> Animation {
+    let mut moved = animation.clone();
+    if let Some(first) = animation.frames.outer_iter().next() {
+        let rest: Vec<[f32; 3]> = first.outer_iter().map(|v| [v[0], v[1], v[2]]).collect();
+        apply_to_animation(&mut moved, &rest, motion, None);
+    }
+    moved
 }

@@ -53,11 +53,13 @@ impl NoiseChoice {
 pub struct ViewState {
     pub style_weights: Vec<f32>,
     pub noise: NoiseChoice,
+    /// The motion layer: blinks, gaze, brows, head.
+    pub motion: gdp_core::motion::MotionConfig,
     pub compare: bool,
     pub wireframe: bool,
     pub camera: OrbitCamera,
     pub playback: Playback,
-    /// Style or noise changed: the animation must be recomputed (debounced to one job at a time).
+    /// Style, noise or motion changed: the animation must be recomputed (debounced to one job at a time).
     pub needs_update: bool,
 }
 

@@ -91,10 +91,14 @@ fn a_character_is_drawn_in_its_colour_and_moves_with_the_speech() {
         <Args as clap::Parser>::parse_from([std::ffi::OsStr::new("gdp-viewer"), clip.as_os_str()]);
     let animation = Pipeline::load(&args.input)
         .unwrap()
-        .animate(&gdp_core::Style::one_hot(0, 8).unwrap(), Noise::None)
+        .animate(
+            &gdp_core::Style::one_hot(0, 8).unwrap(),
+            Noise::None,
+            gdp_core::motion::MotionConfig::OFF,
+        )
         .unwrap()
         .animation;
-    view.retarget(&animation).unwrap();
+    view.retarget(&animation, &[]).unwrap();
     let drop = |t: usize| {
         view.frame(t, &animation)
             .iter()

@@ -6,6 +6,7 @@
 
 use gdp_core::audio::Noise;
 use gdp_core::cli::InputArgs;
+use gdp_core::motion::MotionConfig;
 use gdp_core::Animation;
 use gdp_viewer::offscreen::Offscreen;
 use gdp_viewer::pipeline::Pipeline;
@@ -54,7 +55,11 @@ fn default_face_renders_open_and_closed_mouths_and_styles_differ() {
     let pipeline = pipeline();
     let names = pipeline.net.config().subject_names.clone();
     let first = pipeline
-        .animate(&pipeline.net.style(&names[0]).unwrap(), Noise::None)
+        .animate(
+            &pipeline.net.style(&names[0]).unwrap(),
+            Noise::None,
+            MotionConfig::OFF,
+        )
         .unwrap()
         .animation;
     let geometry = FaceGeometry::new(&first.triangles, first.num_vertices());
@@ -139,6 +144,7 @@ fn default_face_renders_open_and_closed_mouths_and_styles_differ() {
         .animate(
             &pipeline.net.style(&names[names.len() - 1]).unwrap(),
             Noise::None,
+            MotionConfig::OFF,
         )
         .unwrap()
         .animation;

@@ -10,7 +10,7 @@ use super::arkit::curves;
 use super::MotionFrame;
 use crate::animation::Animation;
 use crate::rig::arkit::arkit_name;
-use crate::rig::Rig;
+use crate::rig::{MorphTarget, Rig};
 
 /// The head's rotation as a matrix (yaw about +y, then pitch about +x, then roll about +z; pitch > 0
 /// moves the chin down, toward −y, for a face looking along +z).
@@ -45,28 +45,39 @@ pub struct MotionApplier {
 impl MotionApplier {
     /// For meshes like `rest` (its vertices); `rig` (same vertices; else ignored) gives the shapes.
     pub fn new(rest: &[[f32; 3]], rig: Option<&Rig>) -> Self {
-        let shapes = match rig.filter(|r| r.num_vertices() == rest.len()) {
-            Some(rig) => rig
-                .targets
-                .iter()
-                .filter_map(|t| {
-                    let name = arkit_name(&t.name)?;
-                    let k = curves(&MotionFrame::default())
-                        .iter()
-                        .position(|(c, _)| *c == name)?;
-                    Some((k, t.deltas.clone()))
-                })
-                .collect(),
-            None => Vec::new(),
-        };
+        let targets = rig
+            .filter(|r| r.num_vertices() == rest.len())
+            .map_or(&[][..], |r| &r.targets);
+        Self::with_targets(rest, targets)
+    }
+
+    /// As [`MotionApplier::new`], the shapes from `targets` (each `rest.len()` deltas).
+    pub fn with_targets(rest: &[[f32; 3]], targets: &[MorphTarget]) -> Self {
+        let shapes = targets
+            .iter()
+            .filter(|t| t.deltas.len() == rest.len())
+            .filter_map(|t| {
+                let name = arkit_name(&t.name)?;
+                let k = curves(&MotionFrame::default())
+                    .iter()
+                    .position(|(c, _)| *c == name)?;
+                Some((k, t.deltas.clone()))
+            })
+            .collect();
         Self {
             shapes,
             pivot: neck_pivot(rest.iter().copied()),
         }
     }
 
-    /// Moves `vertices` `[N, 3]` by `m`.
+    /// Moves `vertices` `[N, 3]` by `m`: its shapes, then the head's turn.
     pub fn apply(&self, mut vertices: ndarray::ArrayViewMut2<f32>, m: &MotionFrame) {
+        self.add_shapes(vertices.view_mut(), m);
+        self.turn_head(vertices, m);
+    }
+
+    /// The rig's eye and brow shapes at `m`'s weights, added to `vertices` `[N, 3]`.
+    pub fn add_shapes(&self, mut vertices: ndarray::ArrayViewMut2<f32>, m: &MotionFrame) {
         let weights = curves(m);
         for (k, deltas) in &self.shapes {
             let w = weights[*k].1;
@@ -78,6 +89,10 @@ impl MotionApplier {
                 }
             }
         }
+    }
+
+    /// `vertices` `[N, 3]` (any points in the face's space) turned by `m`'s head rotation.
+    pub fn turn_head(&self, mut vertices: ndarray::ArrayViewMut2<f32>, m: &MotionFrame) {
         let r = head_rotation(m);
         if r != Mat3::IDENTITY {
             for mut v in vertices.outer_iter_mut() {

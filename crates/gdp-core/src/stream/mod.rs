@@ -69,13 +69,13 @@ pub struct StreamFrame {
     pub index: usize,
     /// `index / fps`: when in the speech this frame is.
     pub time_secs: f64,
-    /// `[N]` positions.
+    /// `[N]` positions: the network's face, without the motion layer (see [`Streamer::moved`]).
     pub vertices: Vec<[f32; 3]>,
     /// The rig's weights (empty without a solver), in the solver's target order; the shapes the
     /// motion layer drives (eyes, brows) take its values.
     pub weights: Vec<f32>,
-    /// The motion layer's frame (`None` when it is off): already in `vertices` and `weights`,
-    /// here for what they cannot carry (the head's and eyes' rotations, eyeLook curves).
+    /// The motion layer's frame (`None` when it is off): in `weights` already; the head's and
+    /// eyes' rotations and the eyeLook curves are here only.
     pub motion: Option<MotionFrame>,
 }
 
@@ -167,6 +167,21 @@ impl Streamer {
             pool: thread_pool(DEFAULT_THREADS)?,
             motion: None,
         })
+    }
+
+    /// `frame`'s vertices with its motion put on them (the rig's eye and brow shapes, the head's
+    /// turn), as `gdp animate` writes a mesh; the vertices as they are without the layer.
+    pub fn moved(&self, frame: &StreamFrame) -> Vec<[f32; 3]> {
+        let mut vertices = frame.vertices.clone();
+        if let (Some(m), Some(motion)) = (&self.motion, &frame.motion) {
+            let n = vertices.len();
+            if let Ok(view) =
+                ndarray::ArrayViewMut2::from_shape((n, 3), vertices.as_flattened_mut())
+            {
+                m.applier.apply(view, motion);
+            }
+        }
+        vertices
     }
 
     /// The same stream with the motion layer (blinks, gaze, brows, head) on its frames, causally:
@@ -503,7 +518,7 @@ impl Streamer {
                     None => Vec::new(),
                 };
                 let index = first + k;
-                let (mut vertices, mut weights) = (vertices, weights);
+                let mut weights = weights;
                 let motion = self.motion.as_mut().map(|m| {
                     let frame = m.frame(index);
                     let values = curves(&frame);
@@ -511,11 +526,6 @@ impl Streamer {
                         if let Some(c) = c {
                             *w = values[*c].1;
                         }
-                    }
-                    let n = vertices.len();
-                    let flat = vertices.as_flattened_mut();
-                    if let Ok(view) = ndarray::ArrayViewMut2::from_shape((n, 3), flat) {
-                        m.applier.apply(view, &frame);
                     }
                     frame
                 });

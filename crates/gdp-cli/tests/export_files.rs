@@ -574,3 +574,72 @@ fn the_face_lives_in_every_file_and_the_mouth_is_the_network_s() {
         .iter()
         .all(|c| c["target"]["path"] == "weights"));
 }
+
+#[test]
+fn a_character_s_head_node_turns_by_name_on_top_of_its_rest_pose() {
+    // A face mesh under a `mixamorig:Head` joint-like node with a rest rotation.
+    let dir = temp("head-node");
+    let path = dir.join("headed.glb");
+    let mut b = GlbBuilder::new();
+    let positions: Vec<[f32; 3]> = (0..30)
+        .map(|i| [(i % 6) as f32 * 0.02 - 0.05, (i / 6) as f32 * 0.02, 0.0])
+        .collect();
+    let triangles: Vec<[u32; 3]> = (0..4u32)
+        .flat_map(|r| {
+            (0..5u32).flat_map(move |c| {
+                let i = r * 6 + c;
+                [[i, i + 1, i + 6], [i + 1, i + 7, i + 6]]
+            })
+        })
+        .collect();
+    let pos = b.push_vec3(&positions, Some(ARRAY_BUFFER));
+    let idx = b.push_indices(&triangles);
+    let jaw: Vec<[f32; 3]> = positions
+        .iter()
+        .map(|p| [0.0, -0.01 * (0.1 - p[1]).max(0.0), 0.0])
+        .collect();
+    let target = b.push_vec3(&jaw, Some(ARRAY_BUFFER));
+    b.push("meshes", json!({"name": "face", "primitives": [{"attributes": {"POSITION": pos}, "indices": idx, "targets": [{"POSITION": target}]}],
+        "weights": [0.0], "extras": {"targetNames": ["jawOpen"]}}));
+    b.push("nodes", json!({"name": "Armature", "children": [1]}));
+    b.push("nodes", json!({"name": "mixamorig:Head", "rotation": [0.0, 0.0, 0.0998, 0.995], "translation": [0.0, 1.5, 0.0], "children": [2]}));
+    b.push("nodes", json!({"name": "Face", "mesh": 0}));
+    b.push("scenes", json!({"nodes": [0]}));
+    b.json.insert("scene".into(), json!(0));
+    std::fs::write(&path, b.to_bytes().unwrap()).unwrap();
+    let out = dir.join("talking.glb");
+    let stderr = animate(&["--character", path.to_str().unwrap()], &out);
+    assert!(
+        stderr.contains("head motion on node mixamorig:Head"),
+        "{stderr}"
+    );
+    assert_valid_gltf(&out);
+    let file = gdp_core::rig::GltfFile::read(&out).unwrap();
+    let anim = file.document.animations().next().unwrap();
+    let head = anim
+        .channels()
+        .find(|c| c.target().node().index() == 1)
+        .expect("a channel on the head node");
+    assert_eq!(
+        head.target().property(),
+        gltf::animation::Property::Rotation
+    );
+    let reader = head.reader(|b| file.buffers.get(b.index()).map(|v| v.as_slice()));
+    let Some(gltf::animation::util::ReadOutputs::Rotations(r)) = reader.read_outputs() else {
+        panic!("rotations")
+    };
+    let keys: Vec<[f32; 4]> = r.into_f32().collect();
+    assert_eq!(keys.len(), FRAMES);
+    // The first key is the rest pose (the layer starts still); later ones turn off it by degrees.
+    let rest = [0.0f32, 0.0, 0.0998, 0.995];
+    let dot = |q: &[f32; 4]| (0..4).map(|i| q[i] * rest[i]).sum::<f32>().abs() / 0.99999;
+    assert!(dot(&keys[0]) > 0.9999, "{:?}", keys[0]);
+    let turned = keys
+        .iter()
+        .map(|q| 2.0 * dot(q).min(1.0).acos().to_degrees())
+        .fold(0.0f32, f32::max);
+    assert!(
+        (0.5..=8.0).contains(&turned),
+        "turns up to {turned}° off the rest pose"
+    );
+}

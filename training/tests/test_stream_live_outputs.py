@@ -97,7 +97,7 @@ def test_each_frame_reaches_vmc_and_live_link_receivers_with_its_weights():
         assert sorted(bones) == ["Head", "LeftEye", "RightEye"]
         # The head bone turns by the frame's head angles (small: the quaternion's angle is their norm).
         qx, qy, qz, qw = bones["Head"][3:]
-        angle = 2 * math.acos(min(1.0, abs(qw)))
+        angle = 2 * math.asin(min(1.0, math.sqrt(qx * qx + qy * qy + qz * qz)))  # (precise for small turns)
         assert abs(angle - math.sqrt(sum(a * a for a in line["head"]))) <= 0.05 * angle + 1e-4, (angle, line["head"])
         turns.append(angle)
     # The mouth moves: speech opens the jaw, and not in every frame alike; the head turns.

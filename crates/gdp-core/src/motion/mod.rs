@@ -82,9 +82,12 @@ pub struct MotionGenerator {
     blinks: Blinker,
     gaze: Gaze,
     head: HeadAndBrows,
-    /// The last [`WINDOW`] samples heard (zeros before the start), and how many were heard.
+    /// The last [`WINDOW`] samples heard, a ring written at `heard % WINDOW` (zeros before the
+    /// start), and how many were heard.
     recent: Vec<f32>,
     heard: usize,
+    /// The window in time order, assembled for each frame.
+    window: Vec<f32>,
     next_frame: usize,
 }
 
@@ -100,6 +103,7 @@ impl MotionGenerator {
             head: HeadAndBrows::new(fps),
             recent: vec![0.0; WINDOW],
             heard: 0,
+            window: vec![0.0; WINDOW],
             next_frame: 0,
         }
     }
@@ -120,8 +124,7 @@ impl MotionGenerator {
             while self.end_sample(self.next_frame) <= self.heard {
                 out.push(self.next());
             }
-            self.recent.rotate_left(1);
-            self.recent[WINDOW - 1] = s;
+            self.recent[self.heard % WINDOW] = s;
             self.heard += 1;
         }
         while self.end_sample(self.next_frame) <= self.heard {
@@ -146,7 +149,10 @@ impl MotionGenerator {
         if !self.config.enabled {
             return MotionFrame::default();
         }
-        let p = self.prosody.frame(&self.recent);
+        let split = self.heard % WINDOW;
+        self.window[..WINDOW - split].copy_from_slice(&self.recent[split..]);
+        self.window[WINDOW - split..].copy_from_slice(&self.recent[..split]);
+        let p = self.prosody.frame(&self.window);
         let blink = self.blinks.frame(&p, &mut self.rng);
         let gaze = self.gaze.frame(&p, &mut self.rng);
         let (head, brow) = self.head.frame(&p, &mut self.rng);

@@ -4,10 +4,12 @@
 
 /// Samples a frame's analysis reads, ending at the frame's time (40 ms at 16 kHz).
 pub(super) const WINDOW: usize = 640;
-/// YIN's integration length and lag range (70–400 Hz at 16 kHz).
-const YIN_LEN: usize = 400;
-const MIN_LAG: usize = 40;
-const MAX_LAG: usize = 228;
+/// YIN runs at 8 kHz (the window's sample pairs averaged: a quarter of the work, and pitch needs
+/// no more): its integration length and lag range (70–400 Hz).
+const YIN_RATE_HZ: f32 = 8_000.0;
+const YIN_LEN: usize = 200;
+const MIN_LAG: usize = 20;
+const MAX_LAG: usize = 114;
 /// A dip of YIN's normalised difference below this is a pitch period.
 const YIN_THRESHOLD: f32 = 0.2;
 
@@ -140,15 +142,19 @@ impl ProsodyTracker {
 
 /// The pitch of `window` by YIN (de Cheveigné and Kawahara 2002), `None` when unvoiced.
 fn yin_pitch(window: &[f32]) -> Option<f32> {
-    if window.len() < YIN_LEN + MAX_LAG {
+    let halved: Vec<f32> = window
+        .chunks_exact(2)
+        .map(|p| 0.5 * (p[0] + p[1]))
+        .collect();
+    if halved.len() < YIN_LEN + MAX_LAG {
         return None;
     }
-    let x = &window[window.len() - YIN_LEN - MAX_LAG..];
+    let x = &halved[halved.len() - YIN_LEN - MAX_LAG..];
     let mut running = 0.0f32;
     let mut previous = f32::MAX;
     let mut best: Option<(usize, f32)> = None;
     for lag in 1..=MAX_LAG {
-        let d: f32 = (0..YIN_LEN).map(|j| (x[j] - x[j + lag]).powi(2)).sum();
+        let d = squared_difference(&x[..YIN_LEN], &x[lag..lag + YIN_LEN]);
         running += d;
         let normalised = d * lag as f32 / running.max(1e-12);
         if lag >= MIN_LAG {
@@ -166,7 +172,19 @@ fn yin_pitch(window: &[f32]) -> Option<f32> {
         }
         previous = normalised;
     }
-    best.map(|(lag, _)| 16_000.0 / lag as f32)
+    best.map(|(lag, _)| YIN_RATE_HZ / lag as f32)
+}
+
+/// Σ (a − b)², in eight running sums (so that the loop vectorises; `a.len()` a multiple of 8).
+fn squared_difference(a: &[f32], b: &[f32]) -> f32 {
+    let mut acc = [0.0f32; 8];
+    for (a, b) in a.chunks_exact(8).zip(b.chunks_exact(8)) {
+        for i in 0..8 {
+            let d = a[i] - b[i];
+            acc[i] += d * d;
+        }
+    }
+    acc.iter().sum()
 }
 
 #[cfg(test)]

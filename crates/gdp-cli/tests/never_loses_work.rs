@@ -5,22 +5,20 @@
 #![allow(clippy::unwrap_used)]
 
 mod clients;
+mod stream_support;
 
 use std::io::{BufRead, BufReader, Write};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 
 use clients::checkout;
+use stream_support::{fox, fox_pcm, stream};
 
 fn temp(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("gdp-nlw-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     dir
-}
-
-fn fox() -> PathBuf {
-    checkout().join("tests/data/speech/espeak_fox_16k.wav")
 }
 
 fn gdp(args: &[&str]) -> Output {
@@ -45,31 +43,6 @@ fn fails_saying(o: &Output, needles: &[&str]) {
 
 fn s(p: &Path) -> &str {
     p.to_str().unwrap()
-}
-
-/// `gdp stream ARGS` with `stdin` fed to it.
-fn stream(args: &[&str], stdin: Vec<u8>) -> Output {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_gdp"))
-        .arg("stream")
-        .args(args)
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut pipe = child.stdin.take().unwrap();
-    std::thread::spawn(move || pipe.write_all(&stdin).ok());
-    child.wait_with_output().unwrap()
-}
-
-/// The fox clip as raw 16-bit PCM.
-fn fox_pcm() -> Vec<u8> {
-    let bytes = std::fs::read(fox()).unwrap();
-    let reader = hound::WavReader::new(&bytes[..]).unwrap();
-    reader
-        .into_samples::<i16>()
-        .flat_map(|v| v.unwrap().to_le_bytes())
-        .collect()
 }
 
 /// The frames of a `.npy` recording that NumPy would load: the header's count of whole frames.

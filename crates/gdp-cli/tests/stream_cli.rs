@@ -3,38 +3,17 @@
 
 #![allow(clippy::unwrap_used)]
 
-use std::io::Write;
-use std::path::PathBuf;
-use std::process::{Command, Stdio};
+mod stream_support;
+
+use std::process::Command;
 
 use gdp_core::AudioClip;
-
-fn checkout() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn stream(args: &[&str], stdin: Vec<u8>) -> std::process::Output {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_gdp"))
-        .arg("stream")
-        .args(args)
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut pipe = child.stdin.take().unwrap();
-    std::thread::spawn(move || pipe.write_all(&stdin).ok());
-    child.wait_with_output().unwrap()
-}
+use stream_support::{fox, fox_pcm, stream};
 
 #[test]
 fn stdin_pcm_becomes_json_lines_and_an_animation() {
-    let clip = AudioClip::load(checkout().join("tests/data/speech/espeak_fox_16k.wav")).unwrap();
-    let s16: Vec<u8> = clip
-        .samples()
-        .iter()
-        .flat_map(|s| ((s.clamp(-1.0, 1.0) * 32767.0) as i16).to_le_bytes())
-        .collect();
+    let clip = AudioClip::load(fox()).unwrap();
+    let s16 = fox_pcm();
     let dir = std::env::temp_dir().join(format!("gdp-stream-cli-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let out = dir.join("stream.npy");
@@ -102,29 +81,11 @@ fn a_vmc_target_that_is_not_an_address_is_refused_before_any_speech_is_read() {
 fn the_live_face_moves_as_the_offline_one_and_causally() {
     // The motion layer is causal: the stream's head and eyes are gdp animate's, frame for frame,
     // with no look-ahead of their own.
-    let clip = checkout().join("tests/data/speech/espeak_fox_16k.wav");
-    let audio = AudioClip::load(&clip).unwrap();
-    let s16: Vec<u8> = audio
-        .samples()
-        .iter()
-        .flat_map(|s| ((s.clamp(-1.0, 1.0) * 32767.0) as i16).to_le_bytes())
-        .collect();
+    // The offline path reads the file whose samples the stream gets.
+    let wav = fox();
+    let s16 = fox_pcm();
     let dir = std::env::temp_dir().join(format!("gdp-stream-motion-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    // The offline path reads the same 16-bit samples the stream gets.
-    let wav = dir.join("fox16.wav");
-    let spec = hound::WavSpec {
-        channels: 1,
-        sample_rate: 16_000,
-        bits_per_sample: 16,
-        sample_format: hound::SampleFormat::Int,
-    };
-    let mut w = hound::WavWriter::create(&wav, spec).unwrap();
-    for pair in s16.chunks_exact(2) {
-        w.write_sample(i16::from_le_bytes([pair[0], pair[1]]))
-            .unwrap();
-    }
-    w.finalize().unwrap();
     let json = dir.join("offline.json");
     let offline = Command::new(env!("CARGO_BIN_EXE_gdp"))
         .args([

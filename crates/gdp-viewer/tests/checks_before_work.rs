@@ -3,20 +3,14 @@
 
 #![allow(clippy::unwrap_used)]
 
+mod viewer_support;
+
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+
+use viewer_support::viewer;
 
 fn checkout() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn viewer(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_gdp-viewer"))
-        .args(args)
-        .env_remove("DISPLAY")
-        .env_remove("WAYLAND_DISPLAY")
-        .output()
-        .unwrap()
 }
 
 fn temp(name: &str) -> PathBuf {

@@ -3,16 +3,9 @@
 
 #![allow(clippy::unwrap_used)]
 
-use std::process::Command;
+mod viewer_support;
 
-fn viewer(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_gdp-viewer"))
-        .args(args)
-        .env_remove("DISPLAY")
-        .env_remove("WAYLAND_DISPLAY")
-        .output()
-        .unwrap()
-}
+use viewer_support::viewer;
 
 #[test]
 fn mic_without_a_device_or_display_is_a_message_and_a_failure() {

@@ -281,6 +281,11 @@ fn a_users_character_keeps_everything_and_gains_the_animation() {
         "{stderr}"
     );
     assert!(stderr.contains("node 2 (mesh `teeth`): 1 of 1"), "{stderr}");
+    // Its `Head` is a skinned mesh (glTF ignores that node's transform): no head node to turn, said.
+    assert!(
+        stderr.contains("no node named head or neck: head motion left out"),
+        "{stderr}"
+    );
     assert!(
         stderr.contains("lacks shapes the model drives")
             && stderr.contains("mouthClose")

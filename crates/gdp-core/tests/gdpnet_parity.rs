@@ -33,6 +33,7 @@ gdp_core::kernel_path_test! {
                 .mapv(f32::abs)
                 .fold(0.0f32, |a, &v| a.max(v));
             largest = largest.max(err);
+            // Largest measured: 9.7e-8 on gemm, avx2-f32, avx2-f16 and avx512 (Zen 5).
             assert!(err <= 1e-4, "{variant}: max abs error {err}");
             assert!(
                 expected.iter().any(|v| v.abs() > 1e-2),
@@ -229,6 +230,7 @@ gdp_core::kernel_path_test! {
             .mapv(f32::abs)
             .fold(0.0f32, |a, &v| a.max(v));
         largest = largest.max(err);
+        // Within one kernel path batches are the same products: 0 measured on every path.
         assert!(err < 1e-5, "batching changed the output by {err}");
         eprintln!("measured: largest difference {largest:e} (bound 1e-5)");
     }
@@ -254,6 +256,7 @@ gdp_core::kernel_path_test! {
                 .mapv(f32::abs)
                 .fold(0.0f32, |a, &v| a.max(v));
             largest = largest.max(err);
+            // 0 measured on every path (the same windows, the same products).
             assert!(err < 1e-5, "{variant}: {err}");
         }
         eprintln!("measured: largest difference {largest:e} (bound 1e-5)");

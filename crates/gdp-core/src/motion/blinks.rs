@@ -99,3 +99,46 @@ impl Blinker {
         [left, right]
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Blinks a minute over ten minutes of frames with prosody `p`.
+    fn rate(p: Prosody) -> f32 {
+        let (mut b, mut rng) = (Blinker::new(60.0), Rng::new(3));
+        let mut count = 0;
+        let mut was = 0.0;
+        for _ in 0..600 * 60 {
+            let [left, _] = b.frame(&p, &mut rng);
+            if was < 0.5 && left >= 0.5 {
+                count += 1;
+            }
+            was = left;
+        }
+        count as f32 / 10.0
+    }
+
+    #[test]
+    fn more_blinks_in_pauses_fewer_on_stressed_words() {
+        let speaking = Prosody {
+            speaking: true,
+            speech_run_s: 2.0,
+            ..Prosody::default()
+        };
+        let stressed = Prosody {
+            level_z: 1.5,
+            ..speaking
+        };
+        let pause = Prosody {
+            speaking: false,
+            silence_s: 0.3,
+            speech_run_s: 2.0,
+            ..Prosody::default()
+        };
+        let (speaking, stressed, pause) = (rate(speaking), rate(stressed), rate(pause));
+        eprintln!("measured: blinks a minute: {pause:.1} in pauses, {speaking:.1} speaking, {stressed:.1} on stressed words");
+        assert!((10.0..=25.0).contains(&speaking), "{speaking}");
+        assert!(pause > 2.0 * speaking && stressed < 0.5 * speaking);
+    }
+}

@@ -208,3 +208,34 @@ fn blinks_on_real_speech_have_human_rates_and_durations() {
         "durations {shortest}–{longest} s"
     );
 }
+
+#[test]
+fn the_eyes_fixate_with_saccades_and_sometimes_look_away() {
+    let audio = fox();
+    let speech: Vec<f32> = (0..12).flat_map(|_| audio.iter().copied()).collect(); // 61 s
+    let n = speech.len() * 60 / 16_000;
+    let frames = face_motion(&speech, 60.0, n, MotionConfig::default());
+    // A saccade: the gaze moving more than 0.1° in a frame; a look-away: more than 5° off centre.
+    let moving: Vec<bool> = frames
+        .windows(2)
+        .map(|w| (0..2).any(|k| (w[1].gaze[k] - w[0].gaze[k]).abs().to_degrees() > 0.1))
+        .collect();
+    let saccades = moving.windows(2).filter(|w| w[1] && !w[0]).count();
+    let away = frames
+        .iter()
+        .filter(|f| f.gaze[0].abs().to_degrees() > 5.0)
+        .count() as f32
+        / n as f32;
+    eprintln!(
+        "measured: {saccades} saccades in 61 s, {:.1} % of the time looking away",
+        away * 100.0
+    );
+    assert!(
+        (20..=120).contains(&saccades),
+        "{saccades} saccades a minute"
+    );
+    assert!(away > 0.0 && away < 0.25, "looking away {away}");
+    // Between saccades the eyes hold still (fixations): most frames do not move.
+    let still = moving.iter().filter(|m| !**m).count() as f32 / moving.len() as f32;
+    assert!(still > 0.8, "still {still}");
+}

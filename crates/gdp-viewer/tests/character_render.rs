@@ -117,10 +117,12 @@ fn a_character_is_drawn_in_its_colour_and_moves_with_the_speech() {
     let geometry = FaceGeometry::without_caps(&view.triangles, view.num_vertices());
     let mut offscreen = match Offscreen::new(geometry, SIZE, SIZE) {
         Ok(o) => o,
-        Err(e) => {
-            eprintln!("SKIPPED: no graphics adapter ({e})");
-            return;
+        // Only a machine without any adapter is excused (and said so); any other renderer error
+        // is a failure.
+        Err(e) if e.to_string().contains("no graphics adapter at all") => {
+            return gdp_core::testing::not_run("the character render", &format!("{e:#}"));
         }
+        Err(e) => panic!("{e:#}"),
     };
     let camera = OrbitCamera::framing(lo, hi);
     let rest = offscreen

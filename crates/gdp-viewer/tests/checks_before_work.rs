@@ -84,14 +84,8 @@ fn frames_rendered_into_a_used_folder_leave_no_stale_frames() {
         "64x64",
     ]);
     let err = String::from_utf8_lossy(&o.stderr);
-    if !o.status.success()
-        && err.contains("adapter")
-        && std::env::var_os("GDP_REQUIRE_CLIENTS").is_none()
-    {
-        return gdp_core::testing::not_run(
-            "rendering frames",
-            &format!("no graphics adapter: {err}"),
-        );
+    if !o.status.success() && err.contains("no graphics adapter at all") {
+        return gdp_core::testing::not_run("rendering frames", &err);
     }
     assert!(o.status.success(), "{err}");
     let mut names: Vec<String> = std::fs::read_dir(&out)

@@ -169,11 +169,13 @@ mod tests {
         let p = Path::new(env!("CARGO_MANIFEST_DIR"))
             .join("../../../shared/data/flame/FLAME_sample.ply");
         if !p.exists() {
-            eprintln!(
-                "skipping: {} is absent (../shared is not beside the checkout)",
-                p.display()
+            return crate::testing::not_run(
+                "the FLAME topology fixture",
+                &format!(
+                    "{} is absent (../shared is not beside the checkout)",
+                    p.display()
+                ),
             );
-            return;
         }
         let t = Template::load(&p).unwrap();
         assert_eq!(t.num_vertices(), 5023);

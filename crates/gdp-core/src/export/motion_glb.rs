@@ -47,8 +47,10 @@ fn eye_side(name: &str) -> Option<bool> {
 }
 
 fn node_name(builder: &GlbBuilder, node: usize) -> String {
-    builder.json["nodes"][node]["name"]
-        .as_str()
+    builder
+        .json
+        .get("nodes")
+        .and_then(|n| n[node]["name"].as_str())
         .unwrap_or_default()
         .to_string()
 }
@@ -201,7 +203,12 @@ pub fn add_head_and_eyes(
                     "no morphed mesh to place the neck by".into(),
                 ));
             }
-            let roots: Vec<usize> = builder.json["scenes"][0]["nodes"]
+            // The first scene's roots (a file without a scene: every node, all being roots here).
+            let scenes = builder.array_mut("scenes");
+            if scenes.is_empty() {
+                scenes.push(json!({"nodes": (0..nodes.len()).collect::<Vec<_>>()}));
+            }
+            let roots: Vec<usize> = scenes[0]["nodes"]
                 .as_array()
                 .map(|r| {
                     r.iter()
@@ -210,7 +217,7 @@ pub fn add_head_and_eyes(
                 })
                 .unwrap_or_default();
             let holder = builder.push("nodes", json!({"name": "gdp_scene", "children": roots}));
-            builder.json["scenes"][0]["nodes"] = json!([holder]);
+            builder.array_mut("scenes")[0]["nodes"] = json!([holder]);
             let turning = wrap_in_pivot(
                 builder,
                 holder,

@@ -1,4 +1,5 @@
-//! Property tests of every parser that takes user input (WAV, FLAC, OBJ, PLY, safetensors, npy, glTF):
+//! Property tests of every parser that takes user input (WAV, FLAC, MP3, M4A, Ogg, OBJ, PLY,
+//! safetensors, npy, glTF):
 //! valid files with random byte flips, insertions and truncations must load or give an error —
 //! never panic, hang or allocate what a corrupt header claims. Headers that claim huge sizes are
 //! checked on their own below.
@@ -100,6 +101,46 @@ fn mutations() -> impl Strategy<Value = Vec<Mutation>> {
     )
 }
 
+/// Half a second of the fox clip as MP3, M4A (AAC) and Ogg Vorbis, made once by ffmpeg; `None`
+/// (said once) where ffmpeg is absent and not required.
+fn compressed_seeds() -> Option<&'static [(String, Vec<u8>); 3]> {
+    static SEEDS: std::sync::OnceLock<Option<[(String, Vec<u8>); 3]>> = std::sync::OnceLock::new();
+    SEEDS
+        .get_or_init(|| {
+            let wav = root().join("tests/data/speech/espeak_fox_16k.wav");
+            let make = |ext: &str, codec: &str| -> Option<(String, Vec<u8>)> {
+                let out = scratch(&format!("seed.{ext}"));
+                let status = std::process::Command::new("ffmpeg")
+                    .args(["-loglevel", "error", "-y", "-t", "0.5", "-i"])
+                    .arg(&wav)
+                    .args(["-c:a", codec])
+                    .arg(&out)
+                    .status();
+                match status {
+                    Ok(s) if s.success() => Some((format!("m.{ext}"), std::fs::read(&out).ok()?)),
+                    Ok(s) => panic!("ffmpeg -c:a {codec}: {s}"),
+                    Err(e) => {
+                        assert!(
+                            std::env::var_os("GDP_REQUIRE_CLIENTS").is_none(),
+                            "ffmpeg is required: {e}"
+                        );
+                        gdp_core::testing::not_run(
+                            "MP3/M4A/Ogg parser properties",
+                            &format!("no ffmpeg ({e})"),
+                        );
+                        None
+                    }
+                }
+            };
+            Some([
+                make("mp3", "libmp3lame")?,
+                make("m4a", "aac")?,
+                make("ogg", "libvorbis")?,
+            ])
+        })
+        .as_ref()
+}
+
 fn mutate(seed: &[u8], ms: &[Mutation]) -> Vec<u8> {
     let mut b = seed.to_vec();
     for m in ms {
@@ -176,6 +217,14 @@ proptest! {
         let json_len = u32::from_le_bytes(glb[12..16].try_into().unwrap()) as usize;
         let names = vec!["jawOpen".to_string()];
         loads_or_errs("m.gltf", &mutate(&glb[20..20 + json_len], &ms), |p| Rig::load(p).is_ok() | Character::load(p, &names).is_ok());
+    }
+
+    #[test]
+    fn mp3_m4a_ogg(ms in mutations(), kind in 0..3usize) {
+        if let Some(seeds) = compressed_seeds() {
+            let (name, seed) = &seeds[kind];
+            loads_or_errs(name, &mutate(seed, &ms), |p| AudioClip::load(p).is_ok());
+        }
     }
 
     #[test]

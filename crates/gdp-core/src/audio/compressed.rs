@@ -30,8 +30,14 @@ fn is_ogg_opus(bytes: &[u8]) -> bool {
     bytes.starts_with(b"OggS") && bytes.windows(8).take(200).any(|w| w == b"OpusHead")
 }
 
-/// Decodes the first audio track of `bytes`; an error says what is wrong, in words.
+/// Decodes the first audio track of `bytes`; an error says what is wrong, in words. A panic inside
+/// the decoders (none found by the property tests, but they are not ours) becomes an error too.
 pub(super) fn decode(bytes: Vec<u8>) -> Result<Decoded, String> {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| decode_unguarded(bytes)))
+        .unwrap_or_else(|_| Err("the decoder failed on this file (corrupt data)".into()))
+}
+
+fn decode_unguarded(bytes: Vec<u8>) -> Result<Decoded, String> {
     if is_ogg_opus(&bytes) {
         return Err(
             "Ogg Opus is not supported (no maintained pure-Rust Opus decoder); convert it: ffmpeg -i IN.opus OUT.wav"

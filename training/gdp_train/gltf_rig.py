@@ -128,6 +128,8 @@ def read_weight_animation(path: Path, name: str = "speech") -> dict[int, np.ndar
     animation = next(a for a in doc["animations"] if a.get("name") == name)
     out = {}
     for channel in animation["channels"]:
+        if channel["target"].get("path") != "weights":
+            continue  # rotations (the head, the eyes) are not morph weights
         sampler = animation["samplers"][channel["sampler"]]
         times = floats(sampler["input"])
         out[channel["target"]["node"]] = floats(sampler["output"]).reshape(len(times), -1)

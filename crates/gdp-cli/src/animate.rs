@@ -186,6 +186,8 @@ pub(crate) struct OutputWriter {
     /// For .npy and OBJ: the template's rig, whose eye and brow shapes the motion layer moves.
     shapes: Option<Rig>,
     pub(crate) motion: MotionConfig,
+    /// Whether .npy and OBJ carry the motion layer (--mesh-motion).
+    mesh_motion: bool,
 }
 
 impl OutputWriter {
@@ -207,11 +209,12 @@ impl OutputWriter {
                 plan: None,
                 shapes: template_rig(args, template)?,
                 motion,
+                mesh_motion: args.motion.mesh_motion,
             });
         }
         let rig = match template_rig(args, template)? {
             Some(rig) => rig,
-            None if kind == OutputKind::Glb => return Ok(Self { kind, solver: None, plan: None, shapes: None, motion }),
+            None if kind == OutputKind::Glb => return Ok(Self { kind, solver: None, plan: None, shapes: None, motion, mesh_motion: args.motion.mesh_motion }),
             None => bail!("{} has no ARKit rig to solve for; pass --rig RIG.glb (its neutral must be the template)", template.path.display()),
         };
         let solver = BlendshapeSolver::new(&rig, SolverConfig::default())?;
@@ -245,6 +248,7 @@ impl OutputWriter {
             plan,
             shapes: None,
             motion,
+            mesh_motion: args.motion.mesh_motion,
         })
     }
 
@@ -266,10 +270,13 @@ impl OutputWriter {
         motion: &[MotionFrame],
         verbose: bool,
     ) -> Result<()> {
-        // Meshes carry the motion in their vertices; rigs carry it in their curves and nodes.
+        // Rigs carry the motion in their curves and nodes; meshes in their vertices only when
+        // asked (--mesh-motion), else they are the network's face.
         let moved = || {
             let mut moved = animation.clone();
-            apply_to_animation(&mut moved, &template.vertices, motion, self.shapes.as_ref());
+            if self.mesh_motion {
+                apply_to_animation(&mut moved, &template.vertices, motion, self.shapes.as_ref());
+            }
             moved
         };
         match (self.kind, &self.solver) {

@@ -70,6 +70,7 @@ fn batch_recipe(
         ("template", file_sha256(template)?),
         ("style", args.style.clone()),
         ("motion", format!("{:?}", args.motion.config()?)),
+        ("mesh motion", args.motion.mesh_motion.to_string()),
         ("format", format.to_string()),
         (
             "encoder window",

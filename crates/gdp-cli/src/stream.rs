@@ -101,6 +101,8 @@ struct Sink<W: Write> {
     recorder: Option<NpyRecorder>,
     /// stdout was closed by its reader (`gdp stream | head`): the stream stops, the recording is kept.
     stdout_closed: bool,
+    /// The recording carries the motion layer (--mesh-motion).
+    mesh_motion: bool,
 }
 
 impl<W: Write> Sink<W> {
@@ -139,7 +141,11 @@ impl<W: Write> Sink<W> {
             }
             // The recording first too: it must hold every frame a reader has seen.
             if let Some(recorder) = &mut self.recorder {
-                recorder.push(&streamer.moved(&f))?;
+                if self.mesh_motion {
+                    recorder.push(&streamer.moved(&f))?;
+                } else {
+                    recorder.push(&f.vertices)?;
+                }
             }
             writeln!(self.out, "{line}")?;
             self.out.flush()?;
@@ -229,6 +235,7 @@ pub fn run(args: StreamArgs) -> Result<()> {
         live,
         recorder,
         stdout_closed: false,
+        mesh_motion: args.motion.mesh_motion,
     };
     let streamed = stream_all(&mut streamer, &mut resampler, &mut source, &mut sink);
     for (receiver, failed) in sink.live.failures() {

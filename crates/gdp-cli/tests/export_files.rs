@@ -547,7 +547,16 @@ fn the_face_lives_in_every_file_and_the_mouth_is_the_network_s() {
     assert_eq!(doc["angles"]["HeadRoll"].as_array().unwrap().len(), FRAMES);
 
     // Meshes: the head turns and the eyes blink in the vertices, the lips' gap is the same.
-    animate(&seed, &dir.join("moving.npy"));
+    animate(
+        &[seed[0], seed[1], "--mesh-motion"],
+        &dir.join("moving.npy"),
+    );
+    // Without --mesh-motion a mesh is the network's face.
+    animate(&seed, &dir.join("plain.npy"));
+    assert_eq!(std::fs::read(dir.join("plain.npy")).unwrap(), {
+        animate(&["--no-motion"], &dir.join("off.npy"));
+        std::fs::read(dir.join("off.npy")).unwrap()
+    });
     animate(&["--no-motion"], &dir.join("still.npy"));
     let (moving, still) = (
         lip_gaps(&dir.join("moving.npy")),

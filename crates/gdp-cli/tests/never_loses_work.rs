@@ -354,7 +354,9 @@ fn case_14_long_work_shows_progress_on_a_terminal() {
 #[test]
 fn stream_recording_survives_sigint_and_a_closed_pipe() {
     let dir = temp("rec");
-    // Ctrl-C in the middle of a paced stream: the file holds every frame streamed so far.
+    // Killed in the middle of a paced stream (SIGKILL: what Ctrl-C does to a process that does not
+    // catch it, and what a parent that ignores SIGINT cannot pass on), the file holds every frame
+    // streamed so far.
     let out = dir.join("live.npy");
     let mut child = Command::new(env!("CARGO_BIN_EXE_gdp"))
         .args(["stream", "--realtime", s(&fox()), "--out", s(&out)])
@@ -368,7 +370,7 @@ fn stream_recording_survives_sigint_and_a_closed_pipe() {
     }
     let pid = child.id().to_string();
     assert!(Command::new("kill")
-        .args(["-INT", &pid])
+        .args(["-KILL", &pid])
         .status()
         .unwrap()
         .success());

@@ -182,6 +182,11 @@ pub struct MotionArgs {
     /// Seed of the motion layer's blinks and glances: the same seed gives the same motion.
     #[arg(long, default_value_t = 0)]
     pub motion_seed: u64,
+    /// Put the motion layer into .npy and OBJ meshes too (and `gdp stream --out`'s recording): by
+    /// default they hold the network's face, to measure and compare; rigs, curves, live receivers
+    /// and the viewer always carry it.
+    #[arg(long)]
+    pub mesh_motion: bool,
 }
 
 impl MotionArgs {

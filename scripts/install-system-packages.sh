@@ -7,7 +7,7 @@ packages=(
   xvfb xauth                                                  # windows without a display
   python3-venv                                                # the training venv
   flite espeak-ng festival festvox-us-slt-hts festvox-kallpc16k  # TTS voices: corpus, babble noise
-  ffmpeg                                                      # --video (optional for the viewer, used by tests of it)
+  ffmpeg                                                      # --video (optional for the viewer); the trainer reads FLAC with it
   blender python3-numpy                                       # tests import our glTF files in Blender (headless)
   pocketsphinx-testdata                                       # real recordings (BSD) for the training corpus, tested
 )

@@ -1,10 +1,12 @@
-"""WAV files for the trainer's tools: 16-bit PCM in and out, and band-limited resampling.
+"""Audio files for the trainer's tools: 16-bit PCM WAV in and out, other formats (FLAC, ...) in through
+ffmpeg, and band-limited resampling.
 
 Shapes: samples [S] float32 in [-1, 1] (integer arrays are taken as 16-bit PCM).
 """
 
 from __future__ import annotations
 
+import subprocess
 import wave
 from pathlib import Path
 
@@ -19,6 +21,24 @@ def read_wav_mono(path: Path) -> tuple[np.ndarray, int]:
         x = np.frombuffer(w.readframes(w.getnframes()), dtype="<i2").astype(np.float32) / 32768.0
         rate, channels = w.getframerate(), w.getnchannels()
     return x.reshape(-1, channels).mean(axis=1), rate
+
+
+def read_audio_mono(path: Path) -> tuple[np.ndarray, int]:
+    """Any recording as float32 mono samples at its own rate: WAV read directly, anything else (the
+    FLAC of real_speech_train) decoded by ffmpeg (Debian `ffmpeg`, which the viewer's --video needs too)."""
+    path = Path(path)
+    if path.suffix.lower() == ".wav":
+        return read_wav_mono(path)
+    probe = subprocess.run(["ffprobe", "-v", "error", "-select_streams", "a:0", "-show_entries", "stream=sample_rate",
+                            "-of", "csv=p=0", str(path)], capture_output=True, text=True)
+    if probe.returncode != 0 or not probe.stdout.strip().isdigit():
+        raise ValueError(f"{path}: not an audio file ffmpeg can read ({probe.stderr.strip() or 'no audio stream'})")
+    rate = int(probe.stdout.strip())
+    pcm = subprocess.run(["ffmpeg", "-v", "error", "-i", str(path), "-ac", "1", "-f", "s16le", "-acodec", "pcm_s16le", "-"],
+                         capture_output=True)
+    if pcm.returncode != 0:
+        raise ValueError(f"{path}: ffmpeg could not decode it ({pcm.stderr.decode(errors='replace').strip()})")
+    return np.frombuffer(pcm.stdout, dtype="<i2").astype(np.float32) / 32768.0, rate
 
 
 def write_wav(path: Path, audio: np.ndarray, rate: int = 16000) -> None:

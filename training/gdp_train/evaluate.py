@@ -88,13 +88,15 @@ def lipsync_scores(model_path: Path, corpus_dir: Path, splits=("val", "test"), s
                    region: str = "mouth", encoder_window: tuple[float, float] | None = None) -> list[dict]:
     """Lip sync (gdp_train.lipsync) of a model conditioned on training subject `style` (0: what `gdp
     animate` shows by default), and of the teacher's own targets (the ceiling), per split and voice
-    source, and per clip of a "real" split. Sequences need a phones.tsv."""
+    source, and per clip of a "real" split (and per speaker where its subjects.json names them, as the
+    held-out voices of corpus.many_voices do). Sequences need a phones.tsv."""
     from .corpus.alignments import read_phones_tsv
 
     model = load_gdpnet(str(model_path))
     cfg = model.cfg
     corpus = Corpus(corpus_dir, cfg.front_end, cfg.feature_fps, region=region, encoder_window=encoder_window)
     upper, lower = corpus.centre_pair()
+    speakers = {(s["name"], c["sequence"]): c["speaker"] for s in corpus.meta["subjects"] for c in s.get("clips", []) if "speaker" in c}
     pools: dict[tuple, dict[str, lipsync.LipSync]] = {}
     for split in splits:
         for seq in corpus.sequences(split):
@@ -107,6 +109,8 @@ def lipsync_scores(model_path: Path, corpus_dir: Path, splits=("val", "test"), s
             keys = [(split, voice_source(seq.source), "all")]
             if split == "real":
                 keys.append((split, "real", seq.folder.name))
+            if (seq.name, seq.folder.name) in speakers:
+                keys.append((split, "speaker", speakers[(seq.name, seq.folder.name)]))
             for key in keys:
                 pool = pools.setdefault(key, {"model": lipsync.EMPTY, "teacher": lipsync.EMPTY})
                 for who, sc in scores.items():
@@ -117,7 +121,8 @@ def lipsync_scores(model_path: Path, corpus_dir: Path, splits=("val", "test"), s
 
 def lipsync_markdown(rows: list[dict]) -> str:
     head = ("| split | voices | clip | closure on p/b/m: model / teacher | median gap at p/b/m (mm): model / teacher | "
-            "opening on open vowels (mm): model / teacher | openness correlation: model / teacher |\n|---|---|---|---|---|---|---|")
+            "opening on open vowels (mm): model / teacher | openness correlation: model / teacher | rest gap in pauses (mm): model / teacher |"
+            "\n|---|---|---|---|---|---|---|---|")
     lines = [head]
     by_key: dict[tuple, dict] = {}
     for r in rows:
@@ -126,7 +131,12 @@ def lipsync_markdown(rows: list[dict]) -> str:
         m, t = pair["model"], pair["teacher"]
         lines.append(f"| {sp} | {src} | {clip} | {m['closure_rate']:.0%} / {t['closure_rate']:.0%} of {m['bilabials']} | "
                      f"{m['median_gap_mm']:.2f} / {t['median_gap_mm']:.2f} | {m['open_vowel_gap_mm']:.2f} / {t['open_vowel_gap_mm']:.2f} | "
-                     f"{m['openness_correlation']:.2f} / {t['openness_correlation']:.2f} |")
+                     f"{m['openness_correlation']:.2f} / {t['openness_correlation']:.2f} | {m['rest_gap_mm']:.2f} / {t['rest_gap_mm']:.2f} |")
+    speakers = {k[2]: pair for k, pair in by_key.items() if k[1] == "speaker" and np.isfinite(pair["model"]["openness_correlation"])}
+    if speakers:
+        worst = {who: min(speakers, key=lambda s: speakers[s][who]["openness_correlation"]) for who in ("model", "teacher")}
+        lines.append(f"\nworst speaker's openness correlation over {len(speakers)} speakers: model {speakers[worst['model']]['model']['openness_correlation']:.2f} "
+                     f"({worst['model']}), teacher {speakers[worst['teacher']]['teacher']['openness_correlation']:.2f} ({worst['teacher']})")
     return "\n".join(lines)
 
 

@@ -7,7 +7,10 @@ as the vertical gap upper minus lower, y up, in mm, against the clip's phone tim
   25 % of the median of the open-vowel maxima (AA AE AH AO AW AY EH) of the same animation;
 - median gap at p/b/m (mm): the median of those smallest gaps;
 - openness correlation: Pearson's r between the gap and a curve that is 1 on open vowels, 0 on p/b/m
-  and silence and 0.4 elsewhere, smoothed by a 7-frame moving average.
+  and silence and 0.4 elsewhere, smoothed by a 7-frame moving average;
+- rest gap (mm): in every pause of 0.3 s or more, the median gap over the pause less 0.1 s at each end
+  (the lips may still be closing or already opening there): a character waiting to speak rests its
+  lips together.
 
 Mean vertex error cannot see any of this: a face that never closes its lips scores well if it is
 half-open all the time.
@@ -27,6 +30,8 @@ OPEN_VOWELS = {"aa", "ae", "ah", "ao", "aw", "ay", "eh"}
 BILABIALS = {"p", "b", "m"}
 CLOSED_FRACTION = 0.25
 SMOOTH_FRAMES = 7
+REST_PAUSE_S = 0.3
+REST_EDGE_S = 0.1
 
 
 def centre_gap_mm(vertices: np.ndarray, upper: int, lower: int) -> np.ndarray:
@@ -68,6 +73,7 @@ class LipSync:
     bilabial_gaps_mm: list[float]  # the smallest gap at each p/b/m
     correlations: list[float]  # openness correlation per clip
     open_vowel_gaps_mm: list[float]  # the largest gap at each open vowel (how far the mouth opens)
+    rest_gaps_mm: list[float]  # the median gap inside each pause of REST_PAUSE_S or more
 
     @property
     def closure_rate(self) -> float:
@@ -75,22 +81,46 @@ class LipSync:
 
     # The pooled statistics (NaN when a clip has no p/b/m or no open vowel): the median gap at p/b/m,
     # the median opening on open vowels (a mouth that closes must still open), and the mean and worst
-    # openness correlation over clips.
+    # openness correlation over clips, and the median rest gap over pauses.
     median_gap_mm = property(lambda self: _summary(np.median, self.bilabial_gaps_mm))
     open_vowel_gap_mm = property(lambda self: _summary(np.median, self.open_vowel_gaps_mm))
     openness_correlation = property(lambda self: _summary(np.mean, self.correlations))
     worst_correlation = property(lambda self: _summary(np.min, self.correlations))
+    rest_gap_mm = property(lambda self: _summary(np.median, self.rest_gaps_mm))
 
     def __add__(self, other: "LipSync") -> "LipSync":
         return LipSync(self.bilabials + other.bilabials, self.closed + other.closed, self.bilabial_gaps_mm + other.bilabial_gaps_mm,
-                       self.correlations + other.correlations, self.open_vowel_gaps_mm + other.open_vowel_gaps_mm)
+                       self.correlations + other.correlations, self.open_vowel_gaps_mm + other.open_vowel_gaps_mm,
+                       self.rest_gaps_mm + other.rest_gaps_mm)
 
     def row(self) -> dict:
         return {"bilabials": self.bilabials, "closure_rate": self.closure_rate, "median_gap_mm": self.median_gap_mm, "open_vowel_gap_mm": self.open_vowel_gap_mm,
-                "openness_correlation": self.openness_correlation, "worst_correlation": self.worst_correlation}
+                "openness_correlation": self.openness_correlation, "worst_correlation": self.worst_correlation,
+                "pauses": len(self.rest_gaps_mm), "rest_gap_mm": self.rest_gap_mm}
 
 
-EMPTY = LipSync(0, 0, [], [], [])
+EMPTY = LipSync(0, 0, [], [], [], [])
+
+
+def rest_gaps(gap_mm: np.ndarray, phones: list[tuple[str, float, float]], fps: float) -> list[float]:
+    """The median gap inside each pause of REST_PAUSE_S or more (adjacent silence phones joined),
+    REST_EDGE_S trimmed at each end."""
+    pauses: list[list[float]] = []
+    for phone, start, end in phones:
+        if normalise_phone(phone) not in SILENCE:
+            continue
+        if pauses and abs(pauses[-1][1] - start) < 1e-6:
+            pauses[-1][1] = end
+        else:
+            pauses.append([start, end])
+    out = []
+    for start, end in pauses:
+        if end - start < REST_PAUSE_S:
+            continue
+        first, last = int(np.ceil((start + REST_EDGE_S) * fps)), min(len(gap_mm), int(np.floor((end - REST_EDGE_S) * fps)))
+        if last > first:
+            out.append(float(np.median(gap_mm[first:last])))
+    return out
 
 
 def score(gap_mm: np.ndarray, phones: list[tuple[str, float, float]], fps: float) -> LipSync:
@@ -105,4 +135,4 @@ def score(gap_mm: np.ndarray, phones: list[tuple[str, float, float]], fps: float
     corr = []
     if n > 2 and np.std(gap_mm) > 1e-9 and np.std(target) > 1e-9:
         corr = [float(np.corrcoef(gap_mm, target)[0, 1])]
-    return LipSync(len(minima), closed, minima, corr, open_maxima)
+    return LipSync(len(minima), closed, minima, corr, open_maxima, rest_gaps(gap_mm, phones, fps))

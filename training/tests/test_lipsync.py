@@ -49,6 +49,17 @@ def test_openness_correlation_rewards_following_the_vowels():
     assert flat.closure_rate == 0.0  # a half-open mouth never closes
 
 
+def test_rest_gap_reads_the_middle_of_long_pauses_only():
+    # PHONES has pauses of 0.3 s (start) and 0.4 s (end); the mouth hangs 2 mm open in the last one.
+    gap = gap_curve({"m", "p", "b"})
+    gap[int(1.3 * FPS):] = 2.0
+    s = lipsync.score(gap, PHONES, FPS)
+    assert s.rest_gaps_mm == [0.1, 2.0] and s.rest_gap_mm == 1.05
+    # A short pause (< 0.3 s) is not a rest; adjacent silence phones join into one pause.
+    short = [("pau", 0.0, 0.2), ("m", 0.2, 0.4), ("sil", 0.4, 0.6), ("pau", 0.6, 0.8)]
+    assert len(lipsync.rest_gaps(np.zeros(int(0.8 * FPS)), short, FPS)) == 1
+
+
 def test_target_curve_is_smoothed_over_7_frames():
     t = lipsync.openness_target(PHONES, int(1.7 * FPS), FPS)
     assert t.min() >= 0 and t.max() <= 1

@@ -44,21 +44,29 @@ def aligned_clips(folder: Path) -> list[tuple[Path, list[tuple[str, float, float
     return out
 
 
-def build(data: Path, out: Path) -> dict:
+def write_real_corpus(out: Path, clips: list[tuple[Path, list[tuple[str, float, float]], dict]]) -> dict:
+    """The real-speech layout (one subject "real", split "real", neutral style) for (audio, phones,
+    extra) clips; `extra` (the speaker, ...) is kept in each clip's subjects.json entry."""
     rig = load_mediapipe()
     subject = out / "real"
     (subject / "sequences").mkdir(parents=True, exist_ok=True)
     np.save(subject / "template.npy", rig.neutral)
-    clips = []
-    for k, (audio, phones) in enumerate(aligned_clips(data)):
+    entries = []
+    for k, (audio, phones, extra) in enumerate(clips):
         seq = subject / "sequences" / f"{k:03d}"
         seq.mkdir(parents=True, exist_ok=True)
+        for old in seq.glob("audio.*"):
+            old.unlink()
         shutil.copyfile(audio, seq / f"audio{audio.suffix}")
         n = write_teacher_targets(seq, rig, rig.neutral, phones, teacher.Style(), store_verts=True)
-        clips.append({"sequence": seq.name, "source": audio.name, "frames": n})
+        entries.append({"sequence": seq.name, "source": audio.name, "frames": n, **extra})
     meta = {"rig": rig.name, "fps": teacher.FPS, "shape_names": rig.shape_names, "num_vertices": rig.num_vertices,
-            "subjects": [{"name": "real", "split": "real", "clips": clips}]}
+            "subjects": [{"name": "real", "split": "real", "clips": entries}]}
     return write_subjects(out, meta)
+
+
+def build(data: Path, out: Path) -> dict:
+    return write_real_corpus(out, [(audio, phones, {}) for audio, phones in aligned_clips(data)])
 
 
 def main() -> None:

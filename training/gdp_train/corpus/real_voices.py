@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..audio_io import read_wav_mono, resample_fft, write_wav
+from ..audio_io import read_audio_mono, resample_fft, write_wav
 from . import teacher
 from .alignments import read_phones_tsv, write_phones_tsv
 from .generate import write_teacher_targets
@@ -38,7 +38,7 @@ def align(audio: Path, cache: Path) -> tuple[str, list[tuple[str, float, float]]
     text_cache, phones_cache = cache / f"{audio.stem}.txt", cache / f"{audio.stem}.phones.tsv"
     if text_cache.exists() and phones_cache.exists():
         return text_cache.read_text().strip(), read_phones_tsv(phones_cache)
-    x, rate = read_wav_mono(audio)
+    x, rate = read_audio_mono(audio)
     x16 = resample_fft(x, rate, RATE)
     lab = audio.with_suffix(".lab")
     text = lab.read_text().strip() if lab.exists() else transcribe(x16)
@@ -57,7 +57,14 @@ def align(audio: Path, cache: Path) -> tuple[str, list[tuple[str, float, float]]
     return text, phones
 
 
-def add_real_voices(corpus: Path, data: Path, styles_per_clip: int, val_clips: int, dataset: str) -> dict:
+def add_aligned(corpus: Path, clips: list[tuple[Path, str, list, bool]], styles_per_clip: int, dataset: str,
+                skipped: list[str] = (), source: str | None = None) -> dict:
+    """Adds aligned recordings (audio, transcript, phones, held_out) to `corpus`: each training clip in
+    `styles_per_clip` training subjects' styles, each held-out clip in one validation subject's style
+    (round robin), so model selection hears voices training never did. Sequences are named
+    `<kind>_<clip>` and say `source` (default "real:<dataset>") in source.txt, kind its part before ":"."""
+    source = source or f"real:{dataset}"
+    kind = source.split(":")[0]
     meta = read_subjects(corpus)
     rig = load_ict(Path(meta["rig_path"])) if meta.get("rig_path") else load_mediapipe()
     subjects = {s["name"]: s for s in meta["subjects"]}
@@ -65,11 +72,41 @@ def add_real_voices(corpus: Path, data: Path, styles_per_clip: int, val_clips: i
     val = [s["name"] for s in meta["subjects"] if s["split"] == "val"]
     if styles_per_clip > len(train):
         raise ValueError(f"{corpus}: --styles-per-clip {styles_per_clip} but only {len(train)} training subjects")
-    audios = sorted(data.glob("*.wav"))
-    if not audios:
-        raise FileNotFoundError(f"{data}: no .wav recordings")
+    if any(held for *_, held in clips) and not val:
+        raise ValueError(f"{corpus}: clips are held out for validation but the corpus has no validation subjects")
     templates = {name: np.load(corpus / name / "template.npy") for name in train + val}
-    added, skipped, seconds = [], [], 0.0
+    added, seconds, n_val = [], 0.0, 0
+    for k, (audio, text, phones, held_out) in enumerate(clips):
+        if held_out:
+            names = [val[n_val % len(val)]]
+            n_val += 1
+        else:
+            names = [train[(k + j) % len(train)] for j in range(styles_per_clip)]
+        n = teacher.frame_count(phones[-1][2])
+        seconds += n / teacher.FPS
+        for name in names:
+            folder = corpus / name / "sequences" / f"{kind}_{audio.stem}"
+            folder.mkdir(parents=True, exist_ok=True)
+            for old in folder.glob("audio.*"):
+                old.unlink()
+            shutil.copyfile(audio, folder / f"audio{audio.suffix.lower()}")
+            write_teacher_targets(folder, rig, templates[name], phones, teacher.Style(**subjects[name]["style"]),
+                                  store_verts=meta.get("rig_path") is None)
+            (folder / "text.txt").write_text(text + "\n")
+            (folder / "source.txt").write_text(source + "\n")
+        added.append({"clip": audio.name, "subjects": names, "seconds": round(n / teacher.FPS, 2)})
+    meta.setdefault("real_voices", {})[dataset] = {"clips": added, "skipped": list(skipped), "seconds": round(seconds, 1),
+                                                    "styles_per_clip": styles_per_clip}
+    return write_subjects(corpus, meta)
+
+
+def add_real_voices(corpus: Path, data: Path, styles_per_clip: int, val_clips: int, dataset: str) -> dict:
+    """Every recording of the folder `data` (.wav or .flac, optional .lab); its last `val_clips` clips
+    go to the validation subjects."""
+    audios = sorted(a for a in data.iterdir() if a.suffix.lower() in (".wav", ".flac"))
+    if not audios:
+        raise FileNotFoundError(f"{data}: no .wav or .flac recordings")
+    clips, skipped = [], []
     for k, audio in enumerate(audios):
         try:
             text, phones = align(audio, corpus / "alignments" / dataset)
@@ -77,22 +114,9 @@ def add_real_voices(corpus: Path, data: Path, styles_per_clip: int, val_clips: i
             skipped.append(f"{audio.name}: {e}")
             print(f"skipping {audio.name}: {e}")
             continue
-        held_out = val and k >= len(audios) - val_clips
-        names = [val[k % len(val)]] if held_out else [train[(k + j) % len(train)] for j in range(styles_per_clip)]
-        n = teacher.frame_count(phones[-1][2])
-        seconds += n / teacher.FPS
-        for name in names:
-            folder = corpus / name / "sequences" / f"real_{audio.stem}"
-            folder.mkdir(parents=True, exist_ok=True)
-            shutil.copyfile(audio, folder / "audio.wav")
-            write_teacher_targets(folder, rig, templates[name], phones, teacher.Style(**subjects[name]["style"]),
-                                  store_verts=meta.get("rig_path") is None)
-            (folder / "text.txt").write_text(text + "\n")
-            (folder / "source.txt").write_text(f"real:{dataset}\n")
-        added.append({"clip": audio.name, "subjects": names, "seconds": round(n / teacher.FPS, 2)})
-        print(f"{audio.name}: {n / teacher.FPS:.1f} s -> {', '.join(names)}", flush=True)
-    meta.setdefault("real_voices", {})[dataset] = {"data": str(data.resolve()), "clips": added, "skipped": skipped,
-                                                    "seconds": round(seconds, 1), "styles_per_clip": styles_per_clip}
+        clips.append((audio, text, phones, val_clips > 0 and k >= len(audios) - val_clips))
+    meta = add_aligned(corpus, clips, styles_per_clip, dataset, skipped)
+    meta["real_voices"][dataset]["data"] = str(data.resolve())
     return write_subjects(corpus, meta)
 
 
@@ -116,7 +140,7 @@ def summary(corpus: Path) -> list[dict]:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--corpus", type=Path, required=True, help="a corpus made by gdp_train.corpus.generate")
-    ap.add_argument("--data", type=Path, required=True, help="folder of real recordings (.wav, optional .lab)")
+    ap.add_argument("--data", type=Path, required=True, help="folder of real recordings (.wav or .flac, optional .lab)")
     ap.add_argument("--dataset", default=None, help="name in source.txt (default: the folder's name)")
     ap.add_argument("--styles-per-clip", type=int, default=8, help="training subjects each clip is spoken in")
     ap.add_argument("--val-clips", type=int, default=4, help="clips given to the validation subjects instead")

@@ -1,0 +1,131 @@
+"""Many real voices: every recording of ../shared/data/real_speech_train aligned (transcript: the clip's
+.lab, else Whisper tiny.en; pocketsphinx forced alignment; both cached), split by speaker
+(corpus.speakers: the held-out validation speakers), and written out as
+
+- training sequences of a generated corpus (`--corpus`): each training clip in `--styles-per-clip`
+  training subjects' styles, each held-out clip in one validation subject's style, so that the
+  checkpoint chosen by validation error has heard voices training did not;
+- a validation set in the real-speech layout (`--val-out`: one subject "real", the neutral style, each
+  clip's speaker, gender, age and accent in subjects.json), scored by
+  `python -m gdp_train.evaluate --corpus VAL --model M --splits real --lipsync` per clip and per speaker.
+
+    python -m gdp_train.corpus.many_voices --data ../../shared/data/real_speech_train \\
+        --alignments ../data/alignments-real-train --val-out ../data/real-val \\
+        --corpus ../data/corpus-many --styles-per-clip 2 --workers 2
+
+Clips that pocketsphinx cannot align (or Whisper cannot transcribe: longer than 30 s) are skipped with
+the reason; the report counts them per folder. Never point --data at ../shared/data/real_speech: it is
+the final score.
+
+Shapes: as corpus.real_voices (verts.npy [T, N, 3], weights.npy [T, K], phones.tsv per sequence).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+from ..lipsync import BILABIALS
+from .real_speech import write_real_corpus
+from .real_voices import add_aligned, align
+from .speakers import Clip, held_out_speakers, list_clips
+from .teacher import normalise_phone
+
+
+def _align_one(job: tuple[Path, Path]) -> tuple[str, list | str]:
+    audio, cache = job
+    try:
+        return align(audio, cache)
+    except (RuntimeError, ValueError) as e:
+        return "", f"{audio.name}: {e}"
+
+
+def align_all(clips: list[Clip], cache: Path, workers: int) -> tuple[list[tuple[Clip, str, list]], list[tuple[Clip, str]]]:
+    """(clip, transcript, phones) of every clip that aligns, and (clip, reason) of those that do not."""
+    jobs = [(c.audio, cache / c.folder) for c in clips]
+    with ProcessPoolExecutor(max_workers=max(1, workers)) as pool:
+        results = list(pool.map(_align_one, jobs, chunksize=4))
+    aligned, skipped = [], []
+    for clip, (text, phones) in zip(clips, results):
+        if isinstance(phones, str):
+            skipped.append((clip, phones))
+        else:
+            aligned.append((clip, text, phones))
+    return aligned, skipped
+
+
+def bilabial_count(phones: list) -> int:
+    return sum(normalise_phone(p) in BILABIALS for p, _, _ in phones)
+
+
+def report(aligned: list[tuple[Clip, str, list]], skipped: list[tuple[Clip, str]], held: set[str]) -> dict:
+    """Per split and folder: clips, speakers, minutes, p/b/m; the validation speakers' make-up."""
+    rows: dict[tuple[str, str], dict] = {}
+
+    def row(clip: Clip) -> dict:
+        split = "val" if clip.speaker in held else "train"
+        return rows.setdefault((split, clip.folder), {"split": split, "folder": clip.folder, "clips": 0, "speakers": set(),
+                                                      "seconds": 0.0, "bilabials": 0, "skipped": 0})
+
+    for clip, _, phones in aligned:
+        r = row(clip)
+        r["clips"] += 1
+        r["speakers"].add(clip.speaker)
+        r["seconds"] += phones[-1][2]
+        r["bilabials"] += bilabial_count(phones)
+    for clip, _ in skipped:
+        row(clip)["skipped"] += 1
+    val_speakers = {c.speaker: c for c, _, _ in aligned if c.speaker in held}
+    make_up: dict[str, int] = {}
+    for c in val_speakers.values():
+        key = f"{ {'f': 'female', 'm': 'male'}.get(c.gender, 'gender unlisted') }, {c.age if c.age != '?' else 'age unlisted'}"
+        make_up[key] = make_up.get(key, 0) + 1
+    return {"rows": [{**r, "speakers": len(r["speakers"]), "minutes": round(r.pop("seconds") / 60, 2)} for r in rows.values()],
+            "skipped": [f"{c.folder}/{reason}" for c, reason in skipped], "validation_speakers": len(val_speakers), "validation_make_up": make_up,
+            "validation_accents": sorted({c.accent for c in val_speakers.values()})}
+
+
+def report_markdown(rep: dict) -> str:
+    lines = ["| split | folder | clips | speakers | minutes | p/b/m | skipped |", "|---|---|---|---|---|---|---|"]
+    for r in sorted(rep["rows"], key=lambda r: (r["split"] != "train", r["folder"])):
+        lines.append(f"| {r['split']} | {r['folder']} | {r['clips']} | {r['speakers']} | {r['minutes']:.1f} | {r['bilabials']} | {r['skipped']} |")
+    lines.append(f"\nvalidation: {rep['validation_speakers']} speakers ({', '.join(f'{v} {k}' for k, v in sorted(rep['validation_make_up'].items()))}); "
+                 f"accents: {', '.join(rep['validation_accents'])}")
+    return "\n".join(lines)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--data", type=Path, required=True, help="../shared/data/real_speech_train")
+    ap.add_argument("--alignments", type=Path, required=True, help="cache of transcripts and phone alignments")
+    ap.add_argument("--val-out", type=Path, help="write the held-out speakers' validation set here")
+    ap.add_argument("--corpus", type=Path, help="add the clips to this generated corpus (training and validation subjects)")
+    ap.add_argument("--styles-per-clip", type=int, default=2, help="training subjects each training clip is spoken in")
+    ap.add_argument("--workers", type=int, default=2, help="alignment processes")
+    args = ap.parse_args()
+    if args.data.resolve().name == "real_speech":
+        raise SystemExit(f"{args.data}: that is the real-speech score set; train and validate on real_speech_train")
+    clips = list_clips(args.data)
+    if not clips:
+        raise SystemExit(f"{args.data}: no .wav or .flac recordings in its folders")
+    held = held_out_speakers(clips)
+    aligned, skipped = align_all(clips, args.alignments, args.workers)
+    rep = report(aligned, skipped, held)
+    for s in rep["skipped"]:
+        print(f"skipping {s}")
+    print(report_markdown(rep))
+    (args.alignments / "report.json").write_text(json.dumps(rep, indent=1))
+    if args.val_out:
+        write_real_corpus(args.val_out, [(c.audio, phones, {"speaker": c.speaker, "gender": c.gender, "age": c.age, "accent": c.accent})
+                                         for c, _, phones in aligned if c.speaker in held])
+        print(f"{args.val_out}: {sum(c.speaker in held for c, _, _ in aligned)} validation clips")
+    if args.corpus:
+        add_aligned(args.corpus, [(c.audio, text, phones, c.speaker in held) for c, text, phones in aligned],
+                    args.styles_per_clip, "real_speech_train", rep["skipped"])
+        print(f"{args.corpus}: added {len(aligned)} clips")
+
+
+if __name__ == "__main__":
+    main()

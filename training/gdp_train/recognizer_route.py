@@ -1,0 +1,104 @@
+"""The baseline the network must beat: recognize phones from the audio alone (pocketsphinx's phone
+recognizer, en-us acoustic model and phone language model, no transcript) and drive the teacher with
+them, the way Rhubarb Lip Sync's audio-only mode works. The aligned-transcript route (forced alignment
+of the known text -> teacher) is the "teacher" column of `gdp_train.evaluate --lipsync` on a corpus
+whose phones come from pocketsphinx alignment, as the held-out voices of corpus.many_voices do.
+
+    python -m gdp_train.recognizer_route --corpus ../data/real-val
+
+Scored against each clip's reference phones (phones.tsv) with gdp_train.lipsync, pooled over the
+corpus and per speaker where subjects.json names them.
+
+Shapes: audio [S] @ 16 kHz -> phones [(arpabet, start_s, end_s)] -> gap [T] (mm).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+
+from . import lipsync
+from .audio_io import read_audio_mono, resample_fft
+from .corpus import teacher
+from .corpus.alignments import read_phones_tsv
+from .corpus.layout import read_subjects
+from .corpus.rig import load_mediapipe
+
+RATE = 16000
+FRAME_S = 0.01  # pocketsphinx's frame
+
+
+def recognize_phones(audio_16k: np.ndarray) -> list[tuple[str, float, float]]:
+    """Phones of 16 kHz speech by pocketsphinx's allphone search (no words, no transcript);
+    its silences and fillers read as "pau"."""
+    import pocketsphinx
+    from pocketsphinx import Decoder
+
+    phone_lm = os.path.join(pocketsphinx.get_model_path(), "en-us", "en-us-phone.lm.bin")
+    # lw/pip/beams: pocketsphinx's documented allphone settings (its phoneme recognition tutorial).
+    d = Decoder(allphone=phone_lm, lw=2.0, pip=0.3, beam=1e-20, pbeam=1e-20, samprate=RATE, bestpath=False, loglevel="FATAL")
+    raw = (np.clip(audio_16k, -1, 1) * 32767).astype("<i2").tobytes()
+    d.start_utt()
+    d.process_raw(raw, full_utt=True)
+    d.end_utt()
+    phones = []
+    for seg in d.seg():
+        name = seg.word.lower()
+        name = "pau" if name in ("sil", "+spn+", "+nsn+") or name.startswith("+") else name
+        phones.append((name, seg.start_frame * FRAME_S, (seg.end_frame + 1) * FRAME_S))
+    end = len(audio_16k) / RATE
+    if not phones:
+        return [("pau", 0.0, end)]
+    if phones[-1][2] < end:
+        phones.append(("pau", phones[-1][2], end))
+    return phones
+
+
+def route_gap(audio: Path, n_frames: int, rig) -> np.ndarray:
+    """[T]: the teacher's centre-lip gap (mm) on the phones recognized in `audio`, neutral style."""
+    x, rate = read_audio_mono(audio)
+    phones = recognize_phones(resample_fft(x, rate, RATE))
+    w = teacher.weights(phones, n_frames, rig.shape_names, closure=rig.closure_coefficients())
+    return lipsync.centre_gap_mm(rig.weights_to_vertices(w), *rig.centre_pair)
+
+
+def score_corpus(corpus: Path) -> dict[str, lipsync.LipSync]:
+    """Pooled scores ("all") and per speaker, over the "real" split of a real-speech-layout corpus."""
+    meta = read_subjects(corpus)
+    rig = load_mediapipe()
+    fps = float(meta["fps"])
+    pools: dict[str, lipsync.LipSync] = {}
+    for subject in meta["subjects"]:
+        for clip in subject.get("clips", []):
+            folder = corpus / subject["name"] / "sequences" / clip["sequence"]
+            phones = read_phones_tsv(folder / "phones.tsv")
+            sc = lipsync.score(route_gap(next(folder.glob("audio.*")), clip["frames"], rig), phones, fps)
+            for key in ["all"] + ([clip["speaker"]] if "speaker" in clip else []):
+                pools[key] = pools.get(key, lipsync.EMPTY) + sc
+    return pools
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--corpus", type=Path, required=True, help="a real-speech-layout corpus (corpus.real_speech, corpus.many_voices)")
+    ap.add_argument("--json", type=Path)
+    args = ap.parse_args()
+    pools = score_corpus(args.corpus)
+    rows = {k: v.row() for k, v in pools.items()}
+    per_speaker = [v.openness_correlation for k, v in pools.items() if k != "all"]
+    a = rows["all"]
+    print("| route | p/b/m | closure | median gap at p/b/m (mm) | opening on open vowels (mm) | openness r (worst speaker) | rest gap (mm) |")
+    print("|---|---|---|---|---|---|---|")
+    worst = f"{min(per_speaker):.2f}" if per_speaker else "-"
+    print(f"| recognizer -> teacher | {a['bilabials']} | {a['closure_rate']:.0%} | {a['median_gap_mm']:.2f} | {a['open_vowel_gap_mm']:.2f} | "
+          f"{a['openness_correlation']:.2f} ({worst}) | {a['rest_gap_mm']:.2f} |")
+    if args.json:
+        args.json.write_text(json.dumps(rows, indent=1))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,100 @@
+"""Real training voices by speaker (corpus.speakers) and FLAC input (audio_io.read_audio_mono)."""
+
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from gdp_train.audio_io import read_audio_mono, read_wav_mono
+from gdp_train.corpus.speakers import held_out_speakers, list_clips
+
+ROOT = Path(__file__).resolve().parents[2]
+TRAIN = ROOT.parent / "shared/data/real_speech_train"
+
+
+def touch(folder: Path, names: list[str]) -> None:
+    folder.mkdir(parents=True, exist_ok=True)
+    for n in names:
+        (folder / n).write_bytes(b"")
+
+
+def test_speakers_are_named_per_folder_and_held_out_by_rule(tmp_path):
+    touch(tmp_path / "librispeech", [f"{s}-100-000{k}.flac" for s in ("367", "1688", "3005", "533") for k in range(3)]
+          + [f"{s}-7-0000.flac" for s in range(100, 180)])
+    touch(tmp_path / "speechocean762", [f"0{s:04d}0001.flac" for s in range(1, 21)])
+    (tmp_path / "speechocean762/spk2age").write_text("".join(f"{s:04d}\t{8 if s <= 10 else 30}\n" for s in range(1, 21)))
+    (tmp_path / "speechocean762/spk2gender").write_text("".join(f"{s:04d}\t{'f' if s % 2 else 'm'}\n" for s in range(1, 21)))
+    touch(tmp_path / "vctk", ["p227_001.flac", "p227_002.flac", "p225_001.flac"])
+    (tmp_path / "vctk/speaker-info.txt").write_text("ID  AGE  GENDER  ACCENTS  REGION\n227  38  M    English    Cumbria\n225  23  F    English    Southern  England\n")
+    touch(tmp_path / "cmu_arctic", ["cmu_arctic_us_axb_a0004.flac", "cmu_arctic_us_aew_a0001.flac", "arctic_a0010.flac"])
+    touch(tmp_path / "ljspeech", ["LJ001-0001.wav", "LJ001-0001.lab"])
+    clips = list_clips(tmp_path)
+    assert len(clips) == 12 + 80 + 20 + 3 + 3 + 1  # the .lab is not a clip
+    by = {c.audio.name: c for c in clips}
+    assert by["367-100-0001.flac"].speaker == "librispeech/367"
+    assert (by["000030001.flac"].speaker, by["000030001.flac"].age, by["000030001.flac"].gender) == ("speechocean762/0003", "child", "f")
+    assert (by["p227_002.flac"].gender, by["p227_002.flac"].accent) == ("m", "English Cumbria")
+    assert by["arctic_a0010.flac"].speaker == "cmu_arctic/unnamed" and by["LJ001-0001.wav"].speaker == "ljspeech/lj"
+    held = held_out_speakers(clips)
+    # By speaker: every clip of a held-out speaker is held out, and no speaker is on both sides.
+    assert {"librispeech/367", "librispeech/1688", "librispeech/3005", "vctk/p227", "cmu_arctic/axb"} <= held
+    assert not held & {"librispeech/533", "vctk/p225", "ljspeech/lj", "cmu_arctic/aew"}
+    ocean = sorted(s for s in held if s.startswith("speechocean762/"))
+    assert ocean == ["speechocean762/0001", "speechocean762/0002", "speechocean762/0003", "speechocean762/0004",
+                     "speechocean762/0005", "speechocean762/0006", "speechocean762/0011", "speechocean762/0012",
+                     "speechocean762/0013", "speechocean762/0014", "speechocean762/0015", "speechocean762/0016"]
+    assert sum(s.startswith("librispeech/") and s not in {"librispeech/367", "librispeech/1688", "librispeech/3005"} for s in held) == 3
+    assert held_out_speakers(list(reversed(clips))) == held  # the rule, not the listing order
+
+
+def test_the_shared_training_voices_hold_out_enough_speakers():
+    if not TRAIN.is_dir():
+        pytest.skip(f"{TRAIN} is absent (../shared beside the checkout): cannot check the real held-out split")
+    clips = list_clips(TRAIN)
+    held = held_out_speakers(clips)
+    speakers = {c.speaker: c for c in clips if c.speaker in held}
+    assert len(speakers) >= 25
+    assert {c.age for c in speakers.values()} >= {"child", "adult"} and {c.gender for c in speakers.values()} >= {"f", "m"}
+    assert {c.folder for c in speakers.values()} >= {"librispeech", "speechocean762", "vctk", "cmu_arctic"}
+
+
+def test_flac_reads_like_its_wav(tmp_path):
+    wav = ROOT / "tests/data/speech/espeak_fox_16k.wav"
+    flac = ROOT / "tests/data/speech/espeak_fox_16k.flac"
+    a, rate_a = read_wav_mono(wav)
+    b, rate_b = read_audio_mono(flac)
+    assert rate_a == rate_b == 16000 and len(a) == len(b) and np.abs(a - b).max() < 1e-6
+    broken = tmp_path / "broken.flac"
+    broken.write_bytes(b"fLaC not really")
+    with pytest.raises(ValueError, match="broken.flac"):
+        read_audio_mono(broken)
+
+
+def test_rest_clips_are_silence_or_quiet_room_noise_with_a_rest_target(tmp_path):
+    from gdp_train.corpus.rests import LEVELS_DBFS, make_clips
+
+    clips = make_clips(tmp_path, 8, seed=3)
+    assert [kind for *_, kind in clips].count("digital silence") == 2
+    for wav, phones, kind in clips:
+        x, rate = read_wav_mono(wav)
+        assert rate == 16000 and phones == [("pau", 0.0, phones[0][2])] and abs(len(x) / rate - phones[0][2]) < 1e-3
+        rms_dbfs = 20 * np.log10(max(np.sqrt(np.mean(x.astype(np.float64) ** 2)), 1e-12))
+        if kind == "digital silence":
+            assert not x.any()
+        else:
+            assert LEVELS_DBFS[0] - 1.5 <= rms_dbfs <= LEVELS_DBFS[1] + 1.5, (kind, rms_dbfs)
+    assert [w.read_bytes() for w, *_ in make_clips(tmp_path / "again", 8, seed=3)] == [w.read_bytes() for w, *_ in clips]
+
+
+def test_recognizer_route_covers_the_clip_with_phones():
+    from gdp_train.corpus.rig import load_mediapipe
+    from gdp_train.recognizer_route import recognize_phones, route_gap
+
+    x, rate = read_wav_mono(ROOT / "tests/data/speech/espeak_fox_16k.wav")
+    phones = recognize_phones(x)
+    assert phones[0][1] < 0.05 and abs(phones[-1][2] - len(x) / rate) < 1e-6
+    assert all(s < e for _, s, e in phones) and all(abs(a[2] - b[1]) < 0.011 for a, b in zip(phones, phones[1:]))
+    assert sum(p != "pau" for p, _, _ in phones) > 20  # a 4.7 s sentence, recognised as speech
+    gap = route_gap(ROOT / "tests/data/speech/espeak_fox_16k.wav", 200, load_mediapipe())
+    assert gap.shape == (200,) and np.isfinite(gap).all() and gap.max() > 3.0  # the mouth opens somewhere

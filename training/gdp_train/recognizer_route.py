@@ -6,8 +6,7 @@ whose phones come from pocketsphinx alignment, as the held-out voices of corpus.
 
     python -m gdp_train.recognizer_route --corpus ../data/real-val
 
-Scored against each clip's reference phones (phones.tsv) with gdp_train.lipsync, pooled over the
-corpus and per speaker where subjects.json names them.
+Scored by gdp_train.route_scores against each clip's reference phones.
 
 Shapes: audio [S] @ 16 kHz -> phones [(arpabet, start_s, end_s)] -> gap [T] (mm).
 """
@@ -15,8 +14,8 @@ Shapes: audio [S] @ 16 kHz -> phones [(arpabet, start_s, end_s)] -> gap [T] (mm)
 from __future__ import annotations
 
 import argparse
-import json
 import os
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -24,9 +23,8 @@ import numpy as np
 from . import lipsync
 from .audio_io import read_audio_mono, resample_fft
 from .corpus import teacher
-from .corpus.alignments import read_phones_tsv
-from .corpus.layout import read_subjects
 from .corpus.rig import load_mediapipe
+from .route_scores import print_route, score_route
 
 RATE = 16000
 FRAME_S = 0.01  # pocketsphinx's frame
@@ -66,38 +64,12 @@ def route_gap(audio: Path, n_frames: int, rig) -> np.ndarray:
     return lipsync.centre_gap_mm(rig.weights_to_vertices(w), *rig.centre_pair)
 
 
-def score_corpus(corpus: Path) -> dict[str, lipsync.LipSync]:
-    """Pooled scores ("all") and per speaker, over the "real" split of a real-speech-layout corpus."""
-    meta = read_subjects(corpus)
-    rig = load_mediapipe()
-    fps = float(meta["fps"])
-    pools: dict[str, lipsync.LipSync] = {}
-    for subject in meta["subjects"]:
-        for clip in subject.get("clips", []):
-            folder = corpus / subject["name"] / "sequences" / clip["sequence"]
-            phones = read_phones_tsv(folder / "phones.tsv")
-            sc = lipsync.score(route_gap(next(folder.glob("audio.*")), clip["frames"], rig), phones, fps)
-            for key in ["all"] + ([clip["speaker"]] if "speaker" in clip else []):
-                pools[key] = pools.get(key, lipsync.EMPTY) + sc
-    return pools
-
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--corpus", type=Path, required=True, help="a real-speech-layout corpus (corpus.real_speech, corpus.many_voices)")
     ap.add_argument("--json", type=Path)
     args = ap.parse_args()
-    pools = score_corpus(args.corpus)
-    rows = {k: v.row() for k, v in pools.items()}
-    per_speaker = [v.openness_correlation for k, v in pools.items() if k != "all"]
-    a = rows["all"]
-    print("| route | p/b/m | closure | median gap at p/b/m (mm) | opening on open vowels (mm) | openness r (worst speaker) | rest gap (mm) |")
-    print("|---|---|---|---|---|---|---|")
-    worst = f"{min(per_speaker):.2f}" if per_speaker else "-"
-    print(f"| recognizer -> teacher | {a['bilabials']} | {a['closure_rate']:.0%} | {a['median_gap_mm']:.2f} | {a['open_vowel_gap_mm']:.2f} | "
-          f"{a['openness_correlation']:.2f} ({worst}) | {a['rest_gap_mm']:.2f} |")
-    if args.json:
-        args.json.write_text(json.dumps(rows, indent=1))
+    print_route("recognizer -> teacher", score_route(args.corpus, partial(route_gap, rig=load_mediapipe())), args.json)
 
 
 if __name__ == "__main__":

@@ -41,9 +41,7 @@ def test_speakers_are_named_per_folder_and_held_out_by_rule(tmp_path):
     assert {"librispeech/367", "librispeech/1688", "librispeech/3005", "vctk/p227", "cmu_arctic/axb"} <= held
     assert not held & {"librispeech/533", "vctk/p225", "ljspeech/lj", "cmu_arctic/aew"}
     ocean = sorted(s for s in held if s.startswith("speechocean762/"))
-    assert ocean == ["speechocean762/0001", "speechocean762/0002", "speechocean762/0003", "speechocean762/0004",
-                     "speechocean762/0005", "speechocean762/0006", "speechocean762/0011", "speechocean762/0012",
-                     "speechocean762/0013", "speechocean762/0014", "speechocean762/0015", "speechocean762/0016"]
+    assert ocean == [f"speechocean762/{s:04d}" for s in (1, 2, 3, 4, 5, 6, 7, 8, 11, 12, 13, 14, 15, 16, 17, 18)]
     assert sum(s.startswith("librispeech/") and s not in {"librispeech/367", "librispeech/1688", "librispeech/3005"} for s in held) == 3
     assert held_out_speakers(list(reversed(clips))) == held  # the rule, not the listing order
 
@@ -98,3 +96,34 @@ def test_recognizer_route_covers_the_clip_with_phones():
     assert sum(p != "pau" for p, _, _ in phones) > 20  # a 4.7 s sentence, recognised as speech
     gap = route_gap(ROOT / "tests/data/speech/espeak_fox_16k.wav", 200, load_mediapipe())
     assert gap.shape == (200,) and np.isfinite(gap).all() and gap.max() > 3.0  # the mouth opens somewhere
+
+
+def test_rhubarb_shapes_hold_until_the_next_one():
+    from gdp_train.rhubarb_route import shapes_to_openness
+
+    o = shapes_to_openness("0.00\tX\n0.10\tD\n0.20\tA\n0.30\tX\n", 24, fps=60.0)
+    assert o[:6].max() == 0.0 and (o[6:12] == 1.0).all() and (o[12:] == 0.0).all()
+    with pytest.raises(ValueError, match="shape 'Q'"):
+        shapes_to_openness("0.00\tQ\n", 10)
+
+
+def test_words_outside_the_dictionary_are_spelled_by_espeak(tmp_path):
+    from gdp_train.audio_io import resample_fft, write_wav
+    from gdp_train.corpus.pronounce import espeak_arpabet, ipa_to_arpabet
+    from gdp_train.corpus.timing_check import pocketsphinx_align
+
+    assert ipa_to_arpabet("w_ˈɜː_k_h_aʊ_s") == ["w", "er", "k", "hh", "aw", "s"]
+    assert ipa_to_arpabet("n_ˈɔːɹ_θ_æ_ŋ_ɚ") == ["n", "ao", "r", "th", "ae", "ng", "er"]
+    assert ipa_to_arpabet("tʃ_ˈɜː_tʃ") == ["ch", "er", "ch"]
+    with pytest.raises(ValueError, match="no ARPAbet for 'ʘ'"):
+        ipa_to_arpabet("ʘ_a")
+    assert espeak_arpabet("workhouse") == ["w", "er", "k", "hh", "aw", "s"]
+    raw = tmp_path / "raw.wav"
+    subprocess.run(["espeak-ng", "-v", "en-us", "-w", str(raw), "they sent him to the workhouse"], check=True)
+    x, rate = read_wav_mono(raw)
+    wav = tmp_path / "clip.wav"
+    write_wav(wav, resample_fft(x, rate, 16000), 16000)
+    with pytest.raises(RuntimeError, match="workhouse"):
+        pocketsphinx_align(wav, "they sent him to the workhouse")
+    phones = [p for p, _, _ in pocketsphinx_align(wav, "they sent him to the workhouse", spell_unknown=True)]
+    assert phones[-4:-1] == ["hh", "aw", "s"] or phones[-3:] == ["hh", "aw", "s"], phones

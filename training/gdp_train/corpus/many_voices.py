@@ -1,5 +1,6 @@
 """Many real voices: every recording of ../shared/data/real_speech_train aligned (transcript: the clip's
-.lab, else Whisper tiny.en; pocketsphinx forced alignment; both cached), split by speaker
+.lab, else Whisper tiny.en; pocketsphinx forced alignment, with espeak-ng's pronunciation of words its
+dictionary lacks; both cached), split by speaker
 (corpus.speakers: the held-out validation speakers), and written out as
 
 - training sequences of a generated corpus (`--corpus`): each training clip in `--styles-per-clip`
@@ -34,19 +35,27 @@ from .speakers import Clip, held_out_speakers, list_clips
 from .teacher import normalise_phone
 
 
-def _align_one(job: tuple[Path, Path]) -> tuple[str, list | str]:
-    audio, cache = job
+def _align_one(job: tuple[Path, Path, bool]) -> tuple[str, list | str]:
+    audio, cache, cached_only = job
+    if cached_only and not (cache / f"{audio.stem}.phones.tsv").exists():
+        return "", f"{audio.name}: not in the alignment cache (--cached-only)"
     try:
-        return align(audio, cache)
+        return align(audio, cache, spell_unknown=True)
     except (RuntimeError, ValueError) as e:
         return "", f"{audio.name}: {e}"
 
 
-def align_all(clips: list[Clip], cache: Path, workers: int) -> tuple[list[tuple[Clip, str, list]], list[tuple[Clip, str]]]:
-    """(clip, transcript, phones) of every clip that aligns, and (clip, reason) of those that do not."""
-    jobs = [(c.audio, cache / c.folder) for c in clips]
+def align_all(clips: list[Clip], cache: Path, workers: int, held: set[str] = frozenset(),
+              cached_only: bool = False) -> tuple[list[tuple[Clip, str, list]], list[tuple[Clip, str]]]:
+    """(clip, transcript, phones) of every clip that aligns, and (clip, reason) of those that do not.
+    The held-out speakers' clips go first, then those with a transcript (Whisper is the slow part)."""
+    order = sorted(range(len(clips)), key=lambda k: (clips[k].speaker not in held, not clips[k].transcript.exists(), k))
+    jobs = [(clips[k].audio, cache / clips[k].folder, cached_only) for k in order]
     with ProcessPoolExecutor(max_workers=max(1, workers)) as pool:
-        results = list(pool.map(_align_one, jobs, chunksize=4))
+        done = list(pool.map(_align_one, jobs, chunksize=4))
+    results = [None] * len(clips)
+    for k, r in zip(order, done):
+        results[k] = r
     aligned, skipped = [], []
     for clip, (text, phones) in zip(clips, results):
         if isinstance(phones, str):
@@ -104,6 +113,7 @@ def main() -> None:
     ap.add_argument("--corpus", type=Path, help="add the clips to this generated corpus (training and validation subjects)")
     ap.add_argument("--styles-per-clip", type=int, default=2, help="training subjects each training clip is spoken in")
     ap.add_argument("--workers", type=int, default=2, help="alignment processes")
+    ap.add_argument("--cached-only", action="store_true", help="use the clips already aligned in the cache, skip the rest (said per clip)")
     args = ap.parse_args()
     if args.data.resolve().name == "real_speech":
         raise SystemExit(f"{args.data}: that is the real-speech score set; train and validate on real_speech_train")
@@ -111,15 +121,15 @@ def main() -> None:
     if not clips:
         raise SystemExit(f"{args.data}: no .wav or .flac recordings in its folders")
     held = held_out_speakers(clips)
-    aligned, skipped = align_all(clips, args.alignments, args.workers)
+    aligned, skipped = align_all(clips, args.alignments, args.workers, held, args.cached_only)
     rep = report(aligned, skipped, held)
     for s in rep["skipped"]:
         print(f"skipping {s}")
     print(report_markdown(rep))
     (args.alignments / "report.json").write_text(json.dumps(rep, indent=1))
     if args.val_out:
-        write_real_corpus(args.val_out, [(c.audio, phones, {"speaker": c.speaker, "gender": c.gender, "age": c.age, "accent": c.accent})
-                                         for c, _, phones in aligned if c.speaker in held])
+        write_real_corpus(args.val_out, [(c.audio, phones, {"speaker": c.speaker, "gender": c.gender, "age": c.age, "accent": c.accent, "text": text})
+                                         for c, text, phones in aligned if c.speaker in held])
         print(f"{args.val_out}: {sum(c.speaker in held for c, _, _ in aligned)} validation clips")
     if args.corpus:
         add_aligned(args.corpus, [(c.audio, text, phones, c.speaker in held) for c, text, phones in aligned],

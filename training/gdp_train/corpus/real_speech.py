@@ -46,7 +46,8 @@ def aligned_clips(folder: Path) -> list[tuple[Path, list[tuple[str, float, float
 
 def write_real_corpus(out: Path, clips: list[tuple[Path, list[tuple[str, float, float]], dict]]) -> dict:
     """The real-speech layout (one subject "real", split "real", neutral style) for (audio, phones,
-    extra) clips; `extra` (the speaker, ...) is kept in each clip's subjects.json entry."""
+    extra) clips; `extra` (the speaker, ...) is kept in each clip's subjects.json entry, but for its
+    "text" (the transcript), which goes to the sequence's text.txt."""
     rig = load_mediapipe()
     subject = out / "real"
     (subject / "sequences").mkdir(parents=True, exist_ok=True)
@@ -59,6 +60,9 @@ def write_real_corpus(out: Path, clips: list[tuple[Path, list[tuple[str, float, 
             old.unlink()
         shutil.copyfile(audio, seq / f"audio{audio.suffix}")
         n = write_teacher_targets(seq, rig, rig.neutral, phones, teacher.Style(), store_verts=True)
+        extra = dict(extra)
+        if "text" in extra:
+            (seq / "text.txt").write_text(extra.pop("text") + "\n")
         entries.append({"sequence": seq.name, "source": audio.name, "frames": n, **extra})
     meta = {"rig": rig.name, "fps": teacher.FPS, "shape_names": rig.shape_names, "num_vertices": rig.num_vertices,
             "subjects": [{"name": "real", "split": "real", "clips": entries}]}

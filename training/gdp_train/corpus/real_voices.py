@@ -33,19 +33,27 @@ from .timing_check import pocketsphinx_align
 from .transcribe import RATE, transcribe
 
 
-def align(audio: Path, cache: Path) -> tuple[str, list[tuple[str, float, float]]]:
-    """(transcript, phones) of one recording; both cached under `cache` (Whisper is slow)."""
+def align(audio: Path, cache: Path, spell_unknown: bool = False) -> tuple[str, list[tuple[str, float, float]]]:
+    """(transcript, phones) of one recording; both cached under `cache` (Whisper is slow, so its
+    transcript is kept even when the alignment fails). `spell_unknown`: see pocketsphinx_align."""
     text_cache, phones_cache = cache / f"{audio.stem}.txt", cache / f"{audio.stem}.phones.tsv"
     if text_cache.exists() and phones_cache.exists():
         return text_cache.read_text().strip(), read_phones_tsv(phones_cache)
     x, rate = read_audio_mono(audio)
     x16 = resample_fft(x, rate, RATE)
     lab = audio.with_suffix(".lab")
-    text = lab.read_text().strip() if lab.exists() else transcribe(x16)
+    if lab.exists():
+        text = lab.read_text().strip()
+    elif text_cache.exists():
+        text = text_cache.read_text().strip()
+    else:
+        text = transcribe(x16)
+        cache.mkdir(parents=True, exist_ok=True)
+        text_cache.write_text(text + "\n")
     with tempfile.TemporaryDirectory() as tmp:
         wav = Path(tmp) / "clip16k.wav"
         write_wav(wav, x16, RATE)
-        phones = pocketsphinx_align(wav, text)
+        phones = pocketsphinx_align(wav, text, spell_unknown)
     # pocketsphinx reads "sil" for pauses; the teacher calls them "pau". Fill the span to the clip's end.
     phones = [("pau" if p in ("sil", "+spn+", "+nsn+") else p, s, e) for p, s, e in phones]
     end = len(x) / rate
@@ -95,6 +103,7 @@ def add_aligned(corpus: Path, clips: list[tuple[Path, str, list, bool]], styles_
             (folder / "text.txt").write_text(text + "\n")
             (folder / "source.txt").write_text(source + "\n")
         added.append({"clip": audio.name, "subjects": names, "seconds": round(n / teacher.FPS, 2)})
+        print(f"{audio.name}: {n / teacher.FPS:.1f} s -> {', '.join(names)}", flush=True)
     meta.setdefault("real_voices", {})[dataset] = {"clips": added, "skipped": list(skipped), "seconds": round(seconds, 1),
                                                     "styles_per_clip": styles_per_clip}
     return write_subjects(corpus, meta)

@@ -8,7 +8,7 @@ The validation speakers are held out by speaker, never by clip, and chosen by a 
 a model scores on them), so that they span what the training voices span: adults and children, women
 and men, accents.
 
-- speechocean762 (Mandarin-L1 English): of the speakers whose age and gender are listed, the first three
+- speechocean762 (Mandarin-L1 English): of the speakers whose age and gender are listed, the first four
   (by id) of each of child girls, child boys, women and men (a child: under 16);
 - VCTK: p227 (M, Cumbria), p230 (F, Stockton-on-Tees), p244 (F, Manchester), p259 (M, Nottingham);
 - LibriSpeech: three of the ten test-other readers (367, 1688, 3005; ten clips each) and every 36th
@@ -31,7 +31,7 @@ CHILD_UNDER_YEARS = 16
 VCTK_HELD_OUT = {"p227", "p230", "p244", "p259"}
 LIBRISPEECH_TEST_OTHER_HELD_OUT = {"367", "1688", "3005"}
 LIBRISPEECH_EVERY = 36
-SPEECHOCEAN_PER_GROUP = 3
+SPEECHOCEAN_PER_GROUP = 4
 SINGLE_SPEAKER_HELD_OUT = {"cmu_arctic/axb", "cathy_cc0/cathy"}
 
 

@@ -21,7 +21,9 @@ from .layout import read_subjects
 TO_CMU = {"ax": "ah", "pau": "sil"}
 
 
-def pocketsphinx_align(audio: Path, text: str) -> list[tuple[str, float, float]]:
+def pocketsphinx_align(audio: Path, text: str, spell_unknown: bool = False) -> list[tuple[str, float, float]]:
+    """Phones of `text` forced-aligned to 16 kHz `audio`. A word outside pocketsphinx's dictionary makes
+    the alignment fail, unless `spell_unknown` adds espeak-ng's pronunciation of it (corpus.pronounce)."""
     from pocketsphinx import Decoder
 
     with wave.open(str(audio)) as w:
@@ -33,6 +35,12 @@ def pocketsphinx_align(audio: Path, text: str) -> list[tuple[str, float, float]]
         raise ValueError(f"{audio}: transcript {text!r} has digits; pocketsphinx aligns words, so spell them out (a .lab beside the clip)")
     words = re.sub(r"[^a-z' ]", " ", text.lower()).split()
     d = Decoder(samprate=16000, bestpath=False, loglevel="FATAL")
+    if spell_unknown:
+        from .pronounce import espeak_arpabet
+
+        for w in sorted(set(words)):
+            if d.lookup_word(w) is None:
+                d.add_word(w, " ".join(p.upper() for p in espeak_arpabet(w)), True)
     d.set_align_text(" ".join(words))
     d.start_utt()
     d.process_raw(raw, full_utt=True)

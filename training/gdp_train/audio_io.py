@@ -29,13 +29,29 @@ def read_audio_mono(path: Path) -> tuple[np.ndarray, int]:
     path = Path(path)
     if path.suffix.lower() == ".wav":
         return read_wav_mono(path)
-    probe = subprocess.run(["ffprobe", "-v", "error", "-select_streams", "a:0", "-show_entries", "stream=sample_rate",
-                            "-of", "csv=p=0", str(path)], capture_output=True, text=True)
+    probe = subprocess.run(
+        [
+            "ffprobe",
+            "-v",
+            "error",
+            "-select_streams",
+            "a:0",
+            "-show_entries",
+            "stream=sample_rate",
+            "-of",
+            "csv=p=0",
+            str(path),
+        ],
+        capture_output=True,
+        text=True,
+    )
     if probe.returncode != 0 or not probe.stdout.strip().isdigit():
         raise ValueError(f"{path}: not an audio file ffmpeg can read ({probe.stderr.strip() or 'no audio stream'})")
     rate = int(probe.stdout.strip())
-    pcm = subprocess.run(["ffmpeg", "-v", "error", "-i", str(path), "-ac", "1", "-f", "s16le", "-acodec", "pcm_s16le", "-"],
-                         capture_output=True)
+    pcm = subprocess.run(
+        ["ffmpeg", "-v", "error", "-i", str(path), "-ac", "1", "-f", "s16le", "-acodec", "pcm_s16le", "-"],
+        capture_output=True,
+    )
     if pcm.returncode != 0:
         raise ValueError(f"{path}: ffmpeg could not decode it ({pcm.stderr.decode(errors='replace').strip()})")
     return np.frombuffer(pcm.stdout, dtype="<i2").astype(np.float32) / 32768.0, rate

@@ -60,7 +60,9 @@ def main() -> None:
         feats[f] = torch.from_numpy(a)
     for n in args.vertices:
         torch.manual_seed(n)
-        cfg = GdpNetConfig(feature_dim=args.feature_dim, subject_names=[f"S{i}" for i in range(args.subjects)], num_vertices=n)
+        cfg = GdpNetConfig(
+            feature_dim=args.feature_dim, subject_names=[f"S{i}" for i in range(args.subjects)], num_vertices=n
+        )
         model = GdpNet(cfg).eval()
         save_gdpnet(model, str(args.dir / f"model_{n}.safetensors"))
         style = torch.zeros(args.subjects)
@@ -76,7 +78,9 @@ def main() -> None:
                             t0 = time.perf_counter()
                             animate(model, feats[f], style, batch)
                             best = min(best, time.perf_counter() - t0)
-                    print(json.dumps({"vertices": n, "frames": f, "threads": t, "batch": batch, "secs": best}), flush=True)
+                    print(
+                        json.dumps({"vertices": n, "frames": f, "threads": t, "batch": batch, "secs": best}), flush=True
+                    )
 
 
 if __name__ == "__main__":

@@ -31,8 +31,15 @@ class Corpus:
     rebuilt from the rig as weights @ deltas, restricted to `region` ("mouth" or "face", the
     vertex sets of vertex_indices.json), since all 26,719 vertices would not fit in memory."""
 
-    def __init__(self, root: Path, front_end: str = "whisper-tiny.en", feature_fps: float = 50.0, region: str = "face",
-                 noise: str = "none", encoder_window: tuple[float, float] | None = None):
+    def __init__(
+        self,
+        root: Path,
+        front_end: str = "whisper-tiny.en",
+        feature_fps: float = 50.0,
+        region: str = "face",
+        noise: str = "none",
+        encoder_window: tuple[float, float] | None = None,
+    ):
         self.root = root
         self.noise = noise  # speech features of degraded audio (gdp --noise), for the robustness column
         self.encoder_window = encoder_window  # (window, overlap) s of the Whisper encoder; None: its default
@@ -52,11 +59,15 @@ class Corpus:
     def displacement_frames(self, split: str, stride: int = 1) -> np.ndarray:
         """Every `stride`-th displacement frame of a split, [F, 3N] float32, without speech features
         (one sequence in memory at a time: the ICT face region of a whole split is ~7 GB)."""
-        return np.concatenate([self.displacements(s["name"], f)[::stride] for s, f in self.folders(split)]).astype(np.float32)
+        return np.concatenate([self.displacements(s["name"], f)[::stride] for s, f in self.folders(split)]).astype(
+            np.float32
+        )
 
     def sequences(self, split: str) -> list[Sequence]:
         folders = self.folders(split)
-        feats = ensure_features([next(f.glob("audio.*")) for _, f in folders], self.front_end, self.noise, self.encoder_window)
+        feats = ensure_features(
+            [next(f.glob("audio.*")) for _, f in folders], self.front_end, self.noise, self.encoder_window
+        )
         out = []
         for (s, folder), fpath in zip(folders, feats):
             f = resample(np.load(fpath), self.feature_fps, self.fps)
@@ -82,8 +93,10 @@ class Corpus:
             elif name == "flame":
                 self._rig = load_rig_description(self.root / "rig.npz", name)
             else:
-                raise ValueError(f"{self.root / 'subjects.json'}: rig {name!r} has no rig description here "
-                                 "(known: mediapipe, ict, and flame with its rig.npz)")
+                raise ValueError(
+                    f"{self.root / 'subjects.json'}: rig {name!r} has no rig description here "
+                    "(known: mediapipe, ict, and flame with its rig.npz)"
+                )
         return self._rig
 
     def region_vertices(self) -> np.ndarray | None:

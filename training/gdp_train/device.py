@@ -10,5 +10,5 @@ def pick_device(name: str) -> torch.device:
     if name == "auto":
         return torch.device("cuda" if torch.cuda.is_available() else "cpu")
     if name == "cuda" and not torch.cuda.is_available():
-        raise ValueError("[train] device = \"cuda\" but PyTorch sees no CUDA device")
+        raise ValueError('[train] device = "cuda" but PyTorch sees no CUDA device')
     return torch.device(name)

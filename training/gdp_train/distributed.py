@@ -22,7 +22,9 @@ def _synced_batch_norm(bn: torch.nn.BatchNorm1d, x: torch.Tensor) -> torch.Tenso
     """BatchNorm1d over [B, C, L] with the statistics of the whole batch across processes (the sums are
     all-reduced with autograd), as one process sees them. torch's SyncBatchNorm runs only on GPUs."""
     if not bn.training:
-        return torch.nn.functional.batch_norm(x, bn.running_mean, bn.running_var, bn.weight, bn.bias, False, 0.0, bn.eps)
+        return torch.nn.functional.batch_norm(
+            x, bn.running_mean, bn.running_var, bn.weight, bn.bias, False, 0.0, bn.eps
+        )
     from torch.distributed.nn.functional import all_reduce
 
     c = x.shape[1]
@@ -36,7 +38,9 @@ def _synced_batch_norm(bn: torch.nn.BatchNorm1d, x: torch.Tensor) -> torch.Tenso
         bn.running_mean.mul_(1 - m).add_(m * mean)
         bn.running_var.mul_(1 - m).add_(m * var * total / (total - 1))
         bn.num_batches_tracked += 1
-    return (x - mean[None, :, None]) / torch.sqrt(var[None, :, None] + bn.eps) * bn.weight[None, :, None] + bn.bias[None, :, None]
+    return (x - mean[None, :, None]) / torch.sqrt(var[None, :, None] + bn.eps) * bn.weight[None, :, None] + bn.bias[
+        None, :, None
+    ]
 
 
 def sync_batch_norms(model: torch.nn.Module) -> None:

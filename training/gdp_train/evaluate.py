@@ -54,14 +54,22 @@ def still_errors(seqs, lips: np.ndarray) -> tuple[float, float]:
     return mve / frames, lve / frames
 
 
-def evaluate(model_path: Path, corpus_dir: Path, splits=("val", "test"), noise: str = "none",
-             region: str = "mouth", encoder_window: tuple[float, float] | None = None) -> list[dict]:
+def evaluate(
+    model_path: Path,
+    corpus_dir: Path,
+    splits=("val", "test"),
+    noise: str = "none",
+    region: str = "mouth",
+    encoder_window: tuple[float, float] | None = None,
+) -> list[dict]:
     """Per unseen subject: errors conditioned on training subject 0 (as VOCA evaluates) and under the
     training style that fits the subject best; `noise` degrades the audio first (gdp --noise);
     `region` picks the vertices of a weights-only (ICT) corpus and must match the model's."""
     model = load_gdpnet(str(model_path))
     cfg = model.cfg
-    corpus = Corpus(corpus_dir, cfg.front_end, cfg.feature_fps, region=region, noise=noise, encoder_window=encoder_window)
+    corpus = Corpus(
+        corpus_dir, cfg.front_end, cfg.feature_fps, region=region, noise=noise, encoder_window=encoder_window
+    )
     lips = corpus.lip_vertices()
     rows = []
     for split in splits:
@@ -71,11 +79,21 @@ def evaluate(model_path: Path, corpus_dir: Path, splits=("val", "test"), noise: 
             per_style = [errors(model, mine, k, lips) for k in range(cfg.num_subjects)]
             best = min(range(cfg.num_subjects), key=lambda k: per_style[k][0])
             still = still_errors(mine, lips)
-            rows.append({"split": split, "subject": name, "noise": noise, "frames": per_style[0][2],
-                         "mean_vertex_mm": per_style[0][0], "lip_vertex_mm": per_style[0][1],
-                         "best_style": cfg.subject_names[best], "best_mean_vertex_mm": per_style[best][0],
-                         "best_lip_vertex_mm": per_style[best][1],
-                         "still_mean_vertex_mm": still[0], "still_lip_vertex_mm": still[1]})
+            rows.append(
+                {
+                    "split": split,
+                    "subject": name,
+                    "noise": noise,
+                    "frames": per_style[0][2],
+                    "mean_vertex_mm": per_style[0][0],
+                    "lip_vertex_mm": per_style[0][1],
+                    "best_style": cfg.subject_names[best],
+                    "best_mean_vertex_mm": per_style[best][0],
+                    "best_lip_vertex_mm": per_style[best][1],
+                    "still_mean_vertex_mm": still[0],
+                    "still_lip_vertex_mm": still[1],
+                }
+            )
     return rows
 
 
@@ -84,8 +102,14 @@ def voice_source(source: str) -> str:
     return source.split(":")[0]
 
 
-def lipsync_scores(model_path: Path, corpus_dir: Path, splits=("val", "test"), style: int = 0,
-                   region: str = "mouth", encoder_window: tuple[float, float] | None = None) -> list[dict]:
+def lipsync_scores(
+    model_path: Path,
+    corpus_dir: Path,
+    splits=("val", "test"),
+    style: int = 0,
+    region: str = "mouth",
+    encoder_window: tuple[float, float] | None = None,
+) -> list[dict]:
     """Lip sync (gdp_train.lipsync) of a model conditioned on training subject `style` (0: what `gdp
     animate` shows by default), and of the teacher's own targets (the ceiling), per split and voice
     source, and per clip of a "real" split (and per speaker where its subjects.json names them, as the
@@ -96,15 +120,28 @@ def lipsync_scores(model_path: Path, corpus_dir: Path, splits=("val", "test"), s
     cfg = model.cfg
     corpus = Corpus(corpus_dir, cfg.front_end, cfg.feature_fps, region=region, encoder_window=encoder_window)
     upper, lower = corpus.centre_pair()
-    speakers = {(s["name"], c["sequence"]): c["speaker"] for s in corpus.meta["subjects"] for c in s.get("clips", []) if "speaker" in c}
+    speakers = {
+        (s["name"], c["sequence"]): c["speaker"]
+        for s in corpus.meta["subjects"]
+        for c in s.get("clips", [])
+        if "speaker" in c
+    }
     pools: dict[tuple, dict[str, lipsync.LipSync]] = {}
     for split in splits:
         for seq in corpus.sequences(split):
             phones = read_phones_tsv(seq.folder / "phones.tsv")
             rest = corpus.subject_rest(seq.name)
             scores = {
-                "model": lipsync.score(lipsync.centre_gap_mm(rest + predict(model, seq, style), upper, lower), phones, corpus.fps),
-                "teacher": lipsync.score(lipsync.centre_gap_mm(rest + seq.displacements.reshape(len(seq.displacements), -1, 3), upper, lower), phones, corpus.fps),
+                "model": lipsync.score(
+                    lipsync.centre_gap_mm(rest + predict(model, seq, style), upper, lower), phones, corpus.fps
+                ),
+                "teacher": lipsync.score(
+                    lipsync.centre_gap_mm(
+                        rest + seq.displacements.reshape(len(seq.displacements), -1, 3), upper, lower
+                    ),
+                    phones,
+                    corpus.fps,
+                ),
             }
             keys = [(split, voice_source(seq.source), "all")]
             if split == "real":
@@ -115,28 +152,43 @@ def lipsync_scores(model_path: Path, corpus_dir: Path, splits=("val", "test"), s
                 pool = pools.setdefault(key, {"model": lipsync.EMPTY, "teacher": lipsync.EMPTY})
                 for who, sc in scores.items():
                     pool[who] = pool[who] + sc
-    return [{"split": sp, "source": src, "clip": clip, "who": who, **sc.row()}
-            for (sp, src, clip), pool in pools.items() for who, sc in pool.items()]
+    return [
+        {"split": sp, "source": src, "clip": clip, "who": who, **sc.row()}
+        for (sp, src, clip), pool in pools.items()
+        for who, sc in pool.items()
+    ]
 
 
 def lipsync_markdown(rows: list[dict]) -> str:
-    head = ("| split | voices | clip | closure on p/b/m: model / teacher | median gap at p/b/m (mm): model / teacher | "
-            "opening on open vowels (mm): model / teacher | openness correlation: model / teacher | rest gap in pauses (mm): model / teacher |"
-            "\n|---|---|---|---|---|---|---|---|")
+    head = (
+        "| split | voices | clip | closure on p/b/m: model / teacher | median gap at p/b/m (mm): model / teacher | "
+        "opening on open vowels (mm): model / teacher | openness correlation: model / teacher | rest gap in pauses (mm): model / teacher |"
+        "\n|---|---|---|---|---|---|---|---|"
+    )
     lines = [head]
     by_key: dict[tuple, dict] = {}
     for r in rows:
         by_key.setdefault((r["split"], r["source"], r["clip"]), {})[r["who"]] = r
     for (sp, src, clip), pair in by_key.items():
         m, t = pair["model"], pair["teacher"]
-        lines.append(f"| {sp} | {src} | {clip} | {m['closure_rate']:.0%} / {t['closure_rate']:.0%} of {m['bilabials']} | "
-                     f"{m['median_gap_mm']:.2f} / {t['median_gap_mm']:.2f} | {m['open_vowel_gap_mm']:.2f} / {t['open_vowel_gap_mm']:.2f} | "
-                     f"{m['openness_correlation']:.2f} / {t['openness_correlation']:.2f} | {m['rest_gap_mm']:.2f} / {t['rest_gap_mm']:.2f} |")
-    speakers = {k[2]: pair for k, pair in by_key.items() if k[1] == "speaker" and np.isfinite(pair["model"]["openness_correlation"])}
+        lines.append(
+            f"| {sp} | {src} | {clip} | {m['closure_rate']:.0%} / {t['closure_rate']:.0%} of {m['bilabials']} | "
+            f"{m['median_gap_mm']:.2f} / {t['median_gap_mm']:.2f} | {m['open_vowel_gap_mm']:.2f} / {t['open_vowel_gap_mm']:.2f} | "
+            f"{m['openness_correlation']:.2f} / {t['openness_correlation']:.2f} | {m['rest_gap_mm']:.2f} / {t['rest_gap_mm']:.2f} |"
+        )
+    speakers = {
+        k[2]: pair
+        for k, pair in by_key.items()
+        if k[1] == "speaker" and np.isfinite(pair["model"]["openness_correlation"])
+    }
     if speakers:
-        worst = {who: min(speakers, key=lambda s: speakers[s][who]["openness_correlation"]) for who in ("model", "teacher")}
-        lines.append(f"\nworst speaker's openness correlation over {len(speakers)} speakers: model {speakers[worst['model']]['model']['openness_correlation']:.2f} "
-                     f"({worst['model']}), teacher {speakers[worst['teacher']]['teacher']['openness_correlation']:.2f} ({worst['teacher']})")
+        worst = {
+            who: min(speakers, key=lambda s: speakers[s][who]["openness_correlation"]) for who in ("model", "teacher")
+        }
+        lines.append(
+            f"\nworst speaker's openness correlation over {len(speakers)} speakers: model {speakers[worst['model']]['model']['openness_correlation']:.2f} "
+            f"({worst['model']}), teacher {speakers[worst['teacher']]['teacher']['openness_correlation']:.2f} ({worst['teacher']})"
+        )
     return "\n".join(lines)
 
 
@@ -146,11 +198,18 @@ def main() -> None:
     ap.add_argument("--model", type=Path, required=True)
     ap.add_argument("--region", default="mouth", choices=["mouth", "face"], help="vertices of an ICT corpus")
     ap.add_argument("--json", type=Path)
-    ap.add_argument("--noise", default="none", help="comma-separated gdp --noise specs, e.g. none,gaussian:20,babble:10")
+    ap.add_argument(
+        "--noise", default="none", help="comma-separated gdp --noise specs, e.g. none,gaussian:20,babble:10"
+    )
     ap.add_argument("--splits", default="val,test", help="comma-separated splits (a real-speech corpus has 'real')")
-    ap.add_argument("--lipsync", action="store_true", help="score lip sync (closure on p/b/m, openness correlation) as S00 instead")
-    ap.add_argument("--encoder-window", type=lambda t: tuple(float(x) for x in t.split(",")),
-                    help="WINDOW,OVERLAP seconds of the Whisper encoder (default: gdp's), to measure it")
+    ap.add_argument(
+        "--lipsync", action="store_true", help="score lip sync (closure on p/b/m, openness correlation) as S00 instead"
+    )
+    ap.add_argument(
+        "--encoder-window",
+        type=lambda t: tuple(float(x) for x in t.split(",")),
+        help="WINDOW,OVERLAP seconds of the Whisper encoder (default: gdp's), to measure it",
+    )
     args = ap.parse_args()
     splits = tuple(args.splits.split(","))
     if args.lipsync:
@@ -159,13 +218,22 @@ def main() -> None:
         if args.json:
             args.json.write_text(json.dumps(rows, indent=1))
         return
-    rows = [r for noise in args.noise.split(",") for r in evaluate(args.model, args.corpus, splits, noise=noise, region=args.region,
-                                                          encoder_window=args.encoder_window)]
-    print("| split | subject | noise | frames | as S00: mean / lip (mm) | best style | best style: mean / lip (mm) | still face: mean / lip (mm) |")
+    rows = [
+        r
+        for noise in args.noise.split(",")
+        for r in evaluate(
+            args.model, args.corpus, splits, noise=noise, region=args.region, encoder_window=args.encoder_window
+        )
+    ]
+    print(
+        "| split | subject | noise | frames | as S00: mean / lip (mm) | best style | best style: mean / lip (mm) | still face: mean / lip (mm) |"
+    )
     print("|---|---|---|---|---|---|---|---|")
     for r in rows:
-        print(f"| {r['split']} | {r['subject']} | {r['noise']} | {r['frames']} | {r['mean_vertex_mm']:.3f} / {r['lip_vertex_mm']:.3f} | {r['best_style']} | "
-              f"{r['best_mean_vertex_mm']:.3f} / {r['best_lip_vertex_mm']:.3f} | {r['still_mean_vertex_mm']:.3f} / {r['still_lip_vertex_mm']:.3f} |")
+        print(
+            f"| {r['split']} | {r['subject']} | {r['noise']} | {r['frames']} | {r['mean_vertex_mm']:.3f} / {r['lip_vertex_mm']:.3f} | {r['best_style']} | "
+            f"{r['best_mean_vertex_mm']:.3f} / {r['best_lip_vertex_mm']:.3f} | {r['still_mean_vertex_mm']:.3f} / {r['still_lip_vertex_mm']:.3f} |"
+        )
     if args.json:
         args.json.write_text(json.dumps(rows, indent=1))
 

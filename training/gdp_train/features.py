@@ -20,15 +20,18 @@ def gdp_binary() -> Path:
     return GDP
 
 
-def cache_path(audio: Path, front_end: str, noise: str = "none", encoder_window: tuple[float, float] | None = None) -> Path:
+def cache_path(
+    audio: Path, front_end: str, noise: str = "none", encoder_window: tuple[float, float] | None = None
+) -> Path:
     suffix = "" if noise == "none" else "_" + noise.replace(":", "")
     if encoder_window is not None:
         suffix += f"_window{encoder_window[0]:g}s{encoder_window[1]:g}s"
     return audio.with_name(f"features_{front_end}{suffix}.npy")
 
 
-def ensure_features(audios: list[Path], front_end: str, noise: str = "none",
-                    encoder_window: tuple[float, float] | None = None) -> list[Path]:
+def ensure_features(
+    audios: list[Path], front_end: str, noise: str = "none", encoder_window: tuple[float, float] | None = None
+) -> list[Path]:
     """Computes missing or stale caches in one `gdp features --list` call; returns every cache path.
     `noise` (gdp's --noise: none, gaussian:SNR, babble:SNR, outliers:RATE) degrades the audio first;
     `encoder_window` (seconds of window, overlap) overrides the Whisper encoder's default window, for
@@ -39,8 +42,15 @@ def ensure_features(audios: list[Path], front_end: str, noise: str = "none",
     if todo:
         with tempfile.NamedTemporaryFile("w", suffix=".tsv", delete=False) as f:
             f.writelines(f"{a}\t{o}\n" for a, o in todo)
-        window = [] if encoder_window is None else ["--whisper-window-s", str(encoder_window[0]), "--whisper-overlap-s", str(encoder_window[1])]
-        subprocess.run([str(gdp_binary()), "features", "--front-end", front_end, "--noise", noise, *window, "--list", f.name], check=True)
+        window = (
+            []
+            if encoder_window is None
+            else ["--whisper-window-s", str(encoder_window[0]), "--whisper-overlap-s", str(encoder_window[1])]
+        )
+        subprocess.run(
+            [str(gdp_binary()), "features", "--front-end", front_end, "--noise", noise, *window, "--list", f.name],
+            check=True,
+        )
     return outs
 
 

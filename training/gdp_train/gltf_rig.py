@@ -41,8 +41,11 @@ def vertex_normals(v: np.ndarray, f: np.ndarray) -> np.ndarray:
 class _Builder:
     def __init__(self) -> None:
         self.bin = bytearray()
-        self.doc: dict = {"asset": {"version": "2.0", "generator": "gdp_train.gltf_rig"},
-                          "bufferViews": [], "accessors": []}
+        self.doc: dict = {
+            "asset": {"version": "2.0", "generator": "gdp_train.gltf_rig"},
+            "bufferViews": [],
+            "accessors": [],
+        }
 
     def accessor(self, data: np.ndarray, kind: str, target: int | None, minmax: bool) -> int:
         data = np.ascontiguousarray(data)
@@ -53,8 +56,12 @@ class _Builder:
             view["target"] = target
         self.bin += data.tobytes()
         self.doc["bufferViews"].append(view)
-        acc = {"bufferView": len(self.doc["bufferViews"]) - 1, "componentType": UINT if data.dtype == np.uint32 else FLOAT,
-               "count": int(data.size // (3 if kind == "VEC3" else 1)), "type": kind}
+        acc = {
+            "bufferView": len(self.doc["bufferViews"]) - 1,
+            "componentType": UINT if data.dtype == np.uint32 else FLOAT,
+            "count": int(data.size // (3 if kind == "VEC3" else 1)),
+            "type": kind,
+        }
         if minmax:
             acc["min"] = data.reshape(-1, 3).min(0).tolist()
             acc["max"] = data.reshape(-1, 3).max(0).tolist()
@@ -69,18 +76,35 @@ def write_glb(path: Path, meshes: list[dict]) -> None:
     for m in meshes:
         v = np.asarray(m["positions"], np.float32)
         f = np.asarray(m["triangles"], np.uint32)
-        prim = {"attributes": {"POSITION": b.accessor(v, "VEC3", ARRAY_BUFFER, True),
-                               "NORMAL": b.accessor(vertex_normals(v, f.astype(np.int64)), "VEC3", ARRAY_BUFFER, True)},
-                "indices": b.accessor(f.reshape(-1), "SCALAR", ELEMENT_ARRAY_BUFFER, False),
-                "material": len(b.doc["materials"])}
+        prim = {
+            "attributes": {
+                "POSITION": b.accessor(v, "VEC3", ARRAY_BUFFER, True),
+                "NORMAL": b.accessor(vertex_normals(v, f.astype(np.int64)), "VEC3", ARRAY_BUFFER, True),
+            },
+            "indices": b.accessor(f.reshape(-1), "SCALAR", ELEMENT_ARRAY_BUFFER, False),
+            "material": len(b.doc["materials"]),
+        }
         if "vertex_colors" in m:
-            prim["attributes"]["COLOR_0"] = b.accessor(np.asarray(m["vertex_colors"], np.float32), "VEC3", ARRAY_BUFFER, False)
-        b.doc["materials"].append({"name": m["name"], "pbrMetallicRoughness": {
-            "baseColorFactor": [*m.get("color", (0.8, 0.58, 0.48)), 1.0], "metallicFactor": 0.0, "roughnessFactor": 0.6}})
+            prim["attributes"]["COLOR_0"] = b.accessor(
+                np.asarray(m["vertex_colors"], np.float32), "VEC3", ARRAY_BUFFER, False
+            )
+        b.doc["materials"].append(
+            {
+                "name": m["name"],
+                "pbrMetallicRoughness": {
+                    "baseColorFactor": [*m.get("color", (0.8, 0.58, 0.48)), 1.0],
+                    "metallicFactor": 0.0,
+                    "roughnessFactor": 0.6,
+                },
+            }
+        )
         mesh = {"name": m["name"], "primitives": [prim]}
         targets = m.get("targets", {})
         if targets:
-            prim["targets"] = [{"POSITION": b.accessor(np.asarray(d, np.float32), "VEC3", ARRAY_BUFFER, True)} for d in targets.values()]
+            prim["targets"] = [
+                {"POSITION": b.accessor(np.asarray(d, np.float32), "VEC3", ARRAY_BUFFER, True)}
+                for d in targets.values()
+            ]
             mesh["weights"] = [0.0] * len(targets)
             mesh["extras"] = {"targetNames": list(targets)}
         b.doc["meshes"].append(mesh)
@@ -106,12 +130,12 @@ def read_glb(path: Path) -> tuple[dict, bytes]:
     if magic != b"glTF":
         raise ValueError(f"{path}: not a .glb file")
     json_len, _ = struct.unpack_from("<II", data, 12)
-    doc = json.loads(data[20:20 + json_len])
+    doc = json.loads(data[20 : 20 + json_len])
     rest = 20 + json_len
     bin_chunk = b""
     if rest + 8 <= len(data):
         bin_len, _ = struct.unpack_from("<II", data, rest)
-        bin_chunk = data[rest + 8:rest + 8 + bin_len]
+        bin_chunk = data[rest + 8 : rest + 8 + bin_len]
     return doc, bin_chunk
 
 

@@ -89,14 +89,26 @@ class LipSync:
     rest_gap_mm = property(lambda self: _summary(np.median, self.rest_gaps_mm))
 
     def __add__(self, other: "LipSync") -> "LipSync":
-        return LipSync(self.bilabials + other.bilabials, self.closed + other.closed, self.bilabial_gaps_mm + other.bilabial_gaps_mm,
-                       self.correlations + other.correlations, self.open_vowel_gaps_mm + other.open_vowel_gaps_mm,
-                       self.rest_gaps_mm + other.rest_gaps_mm)
+        return LipSync(
+            self.bilabials + other.bilabials,
+            self.closed + other.closed,
+            self.bilabial_gaps_mm + other.bilabial_gaps_mm,
+            self.correlations + other.correlations,
+            self.open_vowel_gaps_mm + other.open_vowel_gaps_mm,
+            self.rest_gaps_mm + other.rest_gaps_mm,
+        )
 
     def row(self) -> dict:
-        return {"bilabials": self.bilabials, "closure_rate": self.closure_rate, "median_gap_mm": self.median_gap_mm, "open_vowel_gap_mm": self.open_vowel_gap_mm,
-                "openness_correlation": self.openness_correlation, "worst_correlation": self.worst_correlation,
-                "pauses": len(self.rest_gaps_mm), "rest_gap_mm": self.rest_gap_mm}
+        return {
+            "bilabials": self.bilabials,
+            "closure_rate": self.closure_rate,
+            "median_gap_mm": self.median_gap_mm,
+            "open_vowel_gap_mm": self.open_vowel_gap_mm,
+            "openness_correlation": self.openness_correlation,
+            "worst_correlation": self.worst_correlation,
+            "pauses": len(self.rest_gaps_mm),
+            "rest_gap_mm": self.rest_gap_mm,
+        }
 
 
 EMPTY = LipSync(0, 0, [], [], [], [])
@@ -117,7 +129,10 @@ def rest_gaps(gap_mm: np.ndarray, phones: list[tuple[str, float, float]], fps: f
     for start, end in pauses:
         if end - start < REST_PAUSE_S:
             continue
-        first, last = int(np.ceil((start + REST_EDGE_S) * fps)), min(len(gap_mm), int(np.floor((end - REST_EDGE_S) * fps)))
+        first, last = (
+            int(np.ceil((start + REST_EDGE_S) * fps)),
+            min(len(gap_mm), int(np.floor((end - REST_EDGE_S) * fps))),
+        )
         if last > first:
             out.append(float(np.median(gap_mm[first:last])))
     return out

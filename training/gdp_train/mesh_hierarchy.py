@@ -92,7 +92,9 @@ def build_level(xyz: np.ndarray, edges: np.ndarray, factor: int) -> Level:
     return Level(kept, owner, up_index, (w / w.sum(axis=1, keepdims=True)).astype(np.float32), coarse_edges)
 
 
-def build_hierarchy(xyz: np.ndarray, triangles: np.ndarray, levels: int, factor: int = 4) -> tuple[list[np.ndarray], list[Level]]:
+def build_hierarchy(
+    xyz: np.ndarray, triangles: np.ndarray, levels: int, factor: int = 4
+) -> tuple[list[np.ndarray], list[Level]]:
     """Edges of every level (finest first) and the `levels` down-sampling steps between them."""
     all_edges, steps = [edges_from_triangles(triangles)], []
     for _ in range(levels):
@@ -110,7 +112,9 @@ def scaled_laplacian(edges: np.ndarray, n: int) -> torch.Tensor:
     j = np.concatenate([edges[:, 1], edges[:, 0]])
     degree = np.bincount(i, minlength=n).astype(np.float64)
     value = -1.0 / np.sqrt(np.maximum(degree[i], 1) * np.maximum(degree[j], 1))
-    return torch.sparse_coo_tensor(np.stack([i, j]), value.astype(np.float32), (n, n), check_invariants=False).coalesce()
+    return torch.sparse_coo_tensor(
+        np.stack([i, j]), value.astype(np.float32), (n, n), check_invariants=False
+    ).coalesce()
 
 
 def down_matrix(step: Level) -> torch.Tensor:
@@ -118,11 +122,15 @@ def down_matrix(step: Level) -> torch.Tensor:
     n = len(step.owner)
     counts = np.bincount(step.owner, minlength=len(step.kept)).astype(np.float32)
     value = 1.0 / counts[step.owner]
-    return torch.sparse_coo_tensor(np.stack([step.owner, np.arange(n)]), value, (len(step.kept), n), check_invariants=False).coalesce()
+    return torch.sparse_coo_tensor(
+        np.stack([step.owner, np.arange(n)]), value, (len(step.kept), n), check_invariants=False
+    ).coalesce()
 
 
 def up_matrix(step: Level) -> torch.Tensor:
     """Sparse [N, N_coarse]: each fine vertex from its three nearest coarse vertices."""
     n = len(step.owner)
     rows = np.repeat(np.arange(n), 3)
-    return torch.sparse_coo_tensor(np.stack([rows, step.up_index.ravel()]), step.up_weight.ravel(), (n, len(step.kept)), check_invariants=False).coalesce()
+    return torch.sparse_coo_tensor(
+        np.stack([rows, step.up_index.ravel()]), step.up_weight.ravel(), (n, len(step.kept)), check_invariants=False
+    ).coalesce()

@@ -14,7 +14,9 @@ def vertex_distances(pred, target):
     """[F, N]: per-vertex L2 distance between predicted and true positions (or displacements)."""
     if isinstance(pred, torch.Tensor):
         return (pred.reshape(len(pred), -1, 3) - target.reshape(len(target), -1, 3)).norm(dim=2)
-    return np.linalg.norm(np.asarray(pred).reshape(len(pred), -1, 3) - np.asarray(target).reshape(len(target), -1, 3), axis=2)
+    return np.linalg.norm(
+        np.asarray(pred).reshape(len(pred), -1, 3) - np.asarray(target).reshape(len(target), -1, 3), axis=2
+    )
 
 
 def mean_vertex_error_mm(pred, target) -> float:

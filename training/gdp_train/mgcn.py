@@ -85,8 +85,15 @@ class EncoderColumn(nn.Module):
 
 
 class Mgcn(nn.Module):
-    def __init__(self, cfg: MgcnConfig, laplacians: list[torch.Tensor], downs: list[torch.Tensor],
-                 ups: list[torch.Tensor], mean: torch.Tensor, scale: float):
+    def __init__(
+        self,
+        cfg: MgcnConfig,
+        laplacians: list[torch.Tensor],
+        downs: list[torch.Tensor],
+        ups: list[torch.Tensor],
+        mean: torch.Tensor,
+        scale: float,
+    ):
         super().__init__()
         self.cfg = cfg
         self.laplacians, self.downs, self.ups = laplacians, downs, ups  # finest first
@@ -108,7 +115,9 @@ class Mgcn(nn.Module):
     def _apply(self, fn, recurse=True):
         """.to(device) / .cpu() also move the pyramid's sparse operators (plain lists, not buffers)."""
         super()._apply(fn, recurse)
-        self.laplacians, self.downs, self.ups = ([fn(t) for t in ops] for ops in (self.laplacians, self.downs, self.ups))
+        self.laplacians, self.downs, self.ups = (
+            [fn(t) for t in ops] for ops in (self.laplacians, self.downs, self.ups)
+        )
         return self
 
     def encode(self, displacements: torch.Tensor) -> torch.Tensor:
@@ -138,8 +147,16 @@ def build_mgcn(cfg: MgcnConfig, rest: np.ndarray, triangles: np.ndarray, mean: t
 def save_mgcn(model: Mgcn, path: Path) -> None:
     """Config, weights and the pyramid's sparse operators in one torch file (training-only artefact)."""
     tmp = path.with_suffix(".tmp")
-    torch.save({"config": dataclasses.asdict(model.cfg), "state": model.state_dict(), "laplacians": model.laplacians,
-                "downs": model.downs, "ups": model.ups}, tmp)
+    torch.save(
+        {
+            "config": dataclasses.asdict(model.cfg),
+            "state": model.state_dict(),
+            "laplacians": model.laplacians,
+            "downs": model.downs,
+            "ups": model.ups,
+        },
+        tmp,
+    )
     tmp.replace(path)
 
 
@@ -160,8 +177,18 @@ def pca_error_mm(train: torch.Tensor, val: torch.Tensor, k: int) -> float:
     return mean_vertex_error_mm(((val - mean) @ basis.T) @ basis + mean, val)
 
 
-def train_mgcn(corpus_dir: Path, out: Path, region: str = "mouth", epochs: int = 30, frame_stride: int = 4,
-               batch: int = 64, lr: float = 1e-3, seed: int = 0, threads: int = 1, device: str = "auto") -> dict:
+def train_mgcn(
+    corpus_dir: Path,
+    out: Path,
+    region: str = "mouth",
+    epochs: int = 30,
+    frame_stride: int = 4,
+    batch: int = 64,
+    lr: float = 1e-3,
+    seed: int = 0,
+    threads: int = 1,
+    device: str = "auto",
+) -> dict:
     dev = pick_device(device)
     torch.manual_seed(seed)
     torch.set_num_threads(threads)
@@ -173,7 +200,10 @@ def train_mgcn(corpus_dir: Path, out: Path, region: str = "mouth", epochs: int =
     cfg = MgcnConfig(num_vertices=train.shape[1] // 3)
     model = build_mgcn(cfg, corpus.rest_vertices(), corpus.triangles(), mean, scale).to(dev)
     levels = [cfg.num_vertices] + [d.shape[0] for d in model.downs]
-    print(f"MGCN on {cfg.num_vertices} vertices, pyramid {levels}, {len(train)} training / {len(val)} validation frames", flush=True)
+    print(
+        f"MGCN on {cfg.num_vertices} vertices, pyramid {levels}, {len(train)} training / {len(val)} validation frames",
+        flush=True,
+    )
     opt = torch.optim.Adam(model.parameters(), lr=lr)
     sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, epochs)
     g = torch.Generator().manual_seed(seed)
@@ -193,13 +223,24 @@ def train_mgcn(corpus_dir: Path, out: Path, region: str = "mouth", epochs: int =
         if val_mm < best:
             best, best_state = val_mm, {k: v.detach().cpu().clone() for k, v in model.state_dict().items()}
         history.append({"epoch": epoch + 1, "val_mm": val_mm, "secs": round(time.time() - started, 1)})
-        print(f"epoch {epoch + 1}/{epochs}: val reconstruction {val_mm:.4f} mm (best {best:.4f}), {time.time() - started:.0f} s", flush=True)
+        print(
+            f"epoch {epoch + 1}/{epochs}: val reconstruction {val_mm:.4f} mm (best {best:.4f}), {time.time() - started:.0f} s",
+            flush=True,
+        )
     model.cpu().load_state_dict(best_state)
     out.parent.mkdir(parents=True, exist_ok=True)
     save_mgcn(model, out)
-    report = {"vertices": cfg.num_vertices, "pyramid": levels, "train_frames": len(train), "val_frames": len(val),
-              "frame_stride": frame_stride, "val_mm": best, "pca64_val_mm": pca_error_mm(train, val, cfg.code_dim),
-              "still_val_mm": mean_vertex_error_mm(torch.zeros_like(val), val), "history": history}
+    report = {
+        "vertices": cfg.num_vertices,
+        "pyramid": levels,
+        "train_frames": len(train),
+        "val_frames": len(val),
+        "frame_stride": frame_stride,
+        "val_mm": best,
+        "pca64_val_mm": pca_error_mm(train, val, cfg.code_dim),
+        "still_val_mm": mean_vertex_error_mm(torch.zeros_like(val), val),
+        "history": history,
+    }
     out.with_suffix(".json").write_text(json.dumps(report, indent=1))
     return report
 
@@ -212,11 +253,17 @@ def main() -> None:
     ap.add_argument("--epochs", type=int, default=30)
     ap.add_argument("--frame-stride", type=int, default=4, help="train on every n-th frame")
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--threads", type=int, default=1, help="torch threads (more than the free cores slows it down many times)")
+    ap.add_argument(
+        "--threads", type=int, default=1, help="torch threads (more than the free cores slows it down many times)"
+    )
     args = ap.parse_args()
-    r = train_mgcn(args.corpus, args.out, args.region, args.epochs, args.frame_stride, seed=args.seed, threads=args.threads)
-    print(f"MGCN validation reconstruction {r['val_mm']:.4f} mm (64-d PCA: {r['pca64_val_mm']:.4f} mm, "
-          f"still face: {r['still_val_mm']:.4f} mm) -> {args.out}")
+    r = train_mgcn(
+        args.corpus, args.out, args.region, args.epochs, args.frame_stride, seed=args.seed, threads=args.threads
+    )
+    print(
+        f"MGCN validation reconstruction {r['val_mm']:.4f} mm (64-d PCA: {r['pca64_val_mm']:.4f} mm, "
+        f"still face: {r['still_val_mm']:.4f} mm) -> {args.out}"
+    )
 
 
 if __name__ == "__main__":

@@ -74,8 +74,8 @@ class Encoder(nn.Module):
         super().__init__()
         self.dense = cfg.dense
         self.conv_layers = nn.ModuleList(
-            nn.Conv1d(cfg.conv_in_channels(l), f, kernel_size=3, stride=2, padding=1)
-            for l, f in enumerate(cfg.conv_filters)
+            nn.Conv1d(cfg.conv_in_channels(layer), f, kernel_size=3, stride=2, padding=1)
+            for layer, f in enumerate(cfg.conv_filters)
         )
         flat = cfg.conv_filters[-1] * (cfg.window_frames // 16)
         self.fc_hidden = nn.Linear(flat + cfg.num_subjects, cfg.encoder_hidden)
@@ -122,9 +122,7 @@ class Decoder(nn.Module):
     def __init__(self, cfg: GdpNetConfig):
         super().__init__()
         widths = [cfg.latent_dim, *cfg.decoder_hidden]
-        self.layers = nn.ModuleList(
-            DecoderLayer(a, b, cfg.attention) for a, b in zip(widths[:-1], widths[1:])
-        )
+        self.layers = nn.ModuleList(DecoderLayer(a, b, cfg.attention) for a, b in zip(widths[:-1], widths[1:]))
 
     def forward(self, r: torch.Tensor) -> torch.Tensor:
         for layer in self.layers:

@@ -38,7 +38,9 @@ def recognize_phones(audio_16k: np.ndarray) -> list[tuple[str, float, float]]:
 
     phone_lm = os.path.join(pocketsphinx.get_model_path(), "en-us", "en-us-phone.lm.bin")
     # lw/pip/beams: pocketsphinx's documented allphone settings (its phoneme recognition tutorial).
-    d = Decoder(allphone=phone_lm, lw=2.0, pip=0.3, beam=1e-20, pbeam=1e-20, samprate=RATE, bestpath=False, loglevel="FATAL")
+    d = Decoder(
+        allphone=phone_lm, lw=2.0, pip=0.3, beam=1e-20, pbeam=1e-20, samprate=RATE, bestpath=False, loglevel="FATAL"
+    )
     raw = (np.clip(audio_16k, -1, 1) * 32767).astype("<i2").tobytes()
     d.start_utt()
     d.process_raw(raw, full_utt=True)
@@ -66,7 +68,12 @@ def route_gap(audio: Path, n_frames: int, rig) -> np.ndarray:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--corpus", type=Path, required=True, help="a real-speech-layout corpus (corpus.real_speech, corpus.many_voices)")
+    ap.add_argument(
+        "--corpus",
+        type=Path,
+        required=True,
+        help="a real-speech-layout corpus (corpus.real_speech, corpus.many_voices)",
+    )
     ap.add_argument("--json", type=Path)
     args = ap.parse_args()
     print_route("recognizer -> teacher", score_route(args.corpus, partial(route_gap, rig=load_mediapipe())), args.json)

@@ -71,7 +71,12 @@ def main() -> None:
     ap.add_argument("--json", type=Path)
     args = ap.parse_args()
     name = "Rhubarb with the transcript" if args.dialog else "Rhubarb, audio only"
-    print_route(name, score_route(args.corpus, partial(rhubarb_openness, rhubarb=args.rhubarb, dialog=args.dialog)), args.json, gaps_in_mm=False)
+    print_route(
+        name,
+        score_route(args.corpus, partial(rhubarb_openness, rhubarb=args.rhubarb, dialog=args.dialog)),
+        args.json,
+        gaps_in_mm=False,
+    )
 
 
 if __name__ == "__main__":

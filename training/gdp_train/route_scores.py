@@ -27,22 +27,30 @@ def score_route(corpus: Path, route: Route) -> dict[str, lipsync.LipSync]:
     for subject in meta["subjects"]:
         for clip in subject.get("clips", []):
             folder = corpus / subject["name"] / "sequences" / clip["sequence"]
-            sc = lipsync.score(route(next(folder.glob("audio.*")), clip["frames"]), read_phones_tsv(folder / "phones.tsv"), fps)
+            sc = lipsync.score(
+                route(next(folder.glob("audio.*")), clip["frames"]), read_phones_tsv(folder / "phones.tsv"), fps
+            )
             for key in ["all"] + ([clip["speaker"]] if "speaker" in clip else []):
                 pools[key] = pools.get(key, lipsync.EMPTY) + sc
     return pools
 
 
-def print_route(name: str, pools: dict[str, lipsync.LipSync], json_path: Path | None = None, gaps_in_mm: bool = True) -> None:
+def print_route(
+    name: str, pools: dict[str, lipsync.LipSync], json_path: Path | None = None, gaps_in_mm: bool = True
+) -> None:
     """One markdown row: closure, gaps (when the route's scale is mm), openness r and its worst speaker."""
     rows = {k: v.row() for k, v in pools.items()}
     speakers = [v.openness_correlation for k, v in pools.items() if k != "all" and np.isfinite(v.openness_correlation)]
     a = rows["all"]
     mm = (lambda v: f"{v:.2f}") if gaps_in_mm else (lambda v: "–")
     worst = f"{min(speakers):.2f}" if speakers else "–"
-    print("| route | p/b/m | closure | median gap at p/b/m (mm) | opening on open vowels (mm) | openness r (worst speaker) | rest gap (mm) |")
+    print(
+        "| route | p/b/m | closure | median gap at p/b/m (mm) | opening on open vowels (mm) | openness r (worst speaker) | rest gap (mm) |"
+    )
     print("|---|---|---|---|---|---|---|")
-    print(f"| {name} | {a['bilabials']} | {a['closure_rate']:.0%} | {mm(a['median_gap_mm'])} | {mm(a['open_vowel_gap_mm'])} | "
-          f"{a['openness_correlation']:.2f} ({worst}) | {mm(a['rest_gap_mm'])} |")
+    print(
+        f"| {name} | {a['bilabials']} | {a['closure_rate']:.0%} | {mm(a['median_gap_mm'])} | {mm(a['open_vowel_gap_mm'])} | "
+        f"{a['openness_correlation']:.2f} ({worst}) | {mm(a['rest_gap_mm'])} |"
+    )
     if json_path:
         json_path.write_text(json.dumps(rows, indent=1))

@@ -92,8 +92,14 @@ def table1_markdown(reports: dict[str, dict]) -> str:
         best_epoch = min(rep["history"], key=lambda h: h["val_mm"])["epoch"]
         cells = [f"({v})", "yes" if sw["dense"] else "no", "yes" if sw["attention"] else "no", sw["constraint"]]
         for split in ("val", "test"):
-            cells.append(f"{split_mean(rows, split, 'best_mean_vertex_mm'):.3f} / {split_mean(rows, split, 'mean_vertex_mm'):.3f}")
-        cells += [f"{split_mean(rows, 'test', 'best_lip_vertex_mm'):.3f}", f"{best_epoch}/{len(rep['history'])}", f"{rep['secs_to_best']:.0f}"]
+            cells.append(
+                f"{split_mean(rows, split, 'best_mean_vertex_mm'):.3f} / {split_mean(rows, split, 'mean_vertex_mm'):.3f}"
+            )
+        cells += [
+            f"{split_mean(rows, 'test', 'best_lip_vertex_mm'):.3f}",
+            f"{best_epoch}/{len(rep['history'])}",
+            f"{rep['secs_to_best']:.0f}",
+        ]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
@@ -118,7 +124,9 @@ def real_speech_markdown(rows: dict[str, list[dict]], front_end: str) -> str:
         frames = sum(r["frames"] for r in rs)
         cells = [f"({v})", front_end, str(frames)]
         for key in ("", "best_", "still_"):
-            cells.append(f"{split_mean(rs, 'real', key + 'mean_vertex_mm'):.3f} / {split_mean(rs, 'real', key + 'lip_vertex_mm'):.3f}")
+            cells.append(
+                f"{split_mean(rs, 'real', key + 'mean_vertex_mm'):.3f} / {split_mean(rs, 'real', key + 'lip_vertex_mm'):.3f}"
+            )
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
@@ -157,13 +165,20 @@ def main() -> None:
     ap.add_argument("--region", default="mouth", choices=["mouth", "face"], help="vertices of an ICT corpus")
     ap.add_argument("--epochs", type=int, help="override [train] epochs")
     ap.add_argument("--threads", type=int, help="override [train] threads (1 per job when two jobs share 2 cores)")
-    ap.add_argument("--front-end", type=front_end_name,
-                    help="override [data] front_end: whisper-tiny.en or mfcc")
-    ap.add_argument("--window-future-frames", type=int,
-                    help="animation frames GdpNet's window reads ahead (sets [model] window_future_frames; default W/2 - 1)")
-    ap.add_argument("--encoder-window", type=lambda t: [float(x) for x in t.split(",")],
-                    help="window_s,overlap_s of the Whisper encoder in training (sets [data] encoder_window)")
-    ap.add_argument("--real-speech", type=Path, help="real-speech corpus (gdp_train.corpus.real_speech) to score the variants on")
+    ap.add_argument("--front-end", type=front_end_name, help="override [data] front_end: whisper-tiny.en or mfcc")
+    ap.add_argument(
+        "--window-future-frames",
+        type=int,
+        help="animation frames GdpNet's window reads ahead (sets [model] window_future_frames; default W/2 - 1)",
+    )
+    ap.add_argument(
+        "--encoder-window",
+        type=lambda t: [float(x) for x in t.split(",")],
+        help="window_s,overlap_s of the Whisper encoder in training (sets [data] encoder_window)",
+    )
+    ap.add_argument(
+        "--real-speech", type=Path, help="real-speech corpus (gdp_train.corpus.real_speech) to score the variants on"
+    )
     ap.add_argument("--noise", default="", help="comma-separated gdp --noise specs for Table 2's noise rows")
     args = ap.parse_args()
     base = tomllib.loads(args.config.read_text())
@@ -186,7 +201,9 @@ def main() -> None:
     print("\nTable 1\n\n" + table1_markdown(reports))
     if BASELINE in reports and GDPNET in reports:
         noises = [n for n in args.noise.split(",") if n]
-        a, f = (reports[v]["rows"] + noise_rows(args.corpus, args.out, v, noises, args.region) for v in (BASELINE, GDPNET))
+        a, f = (
+            reports[v]["rows"] + noise_rows(args.corpus, args.out, v, noises, args.region) for v in (BASELINE, GDPNET)
+        )
         print("\nTable 2\n\n" + table2_markdown(a, f))
     if args.real_speech:
         rows = real_speech_rows(reports, args.out, args.real_speech)

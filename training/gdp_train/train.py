@@ -55,8 +55,11 @@ def vertex_errors_mm(model: GdpNet, data: FrameData, style: int | None = None, b
     with torch.inference_mode():
         for i in range(0, len(data), batch):
             idx = torch.arange(i, min(i + batch, len(data)))
-            one_hot = data.one_hot(idx) if style is None else torch.nn.functional.one_hot(
-                torch.full((len(idx),), style), data.num_subjects).float()
+            one_hot = (
+                data.one_hot(idx)
+                if style is None
+                else torch.nn.functional.one_hot(torch.full((len(idx),), style), data.num_subjects).float()
+            )
             pred = model(data.windows[idx].to(device), one_hot.to(device))
             out.append(vertex_distances(pred, data.targets[idx].to(device)).mean(dim=1).cpu())
     model.train()
@@ -86,7 +89,9 @@ def mesh_codes(mgcn_path: Path, targets: torch.Tensor, batch: int = 512) -> torc
 
     mgcn = load_mgcn(mgcn_path)
     if mgcn.num_vertices * 3 != targets.shape[1]:
-        raise ValueError(f"{mgcn_path} encodes {mgcn.num_vertices} vertices but the corpus frames have {targets.shape[1] // 3}")
+        raise ValueError(
+            f"{mgcn_path} encodes {mgcn.num_vertices} vertices but the corpus frames have {targets.shape[1] // 3}"
+        )
     with torch.inference_mode():
         return torch.cat([mgcn.encode(targets[i : i + batch]) for i in range(0, len(targets), batch)])
 
@@ -98,8 +103,13 @@ def train(corpus_dir: Path, cfg: dict, out: Path, log: Path | None = None) -> di
     # [data] encoder_window = [window_s, overlap_s] overrides the Whisper encoder's default 5 s windows
     # (long joined training clips are encoded whole with [30, 1]); evaluate with the same --encoder-window.
     encoder_window = tuple(cfg["data"]["encoder_window"]) if "encoder_window" in cfg["data"] else None
-    corpus = Corpus(corpus_dir, cfg["data"]["front_end"], cfg["data"]["feature_fps"], region=cfg["data"].get("region", "mouth"),
-                    encoder_window=encoder_window)
+    corpus = Corpus(
+        corpus_dir,
+        cfg["data"]["front_end"],
+        cfg["data"]["feature_fps"],
+        region=cfg["data"].get("region", "mouth"),
+        encoder_window=encoder_window,
+    )
     window = cfg["model"]["window_frames"]
     train_seqs, val_seqs = corpus.sequences("train"), corpus.sequences("val")
     subjects = corpus.train_subjects
@@ -136,7 +146,9 @@ def train(corpus_dir: Path, cfg: dict, out: Path, log: Path | None = None) -> di
     history, best, best_state, started = [], float("inf"), None, time.time()
     # A progress bar over all steps on a terminal; piped (logs, CI), only the line per epoch below.
     steps = -(-len(train_data.pair_starts) // t["batch_pairs"])
-    bar = tqdm(total=t["epochs"] * steps, unit="step", dynamic_ncols=True, disable=not (dist.is_main and sys.stderr.isatty()))
+    bar = tqdm(
+        total=t["epochs"] * steps, unit="step", dynamic_ncols=True, disable=not (dist.is_main and sys.stderr.isatty())
+    )
     for epoch in range(t["epochs"]):
         losses_epoch = []
         for batch in train_data.pair_batches(t["batch_pairs"], g):
@@ -158,18 +170,33 @@ def train(corpus_dir: Path, cfg: dict, out: Path, log: Path | None = None) -> di
         if val < best:
             best, best_time = val, elapsed
             best_state = {k: v.detach().cpu().clone() for k, v in model.state_dict().items()}
-        history.append({"epoch": epoch + 1, "loss": float(np.mean(losses_epoch)), "val_mm": val,
-                        "val_mm_as_s00": val_error_as_s00_mm(model, val_data), "secs": round(elapsed, 1)})
+        history.append(
+            {
+                "epoch": epoch + 1,
+                "loss": float(np.mean(losses_epoch)),
+                "val_mm": val,
+                "val_mm_as_s00": val_error_as_s00_mm(model, val_data),
+                "secs": round(elapsed, 1),
+            }
+        )
         eta = elapsed / (epoch + 1) * (t["epochs"] - epoch - 1)
         if dist.is_main:
-            bar.write(f"epoch {epoch + 1}/{t['epochs']}: loss {np.mean(losses_epoch):.3f}, val {val:.4f} mm (best {best:.4f}), {elapsed:.0f} s, ~{eta:.0f} s left",
-                      file=sys.stdout)
+            bar.write(
+                f"epoch {epoch + 1}/{t['epochs']}: loss {np.mean(losses_epoch):.3f}, val {val:.4f} mm (best {best:.4f}), {elapsed:.0f} s, ~{eta:.0f} s left",
+                file=sys.stdout,
+            )
             sys.stdout.flush()
     bar.close()
     model.cpu().load_state_dict(best_state)
     model.eval()
-    report = {"best_val_mm": best, "secs_to_best": round(best_time, 1), "train_frames": len(train_data), "val_frames": len(val_data),
-              "processes": dist.world, "history": history}
+    report = {
+        "best_val_mm": best,
+        "secs_to_best": round(best_time, 1),
+        "train_frames": len(train_data),
+        "val_frames": len(val_data),
+        "processes": dist.world,
+        "history": history,
+    }
     if dist.is_main:
         out.parent.mkdir(parents=True, exist_ok=True)
         tmp = out.with_suffix(".tmp")

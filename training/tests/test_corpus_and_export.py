@@ -4,7 +4,6 @@ exported weights must reproduce PyTorch's forward pass to 1e-4."""
 import json
 import subprocess
 import tomllib
-from pathlib import Path
 
 import numpy as np
 import torch
@@ -43,12 +42,30 @@ def test_training_steps_export_and_rust_parity(smoke, tmp_path):
     seq = smoke / "S01" / "sequences" / "000"
     out = tmp_path / "anim.npy"
     subprocess.run(
-        [str(gdp_binary()), "animate", str(seq / "audio.wav"), "--model", str(model_path),
-         "--template", str(ROOT / "assets/face/mediapipe_face.obj"), "--style", "S00", "--out", str(out)],
+        [
+            str(gdp_binary()),
+            "animate",
+            str(seq / "audio.wav"),
+            "--model",
+            str(model_path),
+            "--template",
+            str(ROOT / "assets/face/mediapipe_face.obj"),
+            "--style",
+            "S00",
+            "--out",
+            str(out),
+        ],
         check=True,
     )
     rust = np.load(out)
-    template = np.array([[float(t) for t in l.split()[1:4]] for l in (ROOT / "assets/face/mediapipe_face.obj").read_text().splitlines() if l.startswith("v ")], np.float32)
+    template = np.array(
+        [
+            [float(t) for t in line.split()[1:4]]
+            for line in (ROOT / "assets/face/mediapipe_face.obj").read_text().splitlines()
+            if line.startswith("v ")
+        ],
+        np.float32,
+    )
 
     model = load_gdpnet(str(model_path))
     feats = resample(np.load(seq / "features_whisper-tiny.en.npy"), 50.0, 60.0)

@@ -29,7 +29,9 @@ def test_sphinx_transcriptions_parse_and_bad_lines_name_the_file(tmp_path):
 
 def test_the_package_recordings_become_clips_with_transcripts(tmp_path):
     if not sphinx_testdata.PACKAGE_DATA.is_dir():
-        pytest.skip(f"{sphinx_testdata.PACKAGE_DATA} absent: apt install pocketsphinx-testdata (scripts/install-system-packages.sh)")
+        pytest.skip(
+            f"{sphinx_testdata.PACKAGE_DATA} absent: apt install pocketsphinx-testdata (scripts/install-system-packages.sh)"
+        )
     names = sphinx_testdata.export(sphinx_testdata.PACKAGE_DATA, tmp_path)
     assert len(names) == 12
     seconds = 0.0
@@ -62,7 +64,9 @@ def test_joined_sequences_keep_frames_phones_and_audio_aligned(smoke, tmp_path):
     pieces = [np.load(p / "weights.npy") for p in originals]
     weights = np.load(seq / "weights.npy")
     np.testing.assert_array_equal(weights, np.concatenate(pieces))
-    np.testing.assert_array_equal(np.load(seq / "verts.npy"), np.concatenate([np.load(p / "verts.npy") for p in originals]))
+    np.testing.assert_array_equal(
+        np.load(seq / "verts.npy"), np.concatenate([np.load(p / "verts.npy") for p in originals])
+    )
     audio, rate = read_wav_mono(seq / "audio.wav")
     assert rate == 16000 and abs(len(audio) / rate - len(weights) / fps) < 1 / rate
     # The second piece's phones start where its frames start.

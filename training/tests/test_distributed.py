@@ -34,17 +34,40 @@ def test_two_processes_follow_one(smoke, tmp_path):
     write_config(config)
     common = ["--corpus", str(smoke), "--config", str(config)]
     one, two = tmp_path / "one.safetensors", tmp_path / "two.safetensors"
-    subprocess.run([sys.executable, "-m", "gdp_train.train", *common, "--out", str(one), "--report", str(tmp_path / "one.json")],
-                   cwd=ROOT / "training", check=True, capture_output=True)
-    done = subprocess.run([sys.executable, "-m", "torch.distributed.run", "--standalone", "--nproc_per_node", "2",
-                           "-m", "gdp_train.train", *common, "--out", str(two), "--report", str(tmp_path / "two.json")],
-                          cwd=ROOT / "training", capture_output=True, text=True)
+    subprocess.run(
+        [sys.executable, "-m", "gdp_train.train", *common, "--out", str(one), "--report", str(tmp_path / "one.json")],
+        cwd=ROOT / "training",
+        check=True,
+        capture_output=True,
+    )
+    done = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "torch.distributed.run",
+            "--standalone",
+            "--nproc_per_node",
+            "2",
+            "-m",
+            "gdp_train.train",
+            *common,
+            "--out",
+            str(two),
+            "--report",
+            str(tmp_path / "two.json"),
+        ],
+        cwd=ROOT / "training",
+        capture_output=True,
+        text=True,
+    )
     assert done.returncode == 0, done.stderr[-3000:]
     a, b = load_file(str(one)), load_file(str(two))
     assert a.keys() == b.keys()
     worst = max(float(np.abs(a[k] - b[k]).max() / (np.abs(a[k]).max() + 1e-12)) for k in a)
     logs = [json.loads((tmp_path / f"{n}.json").read_text()) for n in ("one", "two")]
     assert logs[1]["processes"] == 2
-    print(f"largest relative weight difference {worst:.2e}; val {logs[0]['best_val_mm']:.5f} vs {logs[1]['best_val_mm']:.5f} mm")
+    print(
+        f"largest relative weight difference {worst:.2e}; val {logs[0]['best_val_mm']:.5f} vs {logs[1]['best_val_mm']:.5f} mm"
+    )
     assert worst < 5e-3, worst  # unsynced batch norm statistics give 0.4
     assert abs(logs[0]["best_val_mm"] - logs[1]["best_val_mm"]) < 1e-3

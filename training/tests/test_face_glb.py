@@ -15,7 +15,9 @@ def test_committed_glb_is_what_the_code_writes(tmp_path):
     neutral, _, tris, names, deltas, _ = mediapipe_shapes.build()
     out = tmp_path / "face.glb"
     mediapipe_shapes.write_face_glb(out, neutral, tris, names, deltas)
-    assert out.read_bytes() == (ROOT / "assets/face/mediapipe_face.glb").read_bytes(), "run python -m gdp_train.corpus.mediapipe_shapes"
+    assert out.read_bytes() == (ROOT / "assets/face/mediapipe_face.glb").read_bytes(), (
+        "run python -m gdp_train.corpus.mediapipe_shapes"
+    )
     doc, _ = read_glb(out)
     assert [m["name"] for m in doc["meshes"]] == ["face", "eye_R", "eye_L", "teeth_upper", "teeth_lower", "tongue"]
     assert "mouthPressLeft" in doc["meshes"][0]["extras"]["targetNames"]

@@ -17,8 +17,17 @@ ROOT = Path(__file__).resolve().parents[2]
 FOX = ROOT / "tests/data/speech/espeak_fox_16k.wav"
 FPS = 60.0
 
-PHONES = [("pau", 0.0, 0.3), ("m", 0.3, 0.4), ("aa", 0.4, 0.6), ("p", 0.6, 0.7), ("ae", 0.7, 0.9),
-          ("b", 0.9, 1.0), ("eh", 1.0, 1.2), ("t", 1.2, 1.3), ("pau", 1.3, 1.7)]
+PHONES = [
+    ("pau", 0.0, 0.3),
+    ("m", 0.3, 0.4),
+    ("aa", 0.4, 0.6),
+    ("p", 0.6, 0.7),
+    ("ae", 0.7, 0.9),
+    ("b", 0.9, 1.0),
+    ("eh", 1.0, 1.2),
+    ("t", 1.2, 1.3),
+    ("pau", 1.3, 1.7),
+]
 
 
 def gap_curve(closed_at: set[str], open_mm: float = 8.0) -> np.ndarray:
@@ -44,7 +53,9 @@ def test_closure_counts_only_bilabials_that_close():
 
 def test_openness_correlation_rewards_following_the_vowels():
     follows = lipsync.score(gap_curve({"m", "p", "b"}), PHONES, FPS).openness_correlation
-    flat = lipsync.score(np.full(int(1.7 * FPS), 4.0) + np.random.default_rng(0).normal(0, 0.01, int(1.7 * FPS)), PHONES, FPS)
+    flat = lipsync.score(
+        np.full(int(1.7 * FPS), 4.0) + np.random.default_rng(0).normal(0, 0.01, int(1.7 * FPS)), PHONES, FPS
+    )
     assert follows > 0.8 and abs(flat.openness_correlation) < 0.3
     assert flat.closure_rate == 0.0  # a half-open mouth never closes
 
@@ -52,7 +63,7 @@ def test_openness_correlation_rewards_following_the_vowels():
 def test_rest_gap_reads_the_middle_of_long_pauses_only():
     # PHONES has pauses of 0.3 s (start) and 0.4 s (end); the mouth hangs 2 mm open in the last one.
     gap = gap_curve({"m", "p", "b"})
-    gap[int(1.3 * FPS):] = 2.0
+    gap[int(1.3 * FPS) :] = 2.0
     s = lipsync.score(gap, PHONES, FPS)
     assert s.rest_gaps_mm == [0.1, 2.0] and s.rest_gap_mm == 1.05
     # A short pause (< 0.3 s) is not a rest; adjacent silence phones join into one pause.

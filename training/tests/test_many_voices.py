@@ -20,20 +20,35 @@ def touch(folder: Path, names: list[str]) -> None:
 
 
 def test_speakers_are_named_per_folder_and_held_out_by_rule(tmp_path):
-    touch(tmp_path / "librispeech", [f"{s}-100-000{k}.flac" for s in ("367", "1688", "3005", "533") for k in range(3)]
-          + [f"{s}-7-0000.flac" for s in range(100, 180)])
+    touch(
+        tmp_path / "librispeech",
+        [f"{s}-100-000{k}.flac" for s in ("367", "1688", "3005", "533") for k in range(3)]
+        + [f"{s}-7-0000.flac" for s in range(100, 180)],
+    )
     touch(tmp_path / "speechocean762", [f"0{s:04d}0001.flac" for s in range(1, 21)])
-    (tmp_path / "speechocean762/spk2age").write_text("".join(f"{s:04d}\t{8 if s <= 10 else 30}\n" for s in range(1, 21)))
-    (tmp_path / "speechocean762/spk2gender").write_text("".join(f"{s:04d}\t{'f' if s % 2 else 'm'}\n" for s in range(1, 21)))
+    (tmp_path / "speechocean762/spk2age").write_text(
+        "".join(f"{s:04d}\t{8 if s <= 10 else 30}\n" for s in range(1, 21))
+    )
+    (tmp_path / "speechocean762/spk2gender").write_text(
+        "".join(f"{s:04d}\t{'f' if s % 2 else 'm'}\n" for s in range(1, 21))
+    )
     touch(tmp_path / "vctk", ["p227_001.flac", "p227_002.flac", "p225_001.flac"])
-    (tmp_path / "vctk/speaker-info.txt").write_text("ID  AGE  GENDER  ACCENTS  REGION\n227  38  M    English    Cumbria\n225  23  F    English    Southern  England\n")
-    touch(tmp_path / "cmu_arctic", ["cmu_arctic_us_axb_a0004.flac", "cmu_arctic_us_aew_a0001.flac", "arctic_a0010.flac"])
+    (tmp_path / "vctk/speaker-info.txt").write_text(
+        "ID  AGE  GENDER  ACCENTS  REGION\n227  38  M    English    Cumbria\n225  23  F    English    Southern  England\n"
+    )
+    touch(
+        tmp_path / "cmu_arctic", ["cmu_arctic_us_axb_a0004.flac", "cmu_arctic_us_aew_a0001.flac", "arctic_a0010.flac"]
+    )
     touch(tmp_path / "ljspeech", ["LJ001-0001.wav", "LJ001-0001.lab"])
     clips = list_clips(tmp_path)
     assert len(clips) == 12 + 80 + 20 + 3 + 3 + 1  # the .lab is not a clip
     by = {c.audio.name: c for c in clips}
     assert by["367-100-0001.flac"].speaker == "librispeech/367"
-    assert (by["000030001.flac"].speaker, by["000030001.flac"].age, by["000030001.flac"].gender) == ("speechocean762/0003", "child", "f")
+    assert (by["000030001.flac"].speaker, by["000030001.flac"].age, by["000030001.flac"].gender) == (
+        "speechocean762/0003",
+        "child",
+        "f",
+    )
     assert (by["p227_002.flac"].gender, by["p227_002.flac"].accent) == ("m", "English Cumbria")
     assert by["arctic_a0010.flac"].speaker == "cmu_arctic/unnamed" and by["LJ001-0001.wav"].speaker == "ljspeech/lj"
     held = held_out_speakers(clips)
@@ -42,7 +57,13 @@ def test_speakers_are_named_per_folder_and_held_out_by_rule(tmp_path):
     assert not held & {"librispeech/533", "vctk/p225", "ljspeech/lj", "cmu_arctic/aew"}
     ocean = sorted(s for s in held if s.startswith("speechocean762/"))
     assert ocean == [f"speechocean762/{s:04d}" for s in (1, 2, 3, 4, 5, 6, 7, 8, 11, 12, 13, 14, 15, 16, 17, 18)]
-    assert sum(s.startswith("librispeech/") and s not in {"librispeech/367", "librispeech/1688", "librispeech/3005"} for s in held) == 3
+    assert (
+        sum(
+            s.startswith("librispeech/") and s not in {"librispeech/367", "librispeech/1688", "librispeech/3005"}
+            for s in held
+        )
+        == 3
+    )
     assert held_out_speakers(list(reversed(clips))) == held  # the rule, not the listing order
 
 
@@ -53,7 +74,10 @@ def test_the_shared_training_voices_hold_out_enough_speakers():
     held = held_out_speakers(clips)
     speakers = {c.speaker: c for c in clips if c.speaker in held}
     assert len(speakers) >= 25
-    assert {c.age for c in speakers.values()} >= {"child", "adult"} and {c.gender for c in speakers.values()} >= {"f", "m"}
+    assert {c.age for c in speakers.values()} >= {"child", "adult"} and {c.gender for c in speakers.values()} >= {
+        "f",
+        "m",
+    }
     assert {c.folder for c in speakers.values()} >= {"librispeech", "speechocean762", "vctk", "cmu_arctic"}
 
 
@@ -82,7 +106,9 @@ def test_rest_clips_are_silence_or_quiet_room_noise_with_a_rest_target(tmp_path)
             assert not x.any()
         else:
             assert LEVELS_DBFS[0] - 1.5 <= rms_dbfs <= LEVELS_DBFS[1] + 1.5, (kind, rms_dbfs)
-    assert [w.read_bytes() for w, *_ in make_clips(tmp_path / "again", 8, seed=3)] == [w.read_bytes() for w, *_ in clips]
+    assert [w.read_bytes() for w, *_ in make_clips(tmp_path / "again", 8, seed=3)] == [
+        w.read_bytes() for w, *_ in clips
+    ]
 
 
 def test_recognizer_route_covers_the_clip_with_phones():

@@ -14,21 +14,34 @@ needs_shared = pytest.mark.skipif(not REAL.exists(), reason=f"{REAL} is absent (
 
 
 def test_ipa_and_arpabet_phones_map():
-    assert [ipa_to_arpabet(p) for p in ["ɑː", "tʲ", "ɹ", "ŋ", "AA1", "spn", ""]] == ["aa", "t", "r", "ng", "aa", "pau", "pau"]
+    assert [ipa_to_arpabet(p) for p in ["ɑː", "tʲ", "ɹ", "ŋ", "AA1", "spn", ""]] == [
+        "aa",
+        "t",
+        "r",
+        "ng",
+        "aa",
+        "pau",
+        "pau",
+    ]
     with pytest.raises(ValueError, match="no ARPAbet phone"):
         ipa_to_arpabet("ʘ")
 
 
 def test_short_textgrid_format(tmp_path):
     grid = tmp_path / "g.TextGrid"
-    grid.write_text('File type = "ooTextFile"\nObject class = "TextGrid"\n\n0\n1\n<exists>\n1\n"IntervalTier"\n"phones"\n0\n1\n2\n0\n0.4\n"m"\n0.4\n1\n"ɑ"\n')
+    grid.write_text(
+        'File type = "ooTextFile"\nObject class = "TextGrid"\n\n0\n1\n<exists>\n1\n"IntervalTier"\n"phones"\n0\n1\n2\n0\n0.4\n"m"\n0.4\n1\n"ɑ"\n'
+    )
     assert read_textgrid(grid) == [("m", 0.0, 0.4), ("aa", 0.4, 1.0)]
 
 
 @needs_shared
 def test_shared_alignments_drive_the_teacher(tmp_path):
-    for phones in [read_textgrid(REAL / "mfa_michael.TextGrid"), read_textgrid(REAL / "acoustic_corpus.TextGrid"),
-                   read_pocketsphinx_tsv(REAL / "61-70968-0000.pocketsphinx_align.tsv")]:
+    for phones in [
+        read_textgrid(REAL / "mfa_michael.TextGrid"),
+        read_textgrid(REAL / "acoustic_corpus.TextGrid"),
+        read_pocketsphinx_tsv(REAL / "61-70968-0000.pocketsphinx_align.tsv"),
+    ]:
         assert all(teacher.normalise_phone(p) for p, _, _ in phones)
         assert all(s <= e for _, s, e in phones)
     meta = build(REAL, tmp_path)

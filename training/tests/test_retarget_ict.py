@@ -18,14 +18,25 @@ from gdp_train.gltf_rig import read_glb, read_weight_animation, write_glb
 
 SHARED = ROOT.parent / "shared/data"
 ICT, REAL = SHARED / "ict_facekit", SHARED / "real_speech"
-needs_shared = pytest.mark.skipif(not (ICT.exists() and REAL.exists()), reason=f"{ICT} or {REAL} is absent (../shared is not beside the checkout)")
+needs_shared = pytest.mark.skipif(
+    not (ICT.exists() and REAL.exists()), reason=f"{ICT} or {REAL} is absent (../shared is not beside the checkout)"
+)
 MM = 1000.0
 
 
 def ict_character(path: Path):
     rig = load_ict(ICT)
-    write_glb(path, [{"name": "ict_head", "positions": rig.neutral / MM, "triangles": rig.triangles,
-                      "targets": {n: d / MM for n, d in zip(rig.shape_names, rig.deltas)}}])
+    write_glb(
+        path,
+        [
+            {
+                "name": "ict_head",
+                "positions": rig.neutral / MM,
+                "triangles": rig.triangles,
+                "targets": {n: d / MM for n, d in zip(rig.shape_names, rig.deltas)},
+            }
+        ],
+    )
     return rig
 
 
@@ -41,8 +52,12 @@ def test_ict_head_closes_its_lips_as_the_source_does(tmp_path):
     for audio, phones in clips:
         src, out = tmp_path / f"{audio.stem}.npy", tmp_path / f"{audio.stem}_ict.glb"
         subprocess.run([str(gdp_binary()), "animate", str(audio), "--out", str(src)], check=True, capture_output=True)
-        done = subprocess.run([str(gdp_binary()), "animate", str(audio), "--character", str(character), "--out", str(out)],
-                              check=True, capture_output=True, text=True)
+        done = subprocess.run(
+            [str(gdp_binary()), "animate", str(audio), "--character", str(character), "--out", str(out)],
+            check=True,
+            capture_output=True,
+            text=True,
+        )
         assert "20 of 53 morph targets driven" in done.stderr and "lacks shapes" not in done.stderr, done.stderr
         source_gap = lipsync.centre_gap_mm(np.load(src), *source_pair)
         weights = read_weight_animation(out)[0]  # [T, 53] for the head node
@@ -63,20 +78,45 @@ def test_ict_character_file_opens_in_the_validator_and_blender(tmp_path):
     ict_character(character)
     out = tmp_path / "ict_talking.glb"
     clip = ROOT / "tests/data/speech/espeak_fox_16k.wav"
-    subprocess.run([str(gdp_binary()), "animate", str(clip), "--character", str(character), "--out", str(out)], check=True, capture_output=True)
+    subprocess.run(
+        [str(gdp_binary()), "animate", str(clip), "--character", str(character), "--out", str(out)],
+        check=True,
+        capture_output=True,
+    )
     doc, _ = read_glb(out)
     assert doc["meshes"][0]["extras"]["targetNames"][10] == "eyeBlink_L"
     required = __import__("os").environ.get("GDP_REQUIRE_CLIENTS") == "1"
     if shutil.which("node") is None or shutil.which("blender") is None:
         assert not required, "node and blender are required (GDP_REQUIRE_CLIENTS=1)"
         pytest.skip("node or blender not installed")
-    node_path = subprocess.run(["bash", str(ROOT / "scripts/install-gltf-validator.sh")], check=True, capture_output=True, text=True).stdout.strip()
-    report = subprocess.run(["node", str(ROOT / "scripts/validate-gltf.mjs"), str(out)], capture_output=True, text=True,
-                            env={**__import__("os").environ, "NODE_PATH": node_path})
+    node_path = subprocess.run(
+        ["bash", str(ROOT / "scripts/install-gltf-validator.sh")], check=True, capture_output=True, text=True
+    ).stdout.strip()
+    report = subprocess.run(
+        ["node", str(ROOT / "scripts/validate-gltf.mjs"), str(out)],
+        capture_output=True,
+        text=True,
+        env={**__import__("os").environ, "NODE_PATH": node_path},
+    )
     line = json.loads(report.stdout.splitlines()[0])
     assert line["errors"] == 0, line
-    imported = subprocess.run(["blender", "--background", "--factory-startup", "--python", str(ROOT / "scripts/blender_import_check.py"), "--", str(out)],
-                              capture_output=True, text=True)
-    seen = json.loads(next(l for l in imported.stdout.splitlines() if l.startswith("GDP_BLENDER "))[len("GDP_BLENDER "):])
+    imported = subprocess.run(
+        [
+            "blender",
+            "--background",
+            "--factory-startup",
+            "--python",
+            str(ROOT / "scripts/blender_import_check.py"),
+            "--",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+    )
+    seen = json.loads(
+        next(line for line in imported.stdout.splitlines() if line.startswith("GDP_BLENDER "))[len("GDP_BLENDER ") :]
+    )
     head = seen["meshes"][0]
-    assert len(head["shape_keys"]) == 53 and head["curves"]["jawOpen"]["keys"] == 306, {k: v for k, v in head.items() if k != "curves"}
+    assert len(head["shape_keys"]) == 53 and head["curves"]["jawOpen"]["keys"] == 306, {
+        k: v for k, v in head.items() if k != "curves"
+    }

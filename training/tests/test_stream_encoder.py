@@ -12,7 +12,7 @@ import torch
 from gdp_train.audio_io import read_wav_mono, write_wav
 from gdp_train.features import ROOT, gdp_binary
 from gdp_train.model import load_gdpnet
-from gdp_train.stream_encoder import audio_set, train
+from gdp_train.stream_encoder import audio_set
 from gdp_train.stream_encoder.whisper_encoder import WhisperEncoder, log10_mel, normalise
 from gdp_train.stream_encoder.windows import GdpNetWindowing, StreamWindow, stream_windows
 
@@ -32,8 +32,9 @@ def test_the_torch_encoder_is_the_rust_one(tmp_path, f32_kernel_path):
     clip = tmp_path / "fox4s.wav"
     write_wav(clip, fox()[: 4 * 16_000])  # under the 5 s window: one pass in Rust too
     out = tmp_path / "f.npy"
-    subprocess.run([str(gdp_binary()), "features", str(clip), "-o", str(out)], check=True, capture_output=True,
-                   env=f32_kernel_path)
+    subprocess.run(
+        [str(gdp_binary()), "features", str(clip), "-o", str(out)], check=True, capture_output=True, env=f32_kernel_path
+    )
     audio = torch.from_numpy(read_wav_mono(clip)[0].astype(np.float32))
     log = log10_mel(audio)
     with torch.no_grad():
@@ -48,19 +49,42 @@ def test_the_twin_streams_what_gdp_stream_does(tmp_path, hop_s, right_s, f32_ker
     window = StreamWindow.from_name(f"whisper-tiny.en-stream-c1000-h{round(hop_s * 1000)}-r{round(right_s * 1000)}")
     net = load_gdpnet(str(MODEL))
     cfg = net.cfg
-    windows = stream_windows(WhisperEncoder.load(WHISPER), torch.from_numpy(fox()), window,
-                             GdpNetWindowing(cfg.window_frames, cfg.past_frames, cfg.fps, cfg.feature_fps))
+    windows = stream_windows(
+        WhisperEncoder.load(WHISPER),
+        torch.from_numpy(fox()),
+        window,
+        GdpNetWindowing(cfg.window_frames, cfg.past_frames, cfg.fps, cfg.feature_fps),
+    )
     style = torch.nn.functional.one_hot(torch.zeros(len(windows), dtype=torch.long), cfg.num_subjects).float()
     with torch.no_grad():
         twin = net(windows, style).numpy().reshape(len(windows), -1, 3)
     out = tmp_path / "stream.npy"
     pcm = (np.clip(fox(), -1, 1) * 32767).astype("<i2").tobytes()
-    done = subprocess.run([str(gdp_binary()), "stream", "--whisper", str(WHISPER), "--out", str(out),
-                           "--stream-context-s", "1", "--stream-hop-s", str(hop_s), "--stream-right-s", str(right_s)],
-                          input=pcm, capture_output=True, check=True, env=f32_kernel_path)
+    done = subprocess.run(
+        [
+            str(gdp_binary()),
+            "stream",
+            "--whisper",
+            str(WHISPER),
+            "--out",
+            str(out),
+            "--stream-context-s",
+            "1",
+            "--stream-hop-s",
+            str(hop_s),
+            "--stream-right-s",
+            str(right_s),
+        ],
+        input=pcm,
+        capture_output=True,
+        check=True,
+        env=f32_kernel_path,
+    )
     assert b"look-ahead 197 ms" in done.stderr, done.stderr
     rust = np.load(out)
-    rest = np.array([[float(x) for x in line.split()[1:4]] for line in TEMPLATE.read_text().splitlines() if line.startswith("v ")])
+    rest = np.array(
+        [[float(x) for x in line.split()[1:4]] for line in TEMPLATE.read_text().splitlines() if line.startswith("v ")]
+    )
     assert rust.shape == twin.shape
     # The twin normalises each pass's log-mel to the whole clip's running peak, the stream to the
     # peak of the passes so far: a few hundredths of a mm at most.
@@ -77,16 +101,42 @@ def test_a_short_run_writes_weights_gdp_stream_loads(tmp_path):
     trained, held_out = audio_set.build(audio, [real], copies=1, val_real=0, tts_sentences=2, seed=0)
     assert len(trained) == 3 and len(held_out) == 1  # fox, its perturbed copy, one sentence; one sentence
     out = tmp_path / "enc.safetensors"
-    subprocess.run([sys.executable, "-m", "gdp_train.stream_encoder.train", "--audio", str(audio), "--out", str(out),
-                    "--window", "whisper-tiny.en-stream-c500-h40-r20", "--steps", "2", "--validate-every", "1",
-                    "--batch", "2", "--threads", "1", "--tune", "blocks.3,final_norm"], check=True, cwd=ROOT / "training")
+    subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "gdp_train.stream_encoder.train",
+            "--audio",
+            str(audio),
+            "--out",
+            str(out),
+            "--window",
+            "whisper-tiny.en-stream-c500-h40-r20",
+            "--steps",
+            "2",
+            "--validate-every",
+            "1",
+            "--batch",
+            "2",
+            "--threads",
+            "1",
+            "--tune",
+            "blocks.3,final_norm",
+        ],
+        check=True,
+        cwd=ROOT / "training",
+    )
     tuned, base = WhisperEncoder.load(out), WhisperEncoder.load(WHISPER)
     assert tuned.source_metadata["stream_window"] == "whisper-tiny.en-stream-c500-h40-r20"
     # --tune: only the last block and the final norm move (after two steps, not every f16 weight has).
     moved = {name for name, p in tuned.state_dict().items() if not torch.equal(p, base.state_dict()[name])}
     assert moved and all(name.startswith(("blocks.3.", "final_norm.")) for name in moved), moved
     pcm = (np.clip(fox(), -1, 1) * 32767).astype("<i2").tobytes()
-    done = subprocess.run([str(gdp_binary()), "stream", "--whisper", str(out)], input=pcm, capture_output=True, check=True)
+    done = subprocess.run(
+        [str(gdp_binary()), "stream", "--whisper", str(out)], input=pcm, capture_output=True, check=True
+    )
     assert b"500 ms of context, 40 ms hops, 20 ms of right context" in done.stderr, done.stderr
-    wrong = subprocess.run([str(gdp_binary()), "stream", "--whisper", str(out), "--stream-hop-s", "0.06"], input=pcm, capture_output=True)
+    wrong = subprocess.run(
+        [str(gdp_binary()), "stream", "--whisper", str(out), "--stream-hop-s", "0.06"], input=pcm, capture_output=True
+    )
     assert wrong.returncode != 0 and b"cannot stream" in wrong.stderr, wrong.stderr

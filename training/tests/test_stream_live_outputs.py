@@ -53,8 +53,18 @@ class Receiver:
 
 
 # The motion layer's shapes the shipped rig lacks, as --vmc-names pascal writes them.
-MOTION_ONLY = {"EyeLookOutLeft", "EyeLookInLeft", "EyeLookInRight", "EyeLookOutRight", "EyeLookDownLeft",
-               "EyeLookDownRight", "EyeLookUpLeft", "EyeLookUpRight", "BrowOuterUpLeft", "BrowOuterUpRight"}
+MOTION_ONLY = {
+    "EyeLookOutLeft",
+    "EyeLookInLeft",
+    "EyeLookInRight",
+    "EyeLookOutRight",
+    "EyeLookDownLeft",
+    "EyeLookDownRight",
+    "EyeLookUpLeft",
+    "EyeLookUpRight",
+    "BrowOuterUpLeft",
+    "BrowOuterUpRight",
+}
 
 
 def camel(name: str) -> str:
@@ -67,15 +77,35 @@ def test_each_frame_reaches_vmc_and_live_link_receivers_with_its_weights():
     pcm = (np.clip(audio, -1, 1) * 32767).astype("<i2").tobytes()
     vmc, live_link = Receiver(), Receiver()
     try:
-        done = subprocess.run([str(gdp_binary()), "stream", "--vmc", vmc.address, "--vmc-names", "pascal",
-                               "--live-link", live_link.address, "--live-link-subject", "Speaker"],
-                              input=pcm, capture_output=True, check=True)
+        done = subprocess.run(
+            [
+                str(gdp_binary()),
+                "stream",
+                "--vmc",
+                vmc.address,
+                "--vmc-names",
+                "pascal",
+                "--live-link",
+                live_link.address,
+                "--live-link-subject",
+                "Speaker",
+            ],
+            input=pcm,
+            capture_output=True,
+            check=True,
+        )
     finally:
         vmc_datagrams, live_link_datagrams = vmc.close(), live_link.close()
-    assert b"to the VMC receiver 127.0.0.1:" in done.stderr and b"to the Live Link 127.0.0.1:" in done.stderr, done.stderr
-    lines = [json.loads(l) for l in done.stdout.decode().splitlines()]
+    assert b"to the VMC receiver 127.0.0.1:" in done.stderr and b"to the Live Link 127.0.0.1:" in done.stderr, (
+        done.stderr
+    )
+    lines = [json.loads(line) for line in done.stdout.decode().splitlines()]
     assert len(lines) > 250, len(lines)
-    assert len(vmc_datagrams) == len(live_link_datagrams) == len(lines), (len(vmc_datagrams), len(live_link_datagrams), len(lines))
+    assert len(vmc_datagrams) == len(live_link_datagrams) == len(lines), (
+        len(vmc_datagrams),
+        len(live_link_datagrams),
+        len(lines),
+    )
     jaw, turns = [], []
     for line, datagram in zip(lines, vmc_datagrams):
         assert OscBundle.dgram_is_bundle(datagram)
@@ -110,10 +140,19 @@ def test_each_frame_reaches_vmc_and_live_link_receivers_with_its_weights():
         # The shipped face rig's shapes are all ARKit's (19 of the 52); the motion layer's eye and
         # brow curves and its head and eye rotations (radians) fill their slots; the rest stay 0.
         assert all(abs(curves[name] - w) <= 1e-5 for name, w in line["weights"].items()), line
-        for name, angle in [("headYaw", line["head"][0]), ("headPitch", line["head"][1]), ("headRoll", line["head"][2]),
-                            ("leftEyeYaw", line["gaze"][0]), ("leftEyePitch", line["gaze"][1]),
-                            ("rightEyeYaw", line["gaze"][0]), ("rightEyePitch", line["gaze"][1])]:
+        for name, angle in [
+            ("headYaw", line["head"][0]),
+            ("headPitch", line["head"][1]),
+            ("headRoll", line["head"][2]),
+            ("leftEyeYaw", line["gaze"][0]),
+            ("leftEyePitch", line["gaze"][1]),
+            ("rightEyeYaw", line["gaze"][0]),
+            ("rightEyePitch", line["gaze"][1]),
+        ]:
             assert abs(curves[name] - angle) <= 1e-5, (name, curves[name], angle)
-        driven = set(line["weights"]) | {camel(n) for n in MOTION_ONLY} | {
-            "headYaw", "headPitch", "headRoll", "leftEyeYaw", "leftEyePitch", "rightEyeYaw", "rightEyePitch"}
+        driven = (
+            set(line["weights"])
+            | {camel(n) for n in MOTION_ONLY}
+            | {"headYaw", "headPitch", "headRoll", "leftEyeYaw", "leftEyePitch", "rightEyeYaw", "rightEyePitch"}
+        )
         assert all(v == 0.0 for name, v in curves.items() if name not in driven), line

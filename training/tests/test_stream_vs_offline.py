@@ -27,10 +27,23 @@ def test_stream_matches_offline_on_real_speech(tmp_path, kernel_path):
     distances, jerk = [], {"offline": [], "stream": []}
     for audio, phones in aligned_clips(REAL):
         offline, streamed = (tmp_path / f"{audio.stem}_{k}.npy" for k in ("offline", "stream"))
-        subprocess.run([str(gdp_binary()), "animate", str(audio), "--out", str(offline)], check=True, capture_output=True, env=kernel_path)
+        subprocess.run(
+            [str(gdp_binary()), "animate", str(audio), "--out", str(offline)],
+            check=True,
+            capture_output=True,
+            env=kernel_path,
+        )
         # The recordings are 16 kHz mono 16-bit: ffmpeg hands over their samples as they are.
-        pcm = subprocess.run(["ffmpeg", "-loglevel", "error", "-i", str(audio), "-f", "s16le", "-"], check=True, capture_output=True).stdout
-        done = subprocess.run([str(gdp_binary()), "stream", "--out", str(streamed)], input=pcm, capture_output=True, check=True, env=kernel_path)
+        pcm = subprocess.run(
+            ["ffmpeg", "-loglevel", "error", "-i", str(audio), "-f", "s16le", "-"], check=True, capture_output=True
+        ).stdout
+        done = subprocess.run(
+            [str(gdp_binary()), "stream", "--out", str(streamed)],
+            input=pcm,
+            capture_output=True,
+            check=True,
+            env=kernel_path,
+        )
         assert b"look-ahead 197 ms" in done.stderr, done.stderr
         a, b = np.load(offline), np.load(streamed)
         assert a.shape == b.shape, (a.shape, b.shape)

@@ -25,8 +25,10 @@ def reports(smoke, tmp_path_factory):
 
 def test_variants_record_their_switches_and_train(reports):
     out, reps = reports
-    for v, want in (("a", '"dense": false, "attention": false, "constraint": "none"'),
-                    ("f", '"dense": true, "attention": true, "constraint": "hsic"')):
+    for v, want in (
+        ("a", '"dense": false, "attention": false, "constraint": "none"'),
+        ("f", '"dense": true, "attention": true, "constraint": "hsic"'),
+    ):
         with safe_open(str(out / f"{v}.safetensors"), "pt") as f:
             assert want in f.metadata()["gdpnet_config"]
         assert np.isfinite(reps[v]["best_val_mm"]) and len(reps[v]["history"]) == 2
@@ -37,8 +39,20 @@ def test_constrained_export_runs_in_the_rust_cli(reports, tmp_path):
     out, _ = reports
     clip = ROOT / "tests/data/speech/espeak_fox_16k.wav"
     anim = tmp_path / "f.npy"
-    subprocess.run([str(gdp_binary()), "animate", str(clip), "--model", str(out / "f.safetensors"),
-                    "--template", str(ROOT / "assets/face/mediapipe_face.obj"), "--out", str(anim)], check=True)
+    subprocess.run(
+        [
+            str(gdp_binary()),
+            "animate",
+            str(clip),
+            "--model",
+            str(out / "f.safetensors"),
+            "--template",
+            str(ROOT / "assets/face/mediapipe_face.obj"),
+            "--out",
+            str(anim),
+        ],
+        check=True,
+    )
     assert np.isfinite(np.load(anim)).all()
 
 
@@ -68,9 +82,21 @@ def test_configs_hold_every_setting_the_trainer_reads(name):
     cfg = tomllib.loads((ROOT / "training/configs" / name).read_text())
     assert {"dense", "attention", "window_frames", "constraint"} <= cfg["model"].keys()
     assert {"front_end", "feature_fps", "region"} <= cfg["data"].keys()
-    assert {"epochs", "lr", "batch_pairs", "lambda_v", "lambda_c", "pca_components", "seed", "threads", "device"} <= cfg["train"].keys()
+    assert {
+        "epochs",
+        "lr",
+        "batch_pairs",
+        "lambda_v",
+        "lambda_c",
+        "pca_components",
+        "seed",
+        "threads",
+        "device",
+    } <= cfg["train"].keys()
     for v in table1.VARIANTS:
-        assert table1.variant_config(cfg, v, ROOT / "mgcn.pt")["model"]["constraint"] == table1.VARIANTS[v]["constraint"]
+        assert (
+            table1.variant_config(cfg, v, ROOT / "mgcn.pt")["model"]["constraint"] == table1.VARIANTS[v]["constraint"]
+        )
 
 
 def test_lipsync_scores_rows_per_split_and_voice_with_the_teacher_as_ceiling(reports, smoke):

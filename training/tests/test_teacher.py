@@ -29,7 +29,11 @@ def timeline(phones, dur=0.09, lead=0.3):
     return out
 
 
-STYLES = [teacher.Style(), teacher.Style(gain=1.25, jaw_vs_lip=0.8, asymmetry=0.2), teacher.Style(gain=0.75, jaw_vs_lip=0.2, offset_s=0.02)]
+STYLES = [
+    teacher.Style(),
+    teacher.Style(gain=1.25, jaw_vs_lip=0.8, asymmetry=0.2),
+    teacher.Style(gain=0.75, jaw_vs_lip=0.2, offset_s=0.02),
+]
 
 
 @pytest.mark.parametrize("style", STYLES)
@@ -93,16 +97,23 @@ def test_every_bilabial_seals_the_lips(rig, seed):
         phones.append((ph, t, t + dur))
         t += dur
     phones.append(("pau", t, t + 0.4))
-    style = teacher.Style(gain=float(rng.uniform(0.75, 1.25)), jaw_vs_lip=float(rng.uniform(0.2, 0.8)),
-                          asymmetry=float(rng.uniform(-0.2, 0.2)), smile_bias=float(rng.uniform(0, 0.25)),
-                          offset_s=float(rng.uniform(-0.02, 0.02)), anticipation_s=float(rng.uniform(0.02, 0.1)))
+    style = teacher.Style(
+        gain=float(rng.uniform(0.75, 1.25)),
+        jaw_vs_lip=float(rng.uniform(0.2, 0.8)),
+        asymmetry=float(rng.uniform(-0.2, 0.2)),
+        smile_bias=float(rng.uniform(0, 0.25)),
+        offset_s=float(rng.uniform(-0.02, 0.02)),
+        anticipation_s=float(rng.uniform(0.02, 0.1)),
+    )
     n = teacher.frame_count(phones[-1][2])
     w = teacher.weights(phones, n, rig.shape_names, style, rig.closure_coefficients())
     gap = centre_gap(rig, rig.weights_to_vertices(w))
     bilabials = [(p, s, e) for p, s, e in phones if p in teacher.BILABIALS]
     assert len(bilabials) > 10
     for p, s, e in bilabials:
-        span = gap[int(np.floor((s + style.offset_s) * teacher.FPS)) : int(np.ceil((e + style.offset_s) * teacher.FPS)) + 1]
+        span = gap[
+            int(np.floor((s + style.offset_s) * teacher.FPS)) : int(np.ceil((e + style.offset_s) * teacher.FPS)) + 1
+        ]
         assert (span < 0.3).sum() >= 3, f"{p} at {s:.2f}-{e:.2f} s: gaps {np.round(span, 2)} mm"
     assert gap.max() > 3.0, "and the vowels still open the mouth"
 

@@ -37,7 +37,10 @@ def test_fake_vocaset_imports_into_the_corpus_layout(tmp_path):
             for k in range(n):
                 index[s][q][k] = len(rows)
                 rows.append(base + 0.001 * k)  # 1 mm a frame
-            audio[s][q] = {"audio": (np.sin(np.arange(int(22000 * n / 60)) * 0.05) * 8000).astype(np.int16), "sample_rate": 22000}
+            audio[s][q] = {
+                "audio": (np.sin(np.arange(int(22000 * n / 60)) * 0.05) * 8000).astype(np.int16),
+                "sample_rate": 22000,
+            }
     np.save(src / "data_verts.npy", np.stack(rows).astype(np.float32))
     for name, obj in [("raw_audio_fixed.pkl", audio), ("templates.pkl", templates), ("subj_seq_to_idx.pkl", index)]:
         with open(src / name, "wb") as f:
@@ -53,7 +56,10 @@ def test_fake_vocaset_imports_into_the_corpus_layout(tmp_path):
     out = tmp_path / "corpus"
     meta = import_vocaset(src, out, tmp_path / "FLAME_masks.pkl", FLAME)
     assert meta["num_vertices"] == 5023 and meta["frames"] == 36
-    assert {s["name"]: s["split"] for s in meta["subjects"]} == {"FaceTalk_170728_03272_TA": "train", "FaceTalk_170809_00138_TA": "test"}
+    assert {s["name"]: s["split"] for s in meta["subjects"]} == {
+        "FaceTalk_170728_03272_TA": "train",
+        "FaceTalk_170809_00138_TA": "test",
+    }
     verts = np.load(out / "FaceTalk_170728_03272_TA" / "sequences" / "sentence02" / "verts.npy")
     template = np.load(out / "FaceTalk_170728_03272_TA" / "template.npy")
     assert verts.shape == (12, 5023, 3)
@@ -83,6 +89,8 @@ def test_corpus_without_a_flame_description_says_how_to_get_one(tmp_path):
     from gdp_train.corpus.layout import write_subjects
     from gdp_train.data import Corpus
 
-    write_subjects(tmp_path, {"rig": "flame", "fps": 60.0, "num_vertices": 5023, "subjects": [{"name": "A", "split": "train"}]})
+    write_subjects(
+        tmp_path, {"rig": "flame", "fps": 60.0, "num_vertices": 5023, "subjects": [{"name": "A", "split": "train"}]}
+    )
     with pytest.raises(FileNotFoundError, match="--flame-masks"):
         Corpus(tmp_path).rig()

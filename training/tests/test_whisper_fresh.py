@@ -20,7 +20,10 @@ def test_whisper_golden_is_fresh(tmp_path):
     # AVX2 and an AVX-512 machine). A changed formula moves the mel by 1e-2 or more.
     loose = {"rtol": 0.0, "atol": 1e-4}
     assert_tensors_match(
-        fresh, committed, whisper_golden.OUT.name, "python -m gdp_train.whisper_golden",
+        fresh,
+        committed,
+        whisper_golden.OUT.name,
+        "python -m gdp_train.whisper_golden",
         tolerances={"features": loose, "mel": loose},
     )
 
@@ -29,4 +32,6 @@ def test_converted_encoder_is_fresh(tmp_path):
     out = tmp_path / "enc.safetensors"
     whisper_convert.convert(whisper_convert.default_model_dir(), out)
     committed = ROOT / "assets/models/whisper-tiny.en-encoder.safetensors"
-    assert_tensors_match(load_file(str(out)), load_file(str(committed)), committed.name, "python -m gdp_train.whisper_convert")
+    assert_tensors_match(
+        load_file(str(out)), load_file(str(committed)), committed.name, "python -m gdp_train.whisper_convert"
+    )

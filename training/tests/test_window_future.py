@@ -30,8 +30,14 @@ def test_config_json_keeps_old_files_and_round_trips_the_field():
 
 def test_rust_animates_a_one_frame_ahead_window_as_pytorch(tmp_path):
     torch.manual_seed(3)
-    cfg = GdpNetConfig(feature_dim=6, subject_names=["S00", "S01"], num_vertices=4, front_end="precomputed",
-                       feature_fps=60.0, window_future_frames=1)
+    cfg = GdpNetConfig(
+        feature_dim=6,
+        subject_names=["S00", "S01"],
+        num_vertices=4,
+        front_end="precomputed",
+        feature_fps=60.0,
+        window_future_frames=1,
+    )
     model = GdpNet(cfg).eval()
     with torch.no_grad():
         model.input_norm.running_mean.normal_()
@@ -45,8 +51,25 @@ def test_rust_animates_a_one_frame_ahead_window_as_pytorch(tmp_path):
     template = tmp_path / "four.obj"
     template.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 3 4\n")
     out = tmp_path / "anim.npy"
-    subprocess.run([str(gdp_binary()), "animate", "--features", str(tmp_path / "feats.npy"), "--features-fps", "60",
-                    "--model", str(path), "--template", str(template), "--style", "S01", "--out", str(out)], check=True)
+    subprocess.run(
+        [
+            str(gdp_binary()),
+            "animate",
+            "--features",
+            str(tmp_path / "feats.npy"),
+            "--features-fps",
+            "60",
+            "--model",
+            str(path),
+            "--template",
+            str(template),
+            "--style",
+            "S01",
+            "--out",
+            str(out),
+        ],
+        check=True,
+    )
     rust = np.load(out) - np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], np.float32)[None]
 
     style = torch.zeros(40, 2)

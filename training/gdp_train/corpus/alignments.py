@@ -11,13 +11,68 @@ from pathlib import Path
 
 # MFA's English IPA phones -> ARPAbet (length marks, palatalisation and aspiration dropped first).
 IPA_TO_ARPABET = {
-    "ɑ": "aa", "ɒ": "aa", "a": "aa", "æ": "ae", "ʌ": "ah", "ə": "ax", "ɐ": "ah", "ɔ": "ao", "aw": "aw", "aj": "ay",
-    "ɛ": "eh", "ɝ": "er", "ɚ": "er", "ej": "ey", "e": "ey", "ɪ": "ih", "i": "iy", "ow": "ow", "o": "ow",
-    "ɔj": "oy", "ʊ": "uh", "u": "uw", "ʉ": "uw", "b": "b", "tʃ": "ch", "d": "d", "ð": "dh", "f": "f",
-    "ɡ": "g", "g": "g", "h": "hh", "dʒ": "jh", "k": "k", "c": "k", "l": "l", "ɫ": "l", "m": "m", "n": "n",
-    "ŋ": "ng", "p": "p", "ɹ": "r", "r": "r", "s": "s", "ʃ": "sh", "t": "t", "θ": "th", "v": "v", "w": "w",
-    "j": "y", "z": "z", "ʒ": "zh", "ɾ": "d", "ʔ": "t", "m̩": "m", "n̩": "n", "ɫ̩": "l", "ɟ": "g", "ç": "hh",
-    "spn": "pau", "sil": "pau", "": "pau", "sp": "pau",
+    "ɑ": "aa",
+    "ɒ": "aa",
+    "a": "aa",
+    "æ": "ae",
+    "ʌ": "ah",
+    "ə": "ax",
+    "ɐ": "ah",
+    "ɔ": "ao",
+    "aw": "aw",
+    "aj": "ay",
+    "ɛ": "eh",
+    "ɝ": "er",
+    "ɚ": "er",
+    "ej": "ey",
+    "e": "ey",
+    "ɪ": "ih",
+    "i": "iy",
+    "ow": "ow",
+    "o": "ow",
+    "ɔj": "oy",
+    "ʊ": "uh",
+    "u": "uw",
+    "ʉ": "uw",
+    "b": "b",
+    "tʃ": "ch",
+    "d": "d",
+    "ð": "dh",
+    "f": "f",
+    "ɡ": "g",
+    "g": "g",
+    "h": "hh",
+    "dʒ": "jh",
+    "k": "k",
+    "c": "k",
+    "l": "l",
+    "ɫ": "l",
+    "m": "m",
+    "n": "n",
+    "ŋ": "ng",
+    "p": "p",
+    "ɹ": "r",
+    "r": "r",
+    "s": "s",
+    "ʃ": "sh",
+    "t": "t",
+    "θ": "th",
+    "v": "v",
+    "w": "w",
+    "j": "y",
+    "z": "z",
+    "ʒ": "zh",
+    "ɾ": "d",
+    "ʔ": "t",
+    "m̩": "m",
+    "n̩": "n",
+    "ɫ̩": "l",
+    "ɟ": "g",
+    "ç": "hh",
+    "spn": "pau",
+    "sil": "pau",
+    "": "pau",
+    "sp": "pau",
 }
 MODIFIERS = "ːʲʰʷ̃"
 
@@ -37,7 +92,7 @@ def read_textgrid(path: Path, tier: str = "phones") -> list[tuple[str, float, fl
     """The intervals of `tier` in a long- or short-format TextGrid."""
     text = path.read_text(encoding="utf-8")
     if "intervals [" in text:  # long format
-        blocks = re.split(r'\n\s*item \[\d+\]:', text)
+        blocks = re.split(r"\n\s*item \[\d+\]:", text)
         for b in blocks:
             if re.search(r'name = "%s"' % re.escape(tier), b):
                 ivs = re.findall(r'xmin = ([\d.]+)\s+xmax = ([\d.]+)\s+text = "(.*)"', b)
@@ -52,7 +107,10 @@ def read_textgrid(path: Path, tier: str = "phones") -> list[tuple[str, float, fl
             count = int(float(tokens[i + 4]))
             triples = tokens[i + 5 : i + 5 + 3 * count]
             if name == tier:
-                return [(ipa_to_arpabet(triples[k + 2].strip('"')), float(triples[k]), float(triples[k + 1])) for k in range(0, len(triples), 3)]
+                return [
+                    (ipa_to_arpabet(triples[k + 2].strip('"')), float(triples[k]), float(triples[k + 1]))
+                    for k in range(0, len(triples), 3)
+                ]
             i += 5 + 3 * count
         else:
             i += 1

@@ -33,7 +33,9 @@ def read_wav(path: Path) -> np.ndarray:
 
 def main() -> None:
     texts = make_sentences(18, seed=1234)
-    voices = [["flite", "-voice", v] for v in ("slt", "rms", "awb", "kal16")] + [["espeak-ng", "-v", v] for v in ("en-us", "en-gb")]
+    voices = [["flite", "-voice", v] for v in ("slt", "rms", "awb", "kal16")] + [
+        ["espeak-ng", "-v", v] for v in ("en-us", "en-gb")
+    ]
     n = int(SECONDS * RATE)
     mix = np.zeros(n, np.float32)
     with tempfile.TemporaryDirectory() as tmp:

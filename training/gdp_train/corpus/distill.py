@@ -33,8 +33,10 @@ def build(corpus_dir: Path, teacher_path: Path, out: Path, mix: float = 1.0) -> 
     teacher = load_gdpnet(str(teacher_path))
     corpus = Corpus(corpus_dir, teacher.cfg.front_end, teacher.cfg.feature_fps)
     if list(teacher.cfg.subject_names) != corpus.train_subjects:
-        raise ValueError(f"{teacher_path}: teacher subjects {teacher.cfg.subject_names} are not "
-                         f"{corpus_dir}'s training subjects {corpus.train_subjects}")
+        raise ValueError(
+            f"{teacher_path}: teacher subjects {teacher.cfg.subject_names} are not "
+            f"{corpus_dir}'s training subjects {corpus.train_subjects}"
+        )
     meta = corpus.meta
     subjects = {s["name"] for s in meta["subjects"]}
     out.mkdir(parents=True, exist_ok=True)
@@ -77,7 +79,9 @@ def main() -> None:
     ap.add_argument("--corpus", type=Path, required=True, help="the source corpus")
     ap.add_argument("--teacher", type=Path, required=True, help="the teacher model (.safetensors)")
     ap.add_argument("--out", type=Path, required=True)
-    ap.add_argument("--mix", type=float, default=1.0, help="weight of the teacher's animation against the rig's targets")
+    ap.add_argument(
+        "--mix", type=float, default=1.0, help="weight of the teacher's animation against the rig's targets"
+    )
     args = ap.parse_args()
     n = build(args.corpus, args.teacher, args.out, args.mix)
     print(f"{args.out}: {n} sequences with the teacher's animation ({args.teacher}, mix {args.mix})")

@@ -36,24 +36,30 @@ def subject_specs(seed: int, count: int, voice_sets: list[str] = ["flite"]) -> l
     voices = [v for name in voice_sets for v in tts.VOICE_SETS[name]]
     specs = []
     for i in range(count):
-        specs.append({
-            "name": f"S{i:02d}",
-            "voice": voices[i % len(voices)],
-            "stretch": float(rng.uniform(0.9, 1.15)),
-            "style": {
-                "gain": float(rng.uniform(0.75, 1.25)),
-                "jaw_vs_lip": float(rng.uniform(0.2, 0.8)),
-                "asymmetry": float(rng.uniform(-0.2, 0.2)),
-                "smile_bias": float(rng.uniform(0.0, 0.25)),
-                "offset_s": float(rng.uniform(-0.02, 0.02)),
-                "anticipation_s": float(rng.uniform(0.02, 0.1)),
-            },
-            "identity": {"width": float(rng.uniform(0.93, 1.07)), "height": float(rng.uniform(0.94, 1.06)),
-                         "depth": float(rng.uniform(0.95, 1.05)), "jaw": float(rng.uniform(0.95, 1.06)),
-                         # A stream of its own, so adding ICT identities left the MediaPipe corpus unchanged.
-                         "ict_coefficients": [float(c) for c in ict_rng.uniform(-1.0, 1.0, 10)]},
-            "split": SPLITS[i] if count == 12 else ("train" if i < max(1, count - 1) else "val"),
-        })
+        specs.append(
+            {
+                "name": f"S{i:02d}",
+                "voice": voices[i % len(voices)],
+                "stretch": float(rng.uniform(0.9, 1.15)),
+                "style": {
+                    "gain": float(rng.uniform(0.75, 1.25)),
+                    "jaw_vs_lip": float(rng.uniform(0.2, 0.8)),
+                    "asymmetry": float(rng.uniform(-0.2, 0.2)),
+                    "smile_bias": float(rng.uniform(0.0, 0.25)),
+                    "offset_s": float(rng.uniform(-0.02, 0.02)),
+                    "anticipation_s": float(rng.uniform(0.02, 0.1)),
+                },
+                "identity": {
+                    "width": float(rng.uniform(0.93, 1.07)),
+                    "height": float(rng.uniform(0.94, 1.06)),
+                    "depth": float(rng.uniform(0.95, 1.05)),
+                    "jaw": float(rng.uniform(0.95, 1.06)),
+                    # A stream of its own, so adding ICT identities left the MediaPipe corpus unchanged.
+                    "ict_coefficients": [float(c) for c in ict_rng.uniform(-1.0, 1.0, 10)],
+                },
+                "split": SPLITS[i] if count == 12 else ("train" if i < max(1, count - 1) else "val"),
+            }
+        )
     return specs
 
 
@@ -83,8 +89,14 @@ def write_sequence(folder: Path, rig: Rig, template: np.ndarray, spec: dict, tex
     return n
 
 
-def write_teacher_targets(folder: Path, rig: Rig, template: np.ndarray, phones: list[tuple[str, float, float]],
-                          style: teacher.Style, store_verts: bool) -> int:
+def write_teacher_targets(
+    folder: Path,
+    rig: Rig,
+    template: np.ndarray,
+    phones: list[tuple[str, float, float]],
+    style: teacher.Style,
+    store_verts: bool,
+) -> int:
     """The teacher's targets for one sequence: weights.npy [T, K], phones.tsv, and (`store_verts`)
     verts.npy [T, N, 3], the rig's deltas on the subject's own face `template`; returns T."""
     n = teacher.frame_count(phones[-1][2])
@@ -96,8 +108,9 @@ def write_teacher_targets(folder: Path, rig: Rig, template: np.ndarray, phones: 
     return n
 
 
-def generate(out: Path, seed: int, subjects: int, per_subject: int, ict: Path | None = None,
-             voice_sets: list[str] = ["flite"]) -> dict:
+def generate(
+    out: Path, seed: int, subjects: int, per_subject: int, ict: Path | None = None, voice_sets: list[str] = ["flite"]
+) -> dict:
     rig = load_ict(ict) if ict is not None else load_mediapipe()
     specs = subject_specs(seed, subjects, voice_sets)
     # Training subjects share one sentence pool; val and test subjects get disjoint ones.
@@ -112,13 +125,28 @@ def generate(out: Path, seed: int, subjects: int, per_subject: int, ict: Path | 
         folder.mkdir(parents=True, exist_ok=True)
         np.save(folder / "template.npy", template)
         for j, text in enumerate(pools[spec["split"]]):
-            frames += write_sequence(folder / "sequences" / f"{j:03d}", rig, template, spec, text, store_verts=ict is None)
+            frames += write_sequence(
+                folder / "sequences" / f"{j:03d}", rig, template, spec, text, store_verts=ict is None
+            )
             done += 1
             elapsed = time.time() - started
-            print(f"\r{done}/{total} sequences, {frames} frames, {elapsed:.0f} s, ~{elapsed / done * (total - done):.0f} s left", end="", flush=True)
+            print(
+                f"\r{done}/{total} sequences, {frames} frames, {elapsed:.0f} s, ~{elapsed / done * (total - done):.0f} s left",
+                end="",
+                flush=True,
+            )
     print()
-    meta = {"rig": rig.name, "rig_path": str(ict.resolve()) if ict is not None else None, "fps": teacher.FPS, "seed": seed, "shape_names": rig.shape_names, "num_vertices": rig.num_vertices,
-            "subjects": specs, "frames": frames, "seconds": round(time.time() - started, 1)}
+    meta = {
+        "rig": rig.name,
+        "rig_path": str(ict.resolve()) if ict is not None else None,
+        "fps": teacher.FPS,
+        "seed": seed,
+        "shape_names": rig.shape_names,
+        "num_vertices": rig.num_vertices,
+        "subjects": specs,
+        "frames": frames,
+        "seconds": round(time.time() - started, 1),
+    }
     return write_subjects(out, meta)
 
 
@@ -131,7 +159,11 @@ def main() -> None:
     ap.add_argument("--sentences", type=int, default=40)
     ap.add_argument("--rig", choices=["mediapipe", "ict"], default="mediapipe")
     ap.add_argument("--ict", type=Path, help="folder of ICT-FaceKit's npz files (for --rig ict)")
-    ap.add_argument("--voices", default="flite", help="voice sets, comma-separated: flite (4 voices; the shipped model's corpus), festival (2), espeak (2)")
+    ap.add_argument(
+        "--voices",
+        default="flite",
+        help="voice sets, comma-separated: flite (4 voices; the shipped model's corpus), festival (2), espeak (2)",
+    )
     args = ap.parse_args()
     if args.rig == "ict" and args.ict is None:
         ap.error("--rig ict needs --ict FOLDER (ICT-FaceKit is not part of the repository)")

@@ -37,5 +37,7 @@ def read_subjects(root: Path) -> dict:
     """`root/subjects.json`, with a clear error when the folder is not a corpus."""
     path = root / SUBJECTS_JSON
     if not path.is_file():
-        raise FileNotFoundError(f"{path} not found: {root} is not a corpus (make one with python -m gdp_train.corpus.generate)")
+        raise FileNotFoundError(
+            f"{path} not found: {root} is not a corpus (make one with python -m gdp_train.corpus.generate)"
+        )
     return json.loads(path.read_text())

@@ -45,8 +45,9 @@ def _align_one(job: tuple[Path, Path, bool]) -> tuple[str, list | str]:
         return "", f"{audio.name}: {e}"
 
 
-def align_all(clips: list[Clip], cache: Path, workers: int, held: set[str] = frozenset(),
-              cached_only: bool = False) -> tuple[list[tuple[Clip, str, list]], list[tuple[Clip, str]]]:
+def align_all(
+    clips: list[Clip], cache: Path, workers: int, held: set[str] = frozenset(), cached_only: bool = False
+) -> tuple[list[tuple[Clip, str, list]], list[tuple[Clip, str]]]:
     """(clip, transcript, phones) of every clip that aligns, and (clip, reason) of those that do not.
     The held-out speakers' clips go first, then those with a transcript (Whisper is the slow part)."""
     order = sorted(range(len(clips)), key=lambda k: (clips[k].speaker not in held, not clips[k].transcript.exists(), k))
@@ -75,8 +76,18 @@ def report(aligned: list[tuple[Clip, str, list]], skipped: list[tuple[Clip, str]
 
     def row(clip: Clip) -> dict:
         split = "val" if clip.speaker in held else "train"
-        return rows.setdefault((split, clip.folder), {"split": split, "folder": clip.folder, "clips": 0, "speakers": set(),
-                                                      "seconds": 0.0, "bilabials": 0, "skipped": 0})
+        return rows.setdefault(
+            (split, clip.folder),
+            {
+                "split": split,
+                "folder": clip.folder,
+                "clips": 0,
+                "speakers": set(),
+                "seconds": 0.0,
+                "bilabials": 0,
+                "skipped": 0,
+            },
+        )
 
     for clip, _, phones in aligned:
         r = row(clip)
@@ -91,17 +102,27 @@ def report(aligned: list[tuple[Clip, str, list]], skipped: list[tuple[Clip, str]
     for c in val_speakers.values():
         key = f"{ {'f': 'female', 'm': 'male'}.get(c.gender, 'gender unlisted') }, {c.age if c.age != '?' else 'age unlisted'}"
         make_up[key] = make_up.get(key, 0) + 1
-    return {"rows": [{**r, "speakers": len(r["speakers"]), "minutes": round(r.pop("seconds") / 60, 2)} for r in rows.values()],
-            "skipped": [f"{c.folder}/{reason}" for c, reason in skipped], "validation_speakers": len(val_speakers), "validation_make_up": make_up,
-            "validation_accents": sorted({c.accent for c in val_speakers.values()})}
+    return {
+        "rows": [
+            {**r, "speakers": len(r["speakers"]), "minutes": round(r.pop("seconds") / 60, 2)} for r in rows.values()
+        ],
+        "skipped": [f"{c.folder}/{reason}" for c, reason in skipped],
+        "validation_speakers": len(val_speakers),
+        "validation_make_up": make_up,
+        "validation_accents": sorted({c.accent for c in val_speakers.values()}),
+    }
 
 
 def report_markdown(rep: dict) -> str:
     lines = ["| split | folder | clips | speakers | minutes | p/b/m | skipped |", "|---|---|---|---|---|---|---|"]
     for r in sorted(rep["rows"], key=lambda r: (r["split"] != "train", r["folder"])):
-        lines.append(f"| {r['split']} | {r['folder']} | {r['clips']} | {r['speakers']} | {r['minutes']:.1f} | {r['bilabials']} | {r['skipped']} |")
-    lines.append(f"\nvalidation: {rep['validation_speakers']} speakers ({', '.join(f'{v} {k}' for k, v in sorted(rep['validation_make_up'].items()))}); "
-                 f"accents: {', '.join(rep['validation_accents'])}")
+        lines.append(
+            f"| {r['split']} | {r['folder']} | {r['clips']} | {r['speakers']} | {r['minutes']:.1f} | {r['bilabials']} | {r['skipped']} |"
+        )
+    lines.append(
+        f"\nvalidation: {rep['validation_speakers']} speakers ({', '.join(f'{v} {k}' for k, v in sorted(rep['validation_make_up'].items()))}); "
+        f"accents: {', '.join(rep['validation_accents'])}"
+    )
     return "\n".join(lines)
 
 
@@ -110,10 +131,16 @@ def main() -> None:
     ap.add_argument("--data", type=Path, required=True, help="../shared/data/real_speech_train")
     ap.add_argument("--alignments", type=Path, required=True, help="cache of transcripts and phone alignments")
     ap.add_argument("--val-out", type=Path, help="write the held-out speakers' validation set here")
-    ap.add_argument("--corpus", type=Path, help="add the clips to this generated corpus (training and validation subjects)")
+    ap.add_argument(
+        "--corpus", type=Path, help="add the clips to this generated corpus (training and validation subjects)"
+    )
     ap.add_argument("--styles-per-clip", type=int, default=2, help="training subjects each training clip is spoken in")
     ap.add_argument("--workers", type=int, default=2, help="alignment processes")
-    ap.add_argument("--cached-only", action="store_true", help="use the clips already aligned in the cache, skip the rest (said per clip)")
+    ap.add_argument(
+        "--cached-only",
+        action="store_true",
+        help="use the clips already aligned in the cache, skip the rest (said per clip)",
+    )
     args = ap.parse_args()
     if args.data.resolve().name == "real_speech":
         raise SystemExit(f"{args.data}: that is the real-speech score set; train and validate on real_speech_train")
@@ -128,12 +155,27 @@ def main() -> None:
     print(report_markdown(rep))
     (args.alignments / "report.json").write_text(json.dumps(rep, indent=1))
     if args.val_out:
-        write_real_corpus(args.val_out, [(c.audio, phones, {"speaker": c.speaker, "gender": c.gender, "age": c.age, "accent": c.accent, "text": text})
-                                         for c, text, phones in aligned if c.speaker in held])
+        write_real_corpus(
+            args.val_out,
+            [
+                (
+                    c.audio,
+                    phones,
+                    {"speaker": c.speaker, "gender": c.gender, "age": c.age, "accent": c.accent, "text": text},
+                )
+                for c, text, phones in aligned
+                if c.speaker in held
+            ],
+        )
         print(f"{args.val_out}: {sum(c.speaker in held for c, _, _ in aligned)} validation clips")
     if args.corpus:
-        add_aligned(args.corpus, [(c.audio, text, phones, c.speaker in held) for c, text, phones in aligned],
-                    args.styles_per_clip, "real_speech_train", rep["skipped"])
+        add_aligned(
+            args.corpus,
+            [(c.audio, text, phones, c.speaker in held) for c, text, phones in aligned],
+            args.styles_per_clip,
+            "real_speech_train",
+            rep["skipped"],
+        )
         print(f"{args.corpus}: added {len(aligned)} clips")
 
 

@@ -58,11 +58,15 @@ def eyeball(neutral: np.ndarray, ring: list[int]) -> dict:
     centre[2] = rim[:, 2].max() - EYEBALL_SETBACK_MM - EYEBALL_RADIUS_MM
     pos, tris = uv_sphere(centre, EYEBALL_RADIUS_MM)
     angle = np.arccos(np.clip((pos - centre)[:, 2] / EYEBALL_RADIUS_MM, -1, 1))
-    colors = np.where((angle < PUPIL_HALF_ANGLE)[:, None], PUPIL, np.where((angle < IRIS_HALF_ANGLE)[:, None], IRIS, SCLERA))
+    colors = np.where(
+        (angle < PUPIL_HALF_ANGLE)[:, None], PUPIL, np.where((angle < IRIS_HALF_ANGLE)[:, None], IRIS, SCLERA)
+    )
     return {"positions": pos, "triangles": tris, "vertex_colors": colors}
 
 
-def arch(neutral: np.ndarray, lip_line: list[int], y0: float, y1: float, setback: float, columns: int = 24) -> tuple[np.ndarray, np.ndarray]:
+def arch(
+    neutral: np.ndarray, lip_line: list[int], y0: float, y1: float, setback: float, columns: int = 24
+) -> tuple[np.ndarray, np.ndarray]:
     """A band between heights y0 and y1 following the inner lip line's curve in x-z, `setback` behind it."""
     lip = neutral[lip_line]
     coeff = np.polyfit(lip[:, 0], lip[:, 2], 2)  # z(x) of the lip line, a parabola
@@ -76,15 +80,17 @@ def arch(neutral: np.ndarray, lip_line: list[int], y0: float, y1: float, setback
     return pos, np.array(tris)
 
 
-def tongue(neutral: np.ndarray, lip_line: list[int], y: float, rows: int = 8, columns: int = 12) -> tuple[np.ndarray, np.ndarray]:
+def tongue(
+    neutral: np.ndarray, lip_line: list[int], y: float, rows: int = 8, columns: int = 12
+) -> tuple[np.ndarray, np.ndarray]:
     """A domed surface inside the lower teeth, from just behind them to 30 mm back."""
     lip = neutral[lip_line]
     front = lip[:, 2].max() - TEETH_SETBACK_MM - 3.0
     u, v = np.meshgrid(np.linspace(-1, 1, columns), np.linspace(0, 1, rows), indexing="xy")
     half_width = 14.0 * (1 - 0.35 * (1 - v))
     x = u * half_width
-    z = front - 30.0 * v - 6.0 * u ** 2 * (1 - v)
-    yy = y + 3.0 * (1 - u ** 2) * np.sin(np.pi * np.clip(v + 0.2, 0, 1))
+    z = front - 30.0 * v - 6.0 * u**2 * (1 - v)
+    yy = y + 3.0 * (1 - u**2) * np.sin(np.pi * np.clip(v + 0.2, 0, 1))
     pos = np.stack([x, yy, z], -1).reshape(-1, 3)
     tris = []
     for r in range(rows - 1):
@@ -113,9 +119,23 @@ def accessories(neutral: np.ndarray, jaw_open: np.ndarray) -> list[dict]:
     pos, tris = arch(neutral, UPPER_INNER, line_y - UPPER_TEETH_SHOW_MM, line_y + TEETH_HEIGHT_MM, TEETH_SETBACK_MM)
     out.append({"name": "teeth_upper", "positions": pos, "triangles": tris, "color": TEETH})
     pos, tris = arch(neutral, LOWER_INNER, line_y - TEETH_HEIGHT_MM, line_y - 0.5, TEETH_SETBACK_MM + 0.5)
-    out.append({"name": "teeth_lower", "positions": pos, "triangles": tris, "color": TEETH,
-                "targets": {"jawOpen": follow(pos, neutral, jaw_open)}})
+    out.append(
+        {
+            "name": "teeth_lower",
+            "positions": pos,
+            "triangles": tris,
+            "color": TEETH,
+            "targets": {"jawOpen": follow(pos, neutral, jaw_open)},
+        }
+    )
     pos, tris = tongue(neutral, LOWER_INNER, line_y - 7.0)
-    out.append({"name": "tongue", "positions": pos, "triangles": tris, "color": TONGUE,
-                "targets": {"jawOpen": follow(pos, neutral, jaw_open)}})
+    out.append(
+        {
+            "name": "tongue",
+            "positions": pos,
+            "triangles": tris,
+            "color": TONGUE,
+            "targets": {"jawOpen": follow(pos, neutral, jaw_open)},
+        }
+    )
     return out

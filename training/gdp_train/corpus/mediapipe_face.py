@@ -92,7 +92,9 @@ def npm_pack(workdir: Path) -> Path:
     return next(workdir.glob("mediapipe-face_mesh-*.tgz"))
 
 
-def write_obj(path: Path, verts: np.ndarray, uvs: np.ndarray, tris: np.ndarray, header: list[str] | None = None) -> None:
+def write_obj(
+    path: Path, verts: np.ndarray, uvs: np.ndarray, tris: np.ndarray, header: list[str] | None = None
+) -> None:
     """Writes positions, UVs and triangles atomically, one UV per vertex (vertex i = landmark i)."""
     lines = header or [
         "# MediaPipe canonical face mesh (Apache-2.0, npm @mediapipe/face_mesh 0.4.1657299874), in mm.",

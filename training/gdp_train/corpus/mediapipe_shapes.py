@@ -123,7 +123,7 @@ class Author:
         rx = (v[:, 0] - c[0]) / self.half_width
         funnel = np.zeros_like(v)
         funnel[:, 0] = -4.5 * rx * lip
-        funnel[:, 1] = (3.2 * above - 3.2 * lower)
+        funnel[:, 1] = 3.2 * above - 3.2 * lower
         funnel[:, 2] = 6.0 * lip
         d["mouthFunnel"] = funnel
         pucker = np.zeros_like(v)
@@ -171,10 +171,16 @@ class Author:
 
 
 def write_template(path: Path, v: np.ndarray, uvs: np.ndarray, tris: np.ndarray) -> None:
-    write_obj(path, v, uvs, tris, [
-        "# GDPnet-rs default face: MediaPipe canonical mesh (Apache-2.0) with closed lips, in mm.",
-        "# Vertex i = MediaPipe landmark i. Written by training/gdp_train/corpus/mediapipe_shapes.py.",
-    ])
+    write_obj(
+        path,
+        v,
+        uvs,
+        tris,
+        [
+            "# GDPnet-rs default face: MediaPipe canonical mesh (Apache-2.0) with closed lips, in mm.",
+            "# Vertex i = MediaPipe landmark i. Written by training/gdp_train/corpus/mediapipe_shapes.py.",
+        ],
+    )
 
 
 def write_face_glb(path: Path, neutral: np.ndarray, tris: np.ndarray, names: list[str], deltas: np.ndarray) -> None:
@@ -182,8 +188,12 @@ def write_face_glb(path: Path, neutral: np.ndarray, tris: np.ndarray, names: lis
     (the mesh with the most targets: the face) and the viewer shows — with its eyes opened onto
     eyeballs, and teeth and a tongue (corpus/mediapipe_accessories.py)."""
     mm = 1000.0
-    face = {"name": "face", "positions": neutral / mm, "triangles": open_eyes(tris),
-            "targets": {arkit_spelling(n): d / mm for n, d in zip(names, deltas)}}
+    face = {
+        "name": "face",
+        "positions": neutral / mm,
+        "triangles": open_eyes(tris),
+        "targets": {arkit_spelling(n): d / mm for n, d in zip(names, deltas)},
+    }
     parts = accessories(neutral, deltas[names.index("jawOpen")])
     for part in parts:
         part["positions"] = part["positions"] / mm

@@ -64,8 +64,13 @@ def write_real_corpus(out: Path, clips: list[tuple[Path, list[tuple[str, float, 
         if "text" in extra:
             (seq / "text.txt").write_text(extra.pop("text") + "\n")
         entries.append({"sequence": seq.name, "source": audio.name, "frames": n, **extra})
-    meta = {"rig": rig.name, "fps": teacher.FPS, "shape_names": rig.shape_names, "num_vertices": rig.num_vertices,
-            "subjects": [{"name": "real", "split": "real", "clips": entries}]}
+    meta = {
+        "rig": rig.name,
+        "fps": teacher.FPS,
+        "shape_names": rig.shape_names,
+        "num_vertices": rig.num_vertices,
+        "subjects": [{"name": "real", "split": "real", "clips": entries}],
+    }
     return write_subjects(out, meta)
 
 

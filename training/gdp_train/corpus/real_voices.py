@@ -65,8 +65,14 @@ def align(audio: Path, cache: Path, spell_unknown: bool = False) -> tuple[str, l
     return text, phones
 
 
-def add_aligned(corpus: Path, clips: list[tuple[Path, str, list, bool]], styles_per_clip: int, dataset: str,
-                skipped: list[str] = (), source: str | None = None) -> dict:
+def add_aligned(
+    corpus: Path,
+    clips: list[tuple[Path, str, list, bool]],
+    styles_per_clip: int,
+    dataset: str,
+    skipped: list[str] = (),
+    source: str | None = None,
+) -> dict:
     """Adds aligned recordings (audio, transcript, phones, held_out) to `corpus`: each training clip in
     `styles_per_clip` training subjects' styles, each held-out clip in one validation subject's style
     (round robin), so model selection hears voices training never did. Sequences are named
@@ -98,14 +104,24 @@ def add_aligned(corpus: Path, clips: list[tuple[Path, str, list, bool]], styles_
             for old in folder.glob("audio.*"):
                 old.unlink()
             shutil.copyfile(audio, folder / f"audio{audio.suffix.lower()}")
-            write_teacher_targets(folder, rig, templates[name], phones, teacher.Style(**subjects[name]["style"]),
-                                  store_verts=meta.get("rig_path") is None)
+            write_teacher_targets(
+                folder,
+                rig,
+                templates[name],
+                phones,
+                teacher.Style(**subjects[name]["style"]),
+                store_verts=meta.get("rig_path") is None,
+            )
             (folder / "text.txt").write_text(text + "\n")
             (folder / "source.txt").write_text(source + "\n")
         added.append({"clip": audio.name, "subjects": names, "seconds": round(n / teacher.FPS, 2)})
         print(f"{audio.name}: {n / teacher.FPS:.1f} s -> {', '.join(names)}", flush=True)
-    meta.setdefault("real_voices", {})[dataset] = {"clips": added, "skipped": list(skipped), "seconds": round(seconds, 1),
-                                                    "styles_per_clip": styles_per_clip}
+    meta.setdefault("real_voices", {})[dataset] = {
+        "clips": added,
+        "skipped": list(skipped),
+        "seconds": round(seconds, 1),
+        "styles_per_clip": styles_per_clip,
+    }
     return write_subjects(corpus, meta)
 
 

@@ -57,7 +57,9 @@ def make_clips(folder: Path, clips: int, seed: int) -> list[tuple[Path, list[tup
         level = None if k % 4 == 0 else float(rng.uniform(*LEVELS_DBFS))
         wav = folder / f"{seed}_{k:03d}.wav"
         write_wav(wav, rest_audio(rng, seconds, level), RATE)
-        out.append((wav, [("pau", 0.0, seconds)], "digital silence" if level is None else f"room noise {level:.0f} dBFS"))
+        out.append(
+            (wav, [("pau", 0.0, seconds)], "digital silence" if level is None else f"room noise {level:.0f} dBFS")
+        )
     return out
 
 

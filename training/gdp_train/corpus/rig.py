@@ -123,8 +123,18 @@ def load_ict(folder: Path) -> Rig:
     tris = d["triangles"]
     if tris.shape[1] == 4:
         tris = np.concatenate([tris[:, [0, 1, 2]], tris[:, [0, 2, 3]]])
-    return Rig("ict", neutral, d["deltas"].astype(np.float32) * CM_TO_MM, [str(n) for n in d["names"]],
-               tris, upper, lower, mouth, face, np.array(landmarks[48:68]))
+    return Rig(
+        "ict",
+        neutral,
+        d["deltas"].astype(np.float32) * CM_TO_MM,
+        [str(n) for n in d["names"]],
+        tris,
+        upper,
+        lower,
+        mouth,
+        face,
+        np.array(landmarks[48:68]),
+    )
 
 
 def flame_rig_description(neutral: np.ndarray, lips: np.ndarray, triangles: np.ndarray | None, pairs: int = 7) -> dict:
@@ -143,25 +153,47 @@ def flame_rig_description(neutral: np.ndarray, lips: np.ndarray, triangles: np.n
     if not len(upper) or not len(lower):
         raise ValueError("the lip vertices do not span an upper and a lower lip")
     upper = upper[np.argsort(np.abs(neutral[upper, 0] - mid_x))][:pairs]
-    lower_for = [lower[np.argmin(np.abs(neutral[lower, 0] - neutral[u, 0]) + 1e-3 * np.abs(neutral[lower, 1] - neutral[u, 1]))] for u in upper]
+    lower_for = [
+        lower[np.argmin(np.abs(neutral[lower, 0] - neutral[u, 0]) + 1e-3 * np.abs(neutral[lower, 1] - neutral[u, 1]))]
+        for u in upper
+    ]
     order = np.argsort(neutral[upper, 0])
     tris = np.zeros((0, 3), np.int64) if triangles is None else np.asarray(triangles, np.int64)
-    return {"neutral": neutral.astype(np.float32), "triangles": tris, "lip_contour": np.sort(lips),
-            "upper_lip": upper[order], "lower_lip": np.array(lower_for)[order]}
+    return {
+        "neutral": neutral.astype(np.float32),
+        "triangles": tris,
+        "lip_contour": np.sort(lips),
+        "upper_lip": upper[order],
+        "lower_lip": np.array(lower_for)[order],
+    }
 
 
 def load_rig_description(path: Path, name: str) -> Rig:
     """A rig without blendshapes (K = 0) from a rig.npz written by flame_rig_description."""
     if not path.is_file():
-        raise FileNotFoundError(f"{path} not found: re-import the corpus with its lip vertices (python -m gdp_train.corpus.vocaset --flame-masks ...)")
+        raise FileNotFoundError(
+            f"{path} not found: re-import the corpus with its lip vertices (python -m gdp_train.corpus.vocaset --flame-masks ...)"
+        )
     d = np.load(path)
     n = len(d["neutral"])
-    return Rig(name, d["neutral"], np.zeros((0, n, 3), np.float32), [], d["triangles"], d["upper_lip"], d["lower_lip"],
-               np.arange(n), np.arange(n), d["lip_contour"])
+    return Rig(
+        name,
+        d["neutral"],
+        np.zeros((0, n, 3), np.float32),
+        [],
+        d["triangles"],
+        d["upper_lip"],
+        d["lower_lip"],
+        np.arange(n),
+        np.arange(n),
+        d["lip_contour"],
+    )
 
 
 def ict_identity(folder: Path, coefficients: np.ndarray) -> np.ndarray:
     """An ICT-FaceKit identity: neutral + sum_k c_k * identity_delta_k (mm), [N, 3]."""
     d = np.load(folder / "ict_facekit_identities100_f16.npz")
     deltas = d["identity_deltas"][: len(coefficients)].astype(np.float32)
-    return ((d["neutral"] + np.tensordot(coefficients.astype(np.float32), deltas, axes=1)) * CM_TO_MM).astype(np.float32)
+    return ((d["neutral"] + np.tensordot(coefficients.astype(np.float32), deltas, axes=1)) * CM_TO_MM).astype(
+        np.float32
+    )

@@ -31,21 +31,49 @@ PARAMS = ["jaw", "closure", "round", "funnel", "spread", "tuck", "upper_up", "pr
 
 # Articulatory targets per ARPAbet phone (stress digits are stripped). Unlisted params are 0.
 TARGETS: dict[str, dict[str, float]] = {
-    "aa": {"jaw": 0.62}, "ae": {"jaw": 0.52, "spread": 0.35}, "ah": {"jaw": 0.42}, "ax": {"jaw": 0.28},
-    "ao": {"jaw": 0.48, "round": 0.35, "funnel": 0.3}, "aw": {"jaw": 0.5, "round": 0.25}, "ay": {"jaw": 0.5, "spread": 0.2},
-    "eh": {"jaw": 0.38, "spread": 0.3}, "er": {"jaw": 0.22, "round": 0.3, "funnel": 0.35}, "ey": {"jaw": 0.32, "spread": 0.45},
-    "ih": {"jaw": 0.22, "spread": 0.4}, "iy": {"jaw": 0.12, "spread": 0.7}, "ow": {"jaw": 0.34, "round": 0.55, "funnel": 0.45},
-    "oy": {"jaw": 0.38, "round": 0.45}, "uh": {"jaw": 0.2, "round": 0.45}, "uw": {"jaw": 0.12, "round": 0.85, "funnel": 0.25},
-    "p": {"jaw": 0.08, "closure": 1.0, "press": 0.5}, "b": {"jaw": 0.08, "closure": 1.0, "press": 0.35}, "m": {"jaw": 0.08, "closure": 1.0, "press": 0.25},
-    "f": {"jaw": 0.1, "tuck": 0.85, "upper_up": 0.3}, "v": {"jaw": 0.1, "tuck": 0.8, "upper_up": 0.25},
-    "w": {"jaw": 0.12, "round": 0.9}, "r": {"jaw": 0.16, "round": 0.4, "funnel": 0.3},
-    "sh": {"jaw": 0.14, "round": 0.35, "funnel": 0.6}, "zh": {"jaw": 0.14, "round": 0.35, "funnel": 0.6},
-    "ch": {"jaw": 0.14, "round": 0.3, "funnel": 0.55}, "jh": {"jaw": 0.14, "round": 0.3, "funnel": 0.55},
-    "th": {"jaw": 0.16, "spread": 0.1}, "dh": {"jaw": 0.16, "spread": 0.1},
-    "s": {"jaw": 0.08, "spread": 0.35}, "z": {"jaw": 0.08, "spread": 0.3},
-    "t": {"jaw": 0.14}, "d": {"jaw": 0.14}, "n": {"jaw": 0.14}, "l": {"jaw": 0.2},
-    "k": {"jaw": 0.2}, "g": {"jaw": 0.2}, "ng": {"jaw": 0.18}, "hh": {"jaw": 0.3}, "y": {"jaw": 0.14, "spread": 0.45},
-    "pau": {}, "sil": {}, "sp": {},
+    "aa": {"jaw": 0.62},
+    "ae": {"jaw": 0.52, "spread": 0.35},
+    "ah": {"jaw": 0.42},
+    "ax": {"jaw": 0.28},
+    "ao": {"jaw": 0.48, "round": 0.35, "funnel": 0.3},
+    "aw": {"jaw": 0.5, "round": 0.25},
+    "ay": {"jaw": 0.5, "spread": 0.2},
+    "eh": {"jaw": 0.38, "spread": 0.3},
+    "er": {"jaw": 0.22, "round": 0.3, "funnel": 0.35},
+    "ey": {"jaw": 0.32, "spread": 0.45},
+    "ih": {"jaw": 0.22, "spread": 0.4},
+    "iy": {"jaw": 0.12, "spread": 0.7},
+    "ow": {"jaw": 0.34, "round": 0.55, "funnel": 0.45},
+    "oy": {"jaw": 0.38, "round": 0.45},
+    "uh": {"jaw": 0.2, "round": 0.45},
+    "uw": {"jaw": 0.12, "round": 0.85, "funnel": 0.25},
+    "p": {"jaw": 0.08, "closure": 1.0, "press": 0.5},
+    "b": {"jaw": 0.08, "closure": 1.0, "press": 0.35},
+    "m": {"jaw": 0.08, "closure": 1.0, "press": 0.25},
+    "f": {"jaw": 0.1, "tuck": 0.85, "upper_up": 0.3},
+    "v": {"jaw": 0.1, "tuck": 0.8, "upper_up": 0.25},
+    "w": {"jaw": 0.12, "round": 0.9},
+    "r": {"jaw": 0.16, "round": 0.4, "funnel": 0.3},
+    "sh": {"jaw": 0.14, "round": 0.35, "funnel": 0.6},
+    "zh": {"jaw": 0.14, "round": 0.35, "funnel": 0.6},
+    "ch": {"jaw": 0.14, "round": 0.3, "funnel": 0.55},
+    "jh": {"jaw": 0.14, "round": 0.3, "funnel": 0.55},
+    "th": {"jaw": 0.16, "spread": 0.1},
+    "dh": {"jaw": 0.16, "spread": 0.1},
+    "s": {"jaw": 0.08, "spread": 0.35},
+    "z": {"jaw": 0.08, "spread": 0.3},
+    "t": {"jaw": 0.14},
+    "d": {"jaw": 0.14},
+    "n": {"jaw": 0.14},
+    "l": {"jaw": 0.2},
+    "k": {"jaw": 0.2},
+    "g": {"jaw": 0.2},
+    "ng": {"jaw": 0.18},
+    "hh": {"jaw": 0.3},
+    "y": {"jaw": 0.14, "spread": 0.45},
+    "pau": {},
+    "sil": {},
+    "sp": {},
 }
 SILENCE = {"pau", "sil", "sp", ""}
 VOWELS = {"aa", "ae", "ah", "ax", "ao", "aw", "ay", "eh", "er", "ey", "ih", "iy", "ow", "oy", "uh", "uw"}
@@ -77,7 +105,9 @@ class Style:
     anticipation_s: float = 0.06  # how early rounding starts
 
 
-def dominance(t: np.ndarray, centre: float, half_len: float, strength: float, before: float, after: float) -> np.ndarray:
+def dominance(
+    t: np.ndarray, centre: float, half_len: float, strength: float, before: float, after: float
+) -> np.ndarray:
     dt = t - centre
     spread = np.where(dt < 0, before, after) + half_len
     return strength * np.exp(-np.abs(dt) / spread)
@@ -141,8 +171,13 @@ def seal(phones: list[tuple[str, float, float]], n_frames: int, offset_s: float 
     return out
 
 
-def weights(phones: list[tuple[str, float, float]], n_frames: int, shape_names: list[str], style: Style = Style(),
-            closure: tuple[float, float] = (1.0, 0.0)) -> np.ndarray:
+def weights(
+    phones: list[tuple[str, float, float]],
+    n_frames: int,
+    shape_names: list[str],
+    style: Style = Style(),
+    closure: tuple[float, float] = (1.0, 0.0),
+) -> np.ndarray:
     """[T, K] ARKit weights for a rig whose shapes are `shape_names`; `closure` = the rig's
     (alpha, beta) with mouthClose = alpha * jawOpen + beta meeting the lips (Rig.closure_coefficients)."""
     a = articulation(phones, n_frames, style)

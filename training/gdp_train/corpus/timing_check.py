@@ -32,7 +32,9 @@ def pocketsphinx_align(audio: Path, text: str, spell_unknown: bool = False) -> l
         raw = w.readframes(w.getnframes())
     if re.search(r"[0-9]", text):
         # The character filter below would drop them and leave their speech aligned as a pause.
-        raise ValueError(f"{audio}: transcript {text!r} has digits; pocketsphinx aligns words, so spell them out (a .lab beside the clip)")
+        raise ValueError(
+            f"{audio}: transcript {text!r} has digits; pocketsphinx aligns words, so spell them out (a .lab beside the clip)"
+        )
     words = re.sub(r"[^a-z' ]", " ", text.lower()).split()
     d = Decoder(samprate=16000, bestpath=False, loglevel="FATAL")
     if spell_unknown:
@@ -49,7 +51,9 @@ def pocketsphinx_align(audio: Path, text: str, spell_unknown: bool = False) -> l
     d.start_utt()
     d.process_raw(raw, full_utt=True)
     d.end_utt()
-    return [(ph.name.lower(), ph.start / 100, (ph.start + ph.duration) / 100) for word in d.get_alignment() for ph in word]
+    return [
+        (ph.name.lower(), ph.start / 100, (ph.start + ph.duration) / 100) for word in d.get_alignment() for ph in word
+    ]
 
 
 def boundary_errors(tts: list, ref: list) -> list[float]:
@@ -68,7 +72,9 @@ def boundary_errors(tts: list, ref: list) -> list[float]:
 def check(corpus: Path, clips: int, engine: str | None = None) -> dict:
     """Median boundary difference over `clips` clips (only voices of `engine` when given)."""
     voice = {s["name"]: s["voice"] for s in read_subjects(corpus)["subjects"]}
-    seqs = sorted(q for q in corpus.glob("S*/sequences/*") if engine is None or voice[q.parts[-3]].startswith(engine + ":"))
+    seqs = sorted(
+        q for q in corpus.glob("S*/sequences/*") if engine is None or voice[q.parts[-3]].startswith(engine + ":")
+    )
     step = max(1, len(seqs) // clips)
     errors, matched, total, failed = [], 0, 0, 0
     for seq in seqs[::step][:clips]:
@@ -83,8 +89,14 @@ def check(corpus: Path, clips: int, engine: str | None = None) -> dict:
         matched += len(e)
         total += sum(1 for p, _, _ in tts if p != "pau")
     errors = np.array(errors)
-    return {"clips": min(clips, len(seqs[::step])), "unaligned_clips": failed, "matched_phones": matched, "tts_phones": total,
-            "median_ms": float(np.median(errors) * 1e3), "p90_ms": float(np.percentile(errors, 90) * 1e3)}
+    return {
+        "clips": min(clips, len(seqs[::step])),
+        "unaligned_clips": failed,
+        "matched_phones": matched,
+        "tts_phones": total,
+        "median_ms": float(np.median(errors) * 1e3),
+        "p90_ms": float(np.percentile(errors, 90) * 1e3),
+    }
 
 
 def main() -> None:
@@ -93,13 +105,15 @@ def main() -> None:
     ap.add_argument("--clips", type=int, default=48)
     ap.add_argument("--per-engine", action="store_true", help="report flite, festival and espeak separately")
     args = ap.parse_args()
-    for engine in (["flite", "festival", "espeak"] if args.per_engine else [None]):
+    for engine in ["flite", "festival", "espeak"] if args.per_engine else [None]:
         try:
             r = check(args.corpus, args.clips, engine)
         except (IndexError, ValueError):
             continue  # no clips of this engine
-        print(f"{engine or 'all voices'}: {r['clips']} clips ({r['unaligned_clips']} not alignable), {r['matched_phones']}/{r['tts_phones']} phones matched: "
-              f"median boundary difference {r['median_ms']:.1f} ms, 90th percentile {r['p90_ms']:.1f} ms")
+        print(
+            f"{engine or 'all voices'}: {r['clips']} clips ({r['unaligned_clips']} not alignable), {r['matched_phones']}/{r['tts_phones']} phones matched: "
+            f"median boundary difference {r['median_ms']:.1f} ms, 90th percentile {r['p90_ms']:.1f} ms"
+        )
 
 
 if __name__ == "__main__":

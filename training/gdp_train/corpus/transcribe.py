@@ -27,7 +27,9 @@ def _model():
 @functools.lru_cache(maxsize=1)
 def _byte_decoder() -> dict[str, int]:
     """GPT-2's byte-level BPE alphabet (Whisper's tokens) back to bytes."""
-    printable = list(range(ord("!"), ord("~") + 1)) + list(range(ord("¡"), ord("¬") + 1)) + list(range(ord("®"), ord("ÿ") + 1))
+    printable = (
+        list(range(ord("!"), ord("~") + 1)) + list(range(ord("¡"), ord("¬") + 1)) + list(range(ord("®"), ord("ÿ") + 1))
+    )
     codes, extra = printable[:], 0
     for b in range(256):
         if b not in printable:
@@ -56,6 +58,9 @@ def transcribe(audio_16k: np.ndarray) -> str:
     padded[: len(audio_16k)] = audio_16k
     mel = whisper_log_mel(padded)[:, :3000]
     model, _ = _model()
-    result = model.generate(ctranslate2.StorageView.from_array(np.ascontiguousarray(mel[None])),
-                            [["<|startoftranscript|>", "<|notimestamps|>"]], beam_size=5)
+    result = model.generate(
+        ctranslate2.StorageView.from_array(np.ascontiguousarray(mel[None])),
+        [["<|startoftranscript|>", "<|notimestamps|>"]],
+        beam_size=5,
+    )
     return decode_tokens(result[0].sequences[0])

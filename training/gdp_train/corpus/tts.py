@@ -84,7 +84,7 @@ def _festival(name: str, text: str, out_wav: Path, stretch: float):
         segs = Path(tmp) / "u.segs"
         script = Path(tmp) / "u.scm"
         script.write_text(
-            f'({FESTIVAL_VOICES[name]})\n(Parameter.set \'Duration_Stretch {stretch})\n'
+            f"({FESTIVAL_VOICES[name]})\n(Parameter.set 'Duration_Stretch {stretch})\n"
             f'(set! u (Utterance Text "{safe}"))\n(utt.synth u)\n(utt.wave.resample u {RATE})\n'
             f'(utt.save.wave u "{out_wav}" \'riff)\n(utt.save.segs u "{segs}")\n'
         )
@@ -94,14 +94,87 @@ def _festival(name: str, text: str, out_wav: Path, stretch: float):
 
 # espeak-ng (en) phoneme mnemonics -> ARPAbet.
 ESPEAK_TO_ARPABET = {
-    "a": "ae", "aa": "ae", "a#": "ax", "A:": "aa", "A@": "aa", "A": "aa", "0": "aa", "@": "ax", "@2": "ax", "@5": "ax",
-    "3:": "er", "3": "er", "@L": "l", "E": "eh", "E2": "eh", "e@": "eh", "eI": "ey", "i:": "iy", "i": "iy", "i@": "iy",
-    "i@3": "iy", "I": "ih", "I2": "ih", "I#": "ih", "O:": "ao", "O": "ao", "O@": "ao", "o@": "ao", "oU": "ow", "oU#": "ow",
-    "OI": "oy", "U": "uh", "U@": "uh", "u:": "uw", "u": "uw", "V": "ah", "aI": "ay", "aI@": "ay", "aI3": "ay", "aU": "aw",
-    "aU@": "aw", "p": "p", "b": "b", "t": "t", "t#": "t", "d": "d", "k": "k", "g": "g", "f": "f", "v": "v", "T": "th",
-    "D": "dh", "s": "s", "z": "z", "S": "sh", "Z": "zh", "tS": "ch", "dZ": "jh", "h": "hh", "m": "m", "n": "n", "n-": "n",
-    "N": "ng", "l": "l", "l-": "l", "r": "r", "r-": "r", "j": "y", "w": "w", "?": "t", "x": "hh", "_": "pau", "_:": "pau",
-    "_!": "pau", "": "pau", "m-": "m", "z#": "z", "w#": "w", "I@": "ih", "O2": "ao", "t2": "t",
+    "a": "ae",
+    "aa": "ae",
+    "a#": "ax",
+    "A:": "aa",
+    "A@": "aa",
+    "A": "aa",
+    "0": "aa",
+    "@": "ax",
+    "@2": "ax",
+    "@5": "ax",
+    "3:": "er",
+    "3": "er",
+    "@L": "l",
+    "E": "eh",
+    "E2": "eh",
+    "e@": "eh",
+    "eI": "ey",
+    "i:": "iy",
+    "i": "iy",
+    "i@": "iy",
+    "i@3": "iy",
+    "I": "ih",
+    "I2": "ih",
+    "I#": "ih",
+    "O:": "ao",
+    "O": "ao",
+    "O@": "ao",
+    "o@": "ao",
+    "oU": "ow",
+    "oU#": "ow",
+    "OI": "oy",
+    "U": "uh",
+    "U@": "uh",
+    "u:": "uw",
+    "u": "uw",
+    "V": "ah",
+    "aI": "ay",
+    "aI@": "ay",
+    "aI3": "ay",
+    "aU": "aw",
+    "aU@": "aw",
+    "p": "p",
+    "b": "b",
+    "t": "t",
+    "t#": "t",
+    "d": "d",
+    "k": "k",
+    "g": "g",
+    "f": "f",
+    "v": "v",
+    "T": "th",
+    "D": "dh",
+    "s": "s",
+    "z": "z",
+    "S": "sh",
+    "Z": "zh",
+    "tS": "ch",
+    "dZ": "jh",
+    "h": "hh",
+    "m": "m",
+    "n": "n",
+    "n-": "n",
+    "N": "ng",
+    "l": "l",
+    "l-": "l",
+    "r": "r",
+    "r-": "r",
+    "j": "y",
+    "w": "w",
+    "?": "t",
+    "x": "hh",
+    "_": "pau",
+    "_:": "pau",
+    "_!": "pau",
+    "": "pau",
+    "m-": "m",
+    "z#": "z",
+    "w#": "w",
+    "I@": "ih",
+    "O2": "ao",
+    "t2": "t",
 }
 
 
@@ -113,9 +186,16 @@ def espeak_to_arpabet(phoneme: str) -> str:
 
 
 class _EspeakEvent(ctypes.Structure):
-    _fields_ = [("type", ctypes.c_int), ("unique_identifier", ctypes.c_uint), ("text_position", ctypes.c_int),
-                ("length", ctypes.c_int), ("audio_position", ctypes.c_int), ("sample", ctypes.c_int),
-                ("user_data", ctypes.c_void_p), ("id", ctypes.c_char * 8)]
+    _fields_ = [
+        ("type", ctypes.c_int),
+        ("unique_identifier", ctypes.c_uint),
+        ("text_position", ctypes.c_int),
+        ("length", ctypes.c_int),
+        ("audio_position", ctypes.c_int),
+        ("sample", ctypes.c_int),
+        ("user_data", ctypes.c_void_p),
+        ("id", ctypes.c_char * 8),
+    ]
 
 
 _ESPEAK = None
@@ -193,5 +273,7 @@ def synthesize(voice: str, text: str, out_wav: Path, stretch: float = 1.0) -> li
     """Writes `out_wav` (16 kHz mono) and returns its ARPAbet phones [(phone, start_s, end_s)]."""
     engine, _, name = voice.partition(":")
     if engine not in ENGINES:
-        raise ValueError(f"unsupported TTS voice {voice!r}; use one of {', '.join(v for vs in VOICE_SETS.values() for v in vs)}")
+        raise ValueError(
+            f"unsupported TTS voice {voice!r}; use one of {', '.join(v for vs in VOICE_SETS.values() for v in vs)}"
+        )
     return ENGINES[engine](name, text, out_wav, stretch)

@@ -21,8 +21,16 @@ from .layout import write_subjects
 
 M_TO_MM = 1000.0
 VOCA_SPLITS = {
-    "train": ["FaceTalk_170728_03272_TA", "FaceTalk_170904_00128_TA", "FaceTalk_170725_00137_TA", "FaceTalk_170915_00223_TA",
-              "FaceTalk_170811_03274_TA", "FaceTalk_170913_03279_TA", "FaceTalk_170904_03276_TA", "FaceTalk_170912_03278_TA"],
+    "train": [
+        "FaceTalk_170728_03272_TA",
+        "FaceTalk_170904_00128_TA",
+        "FaceTalk_170725_00137_TA",
+        "FaceTalk_170915_00223_TA",
+        "FaceTalk_170811_03274_TA",
+        "FaceTalk_170913_03279_TA",
+        "FaceTalk_170904_03276_TA",
+        "FaceTalk_170912_03278_TA",
+    ],
     "val": ["FaceTalk_170811_03275_TA", "FaceTalk_170908_03277_TA"],
     "test": ["FaceTalk_170809_00138_TA", "FaceTalk_170731_00024_TA"],
 }
@@ -69,14 +77,28 @@ def import_vocaset(src: Path, out: Path, flame_masks: Path | None = None, faces:
             write_wav(d / "audio.wav", audio[subject][seq]["audio"], audio[subject][seq]["sample_rate"])
             frames += len(rows)
         subjects.append({"name": subject, "split": split_of(subject)})
-    meta = {"rig": "flame", "rig_path": None, "fps": 60.0, "num_vertices": int(verts.shape[1]), "subjects": subjects, "frames": frames}
+    meta = {
+        "rig": "flame",
+        "rig_path": None,
+        "fps": 60.0,
+        "num_vertices": int(verts.shape[1]),
+        "subjects": subjects,
+        "frames": frames,
+    }
     if flame_masks is not None:
         from ..mesh_io import read_ply_triangles
         from .rig import flame_rig_description
 
-        first = next(s["name"] for s in subjects if s["split"] == "train") if any(s["split"] == "train" for s in subjects) else subjects[0]["name"]
+        first = (
+            next(s["name"] for s in subjects if s["split"] == "train")
+            if any(s["split"] == "train" for s in subjects)
+            else subjects[0]["name"]
+        )
         triangles = read_ply_triangles(faces) if faces is not None else None
-        np.savez(out / "rig.npz", **flame_rig_description(np.load(out / first / "template.npy"), read_flame_lips(flame_masks), triangles))
+        np.savez(
+            out / "rig.npz",
+            **flame_rig_description(np.load(out / first / "template.npy"), read_flame_lips(flame_masks), triangles),
+        )
     return write_subjects(out, meta)
 
 
@@ -84,7 +106,9 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--vocaset", type=Path, required=True)
     ap.add_argument("--out", type=Path, required=True)
-    ap.add_argument("--flame-masks", type=Path, help="FLAME_masks.pkl (its 'lips' vertices): makes the corpus evaluable")
+    ap.add_argument(
+        "--flame-masks", type=Path, help="FLAME_masks.pkl (its 'lips' vertices): makes the corpus evaluable"
+    )
     ap.add_argument("--faces", type=Path, help="a FLAME mesh (.ply) whose triangles the corpus uses (for the MGCN)")
     args = ap.parse_args()
     meta = import_vocaset(args.vocaset, args.out, args.flame_masks, args.faces)

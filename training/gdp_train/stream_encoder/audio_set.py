@@ -60,7 +60,9 @@ def real_clips(folders: list[Path]) -> list[Path]:
     return clips
 
 
-def build(out: Path, real: list[Path], copies: int, val_real: int, tts_sentences: int, seed: int) -> tuple[list[Path], list[Path]]:
+def build(
+    out: Path, real: list[Path], copies: int, val_real: int, tts_sentences: int, seed: int
+) -> tuple[list[Path], list[Path]]:
     rng = np.random.default_rng(seed)
     out.mkdir(parents=True, exist_ok=True)
     train, val = [], []

@@ -47,7 +47,15 @@ from ..corpus.alignments import read_phones_tsv
 from ..features import cache_path
 from .audio_set import OFFLINE_FRONT_END, PHONES
 from .whisper_encoder import WhisperEncoder
-from .windows import SAMPLES_PER_FEATURE, GdpNetWindowing, StreamWindow, offline_windows, pass_mel, running_peak, stream_windows
+from .windows import (
+    SAMPLES_PER_FEATURE,
+    GdpNetWindowing,
+    StreamWindow,
+    offline_windows,
+    pass_mel,
+    running_peak,
+    stream_windows,
+)
 
 ROOT = Path(__file__).resolve().parents[3]
 BASE_WEIGHTS = ROOT / "assets/models/whisper-tiny.en-encoder.safetensors"
@@ -94,13 +102,16 @@ class AnimationLoss:
 
         rig = load_mediapipe()
         if len(rig.neutral) != cfg.num_vertices:
-            raise SystemExit(f"{model_path}: {cfg.num_vertices} vertices; the lip term needs the MediaPipe face's {len(rig.neutral)}")
+            raise SystemExit(
+                f"{model_path}: {cfg.num_vertices} vertices; the lip term needs the MediaPipe face's {len(rig.neutral)}"
+            )
         self.upper, self.lower = torch.from_numpy(rig.upper_lip), torch.from_numpy(rig.lower_lip)
         self.neutral, self.centre = torch.from_numpy(rig.neutral), rig.centre_pair
         # The first animation frame made from a pass with its whole context.
         far = 10 * window.frames
         self.first_whole_pass_frame = next(
-            t for t in range(far) if window.pass_end(int(self.net.rows(t, far, far)[1].max()), far) >= window.frames)
+            t for t in range(far) if window.pass_end(int(self.net.rows(t, far, far)[1].max()), far) >= window.frames
+        )
 
     def sample(self, clips: list[Clip], size: int, rng: random.Random, start_prob: float):
         """A batch of frames, each with the one pass it is made from: (mel [B, T_mel, 80], lo and
@@ -130,7 +141,9 @@ class AnimationLoss:
             targets.append((clip.target[lo] * (1 - f) + clip.target[hi] * f, clip.target[lo], clip.target[hi]))
         lo, hi, frac = (torch.from_numpy(np.stack(x)) for x in zip(*picks))
         want, want_lo, want_hi = (torch.stack(x) for x in zip(*targets))
-        styles = torch.nn.functional.one_hot(torch.tensor([rng.randrange(self.subjects) for _ in mels]), self.subjects).float()
+        styles = torch.nn.functional.one_hot(
+            torch.tensor([rng.randrange(self.subjects) for _ in mels]), self.subjects
+        ).float()
         return torch.stack(mels), lo, hi, frac, want, want_lo, want_hi, styles
 
     def lip_gaps(self, displacements: torch.Tensor) -> torch.Tensor:
@@ -138,12 +151,17 @@ class AnimationLoss:
         d = displacements.reshape(len(displacements), -1, 3)[..., 1]
         return d[:, self.upper] - d[:, self.lower]
 
-    def __call__(self, encoder: WhisperEncoder, batch, scale: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    def __call__(
+        self, encoder: WhisperEncoder, batch, scale: torch.Tensor
+    ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         """(mean squared vertex difference in mm², mean squared inner-lip gap difference in mm²,
         the window rows' scaled feature error)."""
         mel, lo, hi, frac, want, want_lo, want_hi, styles = batch
         rows = encoder(mel)
-        take = lambda idx: torch.gather(rows, 1, idx[..., None].expand(-1, -1, rows.shape[-1]))
+
+        def take(idx: torch.Tensor) -> torch.Tensor:
+            return torch.gather(rows, 1, idx[..., None].expand(-1, -1, rows.shape[-1]))
+
         got_lo, got_hi = take(lo), take(hi)
         streamed = got_lo * (1 - frac[..., None]) + got_hi * frac[..., None]
         with torch.no_grad():
@@ -164,7 +182,9 @@ class AnimationLoss:
         pooled = lipsync.EMPTY
         for c, d in zip(clips, displacements):
             if c.phones is not None:
-                pooled += lipsync.score(lipsync.centre_gap_mm((self.neutral + d).numpy(), *self.centre), c.phones, self.net.fps)
+                pooled += lipsync.score(
+                    lipsync.centre_gap_mm((self.neutral + d).numpy(), *self.centre), c.phones, self.net.fps
+                )
         return pooled
 
     @torch.no_grad()
@@ -199,8 +219,10 @@ class Validation:
 
     def __str__(self) -> str:
         s, o = self.streamed, self.offline
-        return (f"{self.distance_mm:.4f} mm, closes {s.closed} of {s.bilabials} p/b/m (offline {o.closed}), "
-                f"correlation {s.openness_correlation:.3f} (offline {o.openness_correlation:.3f})")
+        return (
+            f"{self.distance_mm:.4f} mm, closes {s.closed} of {s.bilabials} p/b/m (offline {o.closed}), "
+            f"correlation {s.openness_correlation:.3f} (offline {o.openness_correlation:.3f})"
+        )
 
 
 def channel_scale(clips: list[Clip]) -> torch.Tensor:
@@ -215,22 +237,34 @@ def scaled_mse(pred: torch.Tensor, target: torch.Tensor, scale: torch.Tensor) ->
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--audio", type=Path, required=True, help="an audio set (`python -m gdp_train.stream_encoder.audio_set`)")
-    ap.add_argument("--window", type=StreamWindow.from_name, required=True, help="whisper-tiny.en-stream-c<ms>-h<ms>-r<ms>")
+    ap.add_argument(
+        "--audio", type=Path, required=True, help="an audio set (`python -m gdp_train.stream_encoder.audio_set`)"
+    )
+    ap.add_argument(
+        "--window", type=StreamWindow.from_name, required=True, help="whisper-tiny.en-stream-c<ms>-h<ms>-r<ms>"
+    )
     ap.add_argument("--out", type=Path, required=True)
     ap.add_argument("--base", type=Path, default=BASE_WEIGHTS)
     ap.add_argument("--model", type=Path, default=OFFLINE_MODEL, help="the offline model the stream must reproduce")
-    ap.add_argument("--feature-weight", type=float, default=0.1,
-                    help="the feature term's share of the loss at the start")
-    ap.add_argument("--lip-weight", type=float, default=0.4,
-                    help="the inner-lip gap term's share of the loss at the start (the whole face's is the rest)")
+    ap.add_argument(
+        "--feature-weight", type=float, default=0.1, help="the feature term's share of the loss at the start"
+    )
+    ap.add_argument(
+        "--lip-weight",
+        type=float,
+        default=0.4,
+        help="the inner-lip gap term's share of the loss at the start (the whole face's is the rest)",
+    )
     ap.add_argument("--steps", type=int, default=3000)
     ap.add_argument("--batch", type=int, default=24, help="frames (each with its encoder pass) per step")
     ap.add_argument("--lr", type=float, default=5e-5)
     ap.add_argument("--start-prob", type=float, default=0.25)
     ap.add_argument("--validate-every", type=int, default=250)
-    ap.add_argument("--tune", default="",
-                    help="comma-separated parameter-name prefixes to train, e.g. blocks.3,final_norm (default: all)")
+    ap.add_argument(
+        "--tune",
+        default="",
+        help="comma-separated parameter-name prefixes to train, e.g. blocks.3,final_norm (default: all)",
+    )
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--seed", type=int, default=0)
     a = ap.parse_args()
@@ -246,13 +280,24 @@ def main() -> None:
     if not base.streamed.bilabials:
         raise SystemExit(f"{a.audio}: no validation clip has {PHONES} with p/b/m; rebuild the audio set")
     must_close = min(base.streamed.closed, base.offline.closed)
-    print(f"{len(train)} training / {len(val)} validation clips; {a.window.name}; "
-          f"validation, Whisper as it is streamed: {base}; checkpoints must close {must_close}", flush=True)
+    print(
+        f"{len(train)} training / {len(val)} validation clips; {a.window.name}; "
+        f"validation, Whisper as it is streamed: {base}; checkpoints must close {must_close}",
+        flush=True,
+    )
     with torch.no_grad():  # the two terms' sizes for Whisper as it is, to weigh them
-        anim0, lips0, feat0 = np.mean([[x.item() for x in animation(encoder, animation.sample(train, a.batch, rng, a.start_prob), scale)]
-                                       for _ in range(4)], axis=0)
+        anim0, lips0, feat0 = np.mean(
+            [
+                [x.item() for x in animation(encoder, animation.sample(train, a.batch, rng, a.start_prob), scale)]
+                for _ in range(4)
+            ],
+            axis=0,
+        )
     face_share = 1 - a.feature_weight - a.lip_weight
-    feature_weight, lip_weight = a.feature_weight / face_share * anim0 / feat0, a.lip_weight / face_share * anim0 / lips0
+    feature_weight, lip_weight = (
+        a.feature_weight / face_share * anim0 / feat0,
+        a.lip_weight / face_share * anim0 / lips0,
+    )
     prefixes = [p for p in a.tune.split(",") if p]
     for name, p in encoder.named_parameters():
         p.requires_grad_(not prefixes or any(name.startswith(x) for x in prefixes))
@@ -262,7 +307,9 @@ def main() -> None:
     opt = torch.optim.AdamW(tuned, lr=a.lr, weight_decay=0.0)
     warmup = max(1, min(100, a.steps // 10))
     sched = torch.optim.lr_scheduler.LambdaLR(
-        opt, lambda s: min(1.0, (s + 1) / warmup) * (0.1 + 0.9 * 0.5 * (1 + math.cos(math.pi * min(s, a.steps) / a.steps))))
+        opt,
+        lambda s: min(1.0, (s + 1) / warmup) * (0.1 + 0.9 * 0.5 * (1 + math.cos(math.pi * min(s, a.steps) / a.steps))),
+    )
     best, best_step, t0, running = base.distance_mm, 0, time.time(), None
     for step in range(1, a.steps + 1):
         anim, lips, feat = animation(encoder, animation.sample(train, a.batch, rng, a.start_prob), scale)
@@ -276,23 +323,41 @@ def main() -> None:
         running = now if running is None else 0.98 * running + 0.02 * now
         if step % a.validate_every == 0 or step == a.steps:
             got = animation.validate(encoder, val, offline)
-            print(f"step {step}: train {running[0]:.4f} mm² / lips {running[1]:.4f} mm² / features {running[2]:.4f} "
-                  f"(at the start {anim0:.4f} / {lips0:.4f} / {feat0:.4f}); "
-                  f"validation {got}, {time.time() - t0:.0f} s", flush=True)
+            print(
+                f"step {step}: train {running[0]:.4f} mm² / lips {running[1]:.4f} mm² / features {running[2]:.4f} "
+                f"(at the start {anim0:.4f} / {lips0:.4f} / {feat0:.4f}); "
+                f"validation {got}, {time.time() - t0:.0f} s",
+                flush=True,
+            )
             err = got.distance_mm
             if err < best and got.streamed.closed >= must_close:
                 best, best_step = err, step
                 a.out.parent.mkdir(parents=True, exist_ok=True)
-                encoder.save(a.out, {
-                    "stream_window": a.window.name,
-                    "source": "Whisper tiny.en's encoder (" + encoder.source_metadata.get("source", str(a.base)) + "), fine-tuned by gdp_train.stream_encoder.train",
-                    "license": encoder.source_metadata.get("license", ""),
-                    "training": json.dumps({"command": " ".join(sys.argv[1:]), "step": step, "validation_mm": err, "base_validation_mm": base.distance_mm,
-                                           "validation_closed": got.streamed.closed, "validation_bilabials": got.streamed.bilabials}),
-                })
+                encoder.save(
+                    a.out,
+                    {
+                        "stream_window": a.window.name,
+                        "source": "Whisper tiny.en's encoder ("
+                        + encoder.source_metadata.get("source", str(a.base))
+                        + "), fine-tuned by gdp_train.stream_encoder.train",
+                        "license": encoder.source_metadata.get("license", ""),
+                        "training": json.dumps(
+                            {
+                                "command": " ".join(sys.argv[1:]),
+                                "step": step,
+                                "validation_mm": err,
+                                "base_validation_mm": base.distance_mm,
+                                "validation_closed": got.streamed.closed,
+                                "validation_bilabials": got.streamed.bilabials,
+                            }
+                        ),
+                    },
+                )
     if not best_step:
-        raise SystemExit(f"no checkpoint came closer to the offline animation than Whisper as it is ({base}) "
-                         f"while closing {must_close} p/b/m; nothing written")
+        raise SystemExit(
+            f"no checkpoint came closer to the offline animation than Whisper as it is ({base}) "
+            f"while closing {must_close} p/b/m; nothing written"
+        )
     print(f"best validation {best:.4f} mm at step {best_step} (Whisper as it is {base.distance_mm:.4f} mm) -> {a.out}")
 
 

@@ -58,16 +58,31 @@ class WhisperEncoder(nn.Module):
     # The converted file's names: (ours, theirs), per layer and at the top.
     @staticmethod
     def _names(n_layers: int) -> list[tuple[str, str]]:
-        names = [("conv1.weight", "encoder.conv1.weight"), ("conv1.bias", "encoder.conv1.bias"),
-                 ("conv2.weight", "encoder.conv2.weight"), ("conv2.bias", "encoder.conv2.bias"),
-                 ("final_norm.weight", "encoder.layer_norm.gamma"), ("final_norm.bias", "encoder.layer_norm.beta")]
-        for l in range(n_layers):
-            p = f"encoder.layer_{l}"
+        names = [
+            ("conv1.weight", "encoder.conv1.weight"),
+            ("conv1.bias", "encoder.conv1.bias"),
+            ("conv2.weight", "encoder.conv2.weight"),
+            ("conv2.bias", "encoder.conv2.bias"),
+            ("final_norm.weight", "encoder.layer_norm.gamma"),
+            ("final_norm.bias", "encoder.layer_norm.beta"),
+        ]
+        for layer in range(n_layers):
+            p = f"encoder.layer_{layer}"
             for ours, theirs in [("attn_norm", "self_attention.layer_norm"), ("ffn_norm", "ffn.layer_norm")]:
-                names += [(f"blocks.{l}.{ours}.weight", f"{p}.{theirs}.gamma"), (f"blocks.{l}.{ours}.bias", f"{p}.{theirs}.beta")]
-            for ours, theirs in [("qkv", "self_attention.linear_0"), ("attn_out", "self_attention.linear_1"),
-                                 ("ffn_in", "ffn.linear_0"), ("ffn_out", "ffn.linear_1")]:
-                names += [(f"blocks.{l}.{ours}.weight", f"{p}.{theirs}.weight"), (f"blocks.{l}.{ours}.bias", f"{p}.{theirs}.bias")]
+                names += [
+                    (f"blocks.{layer}.{ours}.weight", f"{p}.{theirs}.gamma"),
+                    (f"blocks.{layer}.{ours}.bias", f"{p}.{theirs}.beta"),
+                ]
+            for ours, theirs in [
+                ("qkv", "self_attention.linear_0"),
+                ("attn_out", "self_attention.linear_1"),
+                ("ffn_in", "ffn.linear_0"),
+                ("ffn_out", "ffn.linear_1"),
+            ]:
+                names += [
+                    (f"blocks.{layer}.{ours}.weight", f"{p}.{theirs}.weight"),
+                    (f"blocks.{layer}.{ours}.bias", f"{p}.{theirs}.bias"),
+                ]
         return names
 
     @classmethod
@@ -92,7 +107,10 @@ class WhisperEncoder(nn.Module):
         from safetensors.torch import save_file
 
         state = self.state_dict()
-        out = {theirs: state[ours].detach().to(torch.float16).contiguous() for ours, theirs in self._names(self.config["n_layers"])}
+        out = {
+            theirs: state[ours].detach().to(torch.float16).contiguous()
+            for ours, theirs in self._names(self.config["n_layers"])
+        }
         out["encoder.position_encodings.encodings"] = self.positions.to(torch.float16).contiguous()
         save_file(out, str(path), metadata={"whisper_config": json.dumps(self.config), **metadata})
 

@@ -32,6 +32,7 @@ NAME = re.compile(r"^whisper-tiny\.en-stream-c(\d+)-h(\d+)-r(\d+)$")
 @dataclass(frozen=True)
 class StreamWindow:
     """Feature frames (20 ms) of past context, hop and right context per encoder pass."""
+
     context: int
     hop: int
     right: int
@@ -71,6 +72,7 @@ class StreamWindow:
 class GdpNetWindowing:
     """How GdpNet's windows read the features: W frames, `past` of them before the animated one,
     at `fps` from features at `feature_fps` (linear interpolation, as `SpeechFeatures::resample`)."""
+
     w: int
     past: int
     fps: float
@@ -110,7 +112,9 @@ def running_peak(audio: torch.Tensor) -> torch.Tensor:
 
 
 @torch.no_grad()
-def stream_windows(encoder: WhisperEncoder, audio: torch.Tensor, window: StreamWindow, net: GdpNetWindowing) -> torch.Tensor:
+def stream_windows(
+    encoder: WhisperEncoder, audio: torch.Tensor, window: StreamWindow, net: GdpNetWindowing
+) -> torch.Tensor:
     """[T, W, D]: every animation frame's GdpNet window as the stream builds it."""
     n_feat, n_anim = net.counts(len(audio))
     peak = running_peak(audio)
@@ -125,7 +129,9 @@ def stream_windows(encoder: WhisperEncoder, audio: torch.Tensor, window: StreamW
         return passes[end]
 
     def rows(start: int, feats: torch.Tensor, lo: np.ndarray, hi: np.ndarray, f: torch.Tensor) -> torch.Tensor:
-        row = lambda i: feats[torch.from_numpy(np.clip(i - start, 0, len(feats) - 1))]
+        def row(i: np.ndarray) -> torch.Tensor:
+            return feats[torch.from_numpy(np.clip(i - start, 0, len(feats) - 1))]
+
         return row(lo) * (1 - f) + row(hi) * f
 
     out = []

@@ -153,3 +153,58 @@ def test_words_outside_the_dictionary_are_spelled_by_espeak(tmp_path):
         pocketsphinx_align(wav, "they sent him to the workhouse")
     phones = [p for p, _, _ in pocketsphinx_align(wav, "they sent him to the workhouse", spell_unknown=True)]
     assert phones[-4:-1] == ["hh", "aw", "s"] or phones[-3:] == ["hh", "aw", "s"], phones
+
+
+def test_many_voices_puts_held_out_speakers_in_validation_only(smoke, tmp_path):
+    import json
+    import shutil
+
+    from gdp_train.audio_io import resample_fft, write_wav
+    from gdp_train.corpus import tts
+    from gdp_train.corpus.layout import read_subjects
+    from gdp_train.corpus.many_voices import align_all, report
+    from gdp_train.corpus.real_speech import write_real_corpus
+    from gdp_train.corpus.real_voices import add_aligned
+
+    # Two VCTK-named speakers, one of them held out by the rule (p227), each one FLAC clip at 22.05 kHz.
+    root = tmp_path / "train"
+    (root / "vctk").mkdir(parents=True)
+    text = "The quick brown fox jumps over the lazy dog, then speaks to a mouse."
+    tts.synthesize("flite:slt", text, tmp_path / "fox.wav")
+    x, _ = read_wav_mono(tmp_path / "fox.wav")
+    write_wav(tmp_path / "fox22k.wav", resample_fft(x, 16000, 22050), 22050)
+    for name in ("p227_001", "p225_001"):
+        subprocess.run(
+            ["ffmpeg", "-v", "error", "-y", "-i", str(tmp_path / "fox22k.wav"), str(root / "vctk" / f"{name}.flac")],
+            check=True,
+        )
+        (root / "vctk" / f"{name}.lab").write_text(text)
+    (root / "vctk" / "unaligned_001.flac").write_bytes(b"not audio")
+    clips = list_clips(root)
+    held = held_out_speakers(clips)
+    assert held == {"vctk/p227"}
+    aligned, skipped = align_all(clips, tmp_path / "cache", workers=1, held=held)
+    assert [c.speaker for c, _, _ in aligned] == ["vctk/p225", "vctk/p227"] and [c.audio.name for c, _ in skipped] == [
+        "unaligned_001.flac"
+    ]
+    rep = report(aligned, skipped, held)
+    assert {(r["split"], r["clips"], r["skipped"]) for r in rep["rows"]} == {("train", 1, 1), ("val", 1, 0)}
+    assert rep["validation_speakers"] == 1 and rep["rows"][0]["bilabials"] > 0
+    # Cached: a second pass aligns nothing again (the cache holds transcript and phones).
+    assert (tmp_path / "cache" / "vctk" / "p227_001.phones.tsv").exists()
+
+    corpus = tmp_path / "corpus"
+    shutil.copytree(smoke, corpus)
+    add_aligned(corpus, [(c.audio, t, p, c.speaker in held) for c, t, p in aligned], 1, "real_speech_train")
+    assert (corpus / "S00/sequences/real_p225_001/audio.flac").exists() and not (
+        corpus / "S00/sequences/real_p227_001"
+    ).exists()
+    assert (corpus / "S01/sequences/real_p227_001/source.txt").read_text().strip() == "real:real_speech_train"
+    val = tmp_path / "val"
+    write_real_corpus(
+        val, [(c.audio, p, {"speaker": c.speaker, "text": t}) for c, t, p in aligned if c.speaker in held]
+    )
+    entry = read_subjects(val)["subjects"][0]["clips"][0]
+    assert entry["speaker"] == "vctk/p227" and "text" not in entry
+    assert (val / "real/sequences/000/text.txt").read_text().strip() == text
+    assert json.loads((val / "subjects.json").read_text())["subjects"][0]["split"] == "real"

@@ -104,7 +104,12 @@ def report(aligned: list[tuple[Clip, str, list]], skipped: list[tuple[Clip, str]
         make_up[key] = make_up.get(key, 0) + 1
     return {
         "rows": [
-            {**r, "speakers": len(r["speakers"]), "minutes": round(r.pop("seconds") / 60, 2)} for r in rows.values()
+            {
+                **{k: v for k, v in r.items() if k != "seconds"},
+                "speakers": len(r["speakers"]),
+                "minutes": round(r["seconds"] / 60, 2),
+            }
+            for r in rows.values()
         ],
         "skipped": [f"{c.folder}/{reason}" for c, reason in skipped],
         "validation_speakers": len(val_speakers),

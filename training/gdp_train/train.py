@@ -83,6 +83,16 @@ def best_style_error_mm(model: GdpNet, data: FrameData) -> float:
     return total / len(data)
 
 
+def learning_rate_schedule(opt: torch.optim.Optimizer, name: str, total_steps: int, lr: float):
+    """[train] lr_schedule: "constant" (the paper's Adam at one rate) or "cosine" (ours: from lr down to
+    lr / 10 over all steps, so the last epochs refine instead of jittering around the minimum)."""
+    if name == "constant":
+        return torch.optim.lr_scheduler.LambdaLR(opt, lambda step: 1.0)
+    if name == "cosine":
+        return torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=max(total_steps, 1), eta_min=lr / 10)
+    raise ValueError(f"[train] lr_schedule = {name!r}: use constant or cosine")
+
+
 def mesh_codes(mgcn_path: Path, targets: torch.Tensor, batch: int = 512) -> torch.Tensor:
     """r_hat [F, 64]: the frozen MGCN encoder's code of every ground-truth frame [F, 3N]."""
     from .mgcn import load_mgcn
@@ -146,6 +156,7 @@ def train(corpus_dir: Path, cfg: dict, out: Path, log: Path | None = None) -> di
     history, best, best_state, started = [], float("inf"), None, time.time()
     # A progress bar over all steps on a terminal; piped (logs, CI), only the line per epoch below.
     steps = -(-len(train_data.pair_starts) // t["batch_pairs"])
+    schedule = learning_rate_schedule(opt, t.get("lr_schedule", "constant"), t["epochs"] * steps, t["lr"])
     bar = tqdm(
         total=t["epochs"] * steps, unit="step", dynamic_ncols=True, disable=not (dist.is_main and sys.stderr.isatty())
     )
@@ -164,6 +175,7 @@ def train(corpus_dir: Path, cfg: dict, out: Path, log: Path | None = None) -> di
             opt.zero_grad()
             (loss * share).backward()
             opt.step()
+            schedule.step()
             losses_epoch.append(float(loss.detach()))
         val = best_style_error_mm(model, val_data)
         elapsed = time.time() - started

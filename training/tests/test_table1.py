@@ -88,6 +88,7 @@ def test_configs_hold_every_setting_the_trainer_reads(name):
         "batch_pairs",
         "lambda_v",
         "lambda_c",
+        "lr_schedule",
         "pca_components",
         "seed",
         "threads",

@@ -16,7 +16,8 @@ from pathlib import Path
 import numpy as np
 
 from .audio_io import write_wav
-from .whisper_golden import CLIP, read_wav_16k, whisper_log_mel
+from .whisper_golden import CLIP, read_wav_16k
+from .whisper_mel import whisper_log_mel
 
 
 def numbers(text: str) -> list[float]:

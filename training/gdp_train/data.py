@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from .corpus.layout import read_subjects
+from .corpus.layout import read_subjects, sequence_source
 from .features import ensure_features, resample
 
 
@@ -166,15 +166,6 @@ class Corpus:
         if region is not None:
             deltas = deltas[:, region]
         return (weights @ deltas.reshape(len(deltas), -1)).astype(np.float32)
-
-
-def sequence_source(subject: dict, folder: Path) -> str:
-    """Who speaks a sequence: its own source.txt (real or neural voices added to a TTS subject),
-    else the subject's TTS voice, else "real" (the real-speech corpus)."""
-    own = folder / "source.txt"
-    if own.exists():
-        return own.read_text().strip()
-    return subject.get("voice", "real")
 
 
 def window_index(n: int, window: int, past: int | None = None) -> np.ndarray:

@@ -24,10 +24,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .corpus.teacher import SILENCE, normalise_phone
+from .corpus.teacher import BILABIALS, SILENCE, normalise_phone
 
 OPEN_VOWELS = {"aa", "ae", "ah", "ao", "aw", "ay", "eh"}
-BILABIALS = {"p", "b", "m"}
 CLOSED_FRACTION = 0.25
 SMOOTH_FRAMES = 7
 REST_PAUSE_S = 0.3

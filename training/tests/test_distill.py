@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import torch
 
-from gdp_train.corpus import distill
+from gdp_train import distill
 from gdp_train.data import Corpus
 from gdp_train.evaluate import predict
 from gdp_train.model import GdpNet, GdpNetConfig, save_gdpnet

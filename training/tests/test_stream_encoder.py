@@ -13,7 +13,8 @@ from gdp_train.audio_io import read_wav_mono, write_wav
 from gdp_train.features import ROOT, gdp_binary
 from gdp_train.model import load_gdpnet
 from gdp_train.stream_encoder import audio_set
-from gdp_train.stream_encoder.whisper_encoder import WhisperEncoder, log10_mel, normalise
+from gdp_train.stream_encoder.whisper_encoder import WhisperEncoder
+from gdp_train.whisper_mel import log10_mel, normalise
 from gdp_train.stream_encoder.windows import GdpNetWindowing, StreamWindow, stream_windows
 
 FOX = ROOT / "tests/data/speech/espeak_fox_16k.wav"

@@ -20,9 +20,8 @@ from pathlib import Path
 import numpy as np
 
 from ..audio_io import read_wav_mono, resample_fft, write_wav
-from ..data import sequence_source
 from .alignments import read_phones_tsv, write_phones_tsv
-from .layout import read_subjects, write_subjects
+from .layout import read_subjects, sequence_source, write_subjects
 
 RATE = 16_000
 WHISPER_MAX_S = 30.0

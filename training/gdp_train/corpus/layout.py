@@ -41,3 +41,12 @@ def read_subjects(root: Path) -> dict:
             f"{path} not found: {root} is not a corpus (make one with python -m gdp_train.corpus.generate)"
         )
     return json.loads(path.read_text())
+
+
+def sequence_source(subject: dict, folder: Path) -> str:
+    """Who speaks a sequence: its own source.txt (real or neural voices added to a TTS subject),
+    else the subject's TTS voice, else "real" (the real-speech corpus)."""
+    own = folder / "source.txt"
+    if own.exists():
+        return own.read_text().strip()
+    return subject.get("voice", "real")

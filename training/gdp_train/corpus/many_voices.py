@@ -28,11 +28,10 @@ import json
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-from ..lipsync import BILABIALS
 from .real_speech import write_real_corpus
 from .real_voices import add_aligned, align
 from .speakers import Clip, held_out_speakers, list_clips
-from .teacher import normalise_phone
+from .teacher import BILABIALS, normalise_phone
 
 
 def _align_one(job: tuple[Path, Path, bool]) -> tuple[str, list | str]:

@@ -27,7 +27,7 @@ from ..audio_io import read_audio_mono, resample_fft, write_wav
 from . import teacher
 from .alignments import read_phones_tsv, write_phones_tsv
 from .generate import write_teacher_targets
-from .layout import read_subjects, write_subjects
+from .layout import read_subjects, sequence_source, write_subjects
 from .rig import load_ict, load_mediapipe
 from .timing_check import pocketsphinx_align
 from .transcribe import RATE, transcribe
@@ -147,7 +147,6 @@ def add_real_voices(corpus: Path, data: Path, styles_per_clip: int, val_clips: i
 
 def summary(corpus: Path) -> list[dict]:
     """Hours of speech per voice source and split (each sequence counted once per subject that speaks it)."""
-    from ..data import sequence_source
 
     meta = read_subjects(corpus)
     fps = float(meta["fps"])

@@ -50,7 +50,7 @@ def transcribe(audio_16k: np.ndarray) -> str:
     """English text of up to 30 s of 16 kHz audio."""
     import ctranslate2
 
-    from ..whisper_golden import whisper_log_mel
+    from ..whisper_mel import whisper_log_mel
 
     if len(audio_16k) > WHISPER_SAMPLES:
         raise ValueError(f"{len(audio_16k) / RATE:.1f} s is longer than Whisper's 30 s window")

@@ -113,20 +113,3 @@ class WhisperEncoder(nn.Module):
         }
         out["encoder.position_encodings.encodings"] = self.positions.to(torch.float16).contiguous()
         save_file(out, str(path), metadata={"whisper_config": json.dumps(self.config), **metadata})
-
-
-def log10_mel(audio: torch.Tensor) -> torch.Tensor:
-    """Whisper's log10 mel before normalisation, as gdp-core's `MelSpectrogram::log10_mel`:
-    audio [..., N] (16 kHz) -> [..., floor(N / 160), 80]."""
-    from ..whisper_golden import slaney_mel_filters
-
-    stft = torch.stft(audio, 400, 160, window=torch.hann_window(400), return_complex=True)
-    power = stft[..., :-1].abs() ** 2  # [..., 201, T]
-    mel = torch.from_numpy(slaney_mel_filters()) @ power
-    return torch.clamp(mel, min=1e-10).log10().transpose(-1, -2)
-
-
-def normalise(log: torch.Tensor, peak: float | torch.Tensor) -> torch.Tensor:
-    """Whisper's normalisation of a log10 mel with peak `peak` (a number, or one per item [..., 1, 1]):
-    floored at peak - 8, then (x + 4) / 4."""
-    return (torch.maximum(log, torch.as_tensor(peak) - 8.0) + 4.0) / 4.0

@@ -22,7 +22,8 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
-from .whisper_encoder import WhisperEncoder, log10_mel, normalise
+from ..whisper_mel import log10_mel, normalise
+from .whisper_encoder import WhisperEncoder
 
 SAMPLES_PER_FEATURE = 320  # 16 kHz, 50 fps
 PASS_BLEND = 0.5  # as gdp_core::stream::PASS_BLEND

@@ -2,7 +2,7 @@
 model, which sees 197 ms of the future) to reproduce a teacher (the offline default, which sees
 the whole clip), rather than to reproduce the rig's phone-driven targets as its own seed would.
 
-    python -m gdp_train.corpus.distill --corpus ../data/corpus-lj \\
+    python -m gdp_train.distill --corpus ../data/corpus-lj \\
         --teacher ../assets/models/gdpnet-default.safetensors --out ../data/corpus-lj-distill
 
 Every file of the source corpus is linked, not copied (audio, phones, cached features), except
@@ -20,10 +20,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..data import Corpus
-from ..evaluate import predict
-from ..model import load_gdpnet
-from .layout import write_subjects
+from .corpus.layout import write_subjects
+from .data import Corpus
+from .evaluate import predict
+from .model import load_gdpnet
 
 
 def build(corpus_dir: Path, teacher_path: Path, out: Path, mix: float = 1.0) -> int:

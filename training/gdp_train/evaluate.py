@@ -106,18 +106,19 @@ def lipsync_scores(
     model_path: Path,
     corpus_dir: Path,
     splits=("val", "test"),
-    style: int = 0,
+    style: int | None = None,
     region: str = "mouth",
     encoder_window: tuple[float, float] | None = None,
 ) -> list[dict]:
-    """Lip sync (gdp_train.lipsync) of a model conditioned on training subject `style` (0: what `gdp
-    animate` shows by default), and of the teacher's own targets (the ceiling), per split and voice
+    """Lip sync (gdp_train.lipsync) of a model conditioned on training subject `style` (None: the
+    model's default style, what `gdp animate` shows when no --style is given), and of the teacher's own targets (the ceiling), per split and voice
     source, and per clip of a "real" split (and per speaker where its subjects.json names them, as the
     held-out voices of corpus.many_voices do). Sequences need a phones.tsv."""
     from .corpus.alignments import read_phones_tsv
 
     model = load_gdpnet(str(model_path))
     cfg = model.cfg
+    style = cfg.default_style_index if style is None else style
     corpus = Corpus(corpus_dir, cfg.front_end, cfg.feature_fps, region=region, encoder_window=encoder_window)
     upper, lower = corpus.centre_pair()
     speakers = {
@@ -203,7 +204,9 @@ def main() -> None:
     )
     ap.add_argument("--splits", default="val,test", help="comma-separated splits (a real-speech corpus has 'real')")
     ap.add_argument(
-        "--lipsync", action="store_true", help="score lip sync (closure on p/b/m, openness correlation) as S00 instead"
+        "--lipsync",
+        action="store_true",
+        help="score lip sync (closure on p/b/m, openness correlation) in the model's default style instead",
     )
     ap.add_argument(
         "--encoder-window",

@@ -39,6 +39,18 @@ class GdpNetConfig:
     # Animation frames after the animated one its window reads; None: the paper's centred window,
     # W/2 - 1 (gdp_core::GdpNetConfig::window_future_frames).
     window_future_frames: int | None = None
+    # The subject `gdp` animates as when no style is asked for (gdp_core::GdpNetConfig::default_style;
+    # chosen by gdp_train.default_style); None: subject 0, as in files written before the field.
+    default_style: str | None = None
+
+    @property
+    def default_style_index(self) -> int:
+        """The training subject index of `default_style` (0 when it is None)."""
+        if self.default_style is None:
+            return 0
+        if self.default_style not in self.subject_names:
+            raise ValueError(f"default_style {self.default_style!r} is not one of the subjects {self.subject_names}")
+        return self.subject_names.index(self.default_style)
 
     @property
     def num_subjects(self) -> int:
@@ -58,8 +70,9 @@ class GdpNetConfig:
 
     def to_json(self) -> str:
         fields = dataclasses.asdict(self)
-        if fields["window_future_frames"] is None:  # as files written before the field
-            del fields["window_future_frames"]
+        for optional in ("window_future_frames", "default_style"):
+            if fields[optional] is None:  # as files written before the field
+                del fields[optional]
         return json.dumps(fields)
 
     @classmethod

@@ -39,8 +39,9 @@ pub struct AnimateArgs {
     #[command(flatten)]
     pub input: InputArgs,
     /// Speaking style: a subject name (S00–S07 for the shipped model; `gdp info` lists a model's),
-    /// its index, or a blend `S01=0.5,S04=0.5`. Default: subject 0.
-    #[arg(long, default_value = "0")]
+    /// its index, a blend `S01=0.5,S04=0.5`, or `default`: the style the model names as its default
+    /// (`gdp info` shows it; subject 0 when it names none).
+    #[arg(long, default_value = "default")]
     pub style: String,
     /// Output, by extension: `.npy` ([T, N, 3] float32 positions); `.glb` (the rig's morph targets and a
     /// weights animation at 60 fps; with --character, that character animated); `.csv` (Live Link
@@ -221,7 +222,7 @@ impl OutputWriter {
         let plan = match (kind, &args.character) {
             (OutputKind::Glb, Some(character)) => {
                 let plan = RetargetPlan::new(character, solver.names())?;
-                for (node, mesh, drives) in &plan.nodes {
+                for (node, mesh, drives) in &plan.targets.nodes {
                     eprintln!(
                         "{}: node {node} (mesh `{mesh}`): {} of {} morph targets driven",
                         character.display(),
@@ -229,11 +230,11 @@ impl OutputWriter {
                         drives.len()
                     );
                 }
-                if !plan.missing.is_empty() {
+                if !plan.targets.missing.is_empty() {
                     eprintln!(
                         "warning: {} lacks shapes the model drives, so they will not show: {}",
                         character.display(),
-                        plan.missing.join(", ")
+                        plan.targets.missing.join(", ")
                     );
                 }
                 Some(plan)
@@ -342,10 +343,8 @@ impl OutputWriter {
     }
 }
 
+/// One clip to `--out` (`--out-dir` is [`crate::animate_many::run`]'s).
 pub fn run(args: AnimateArgs) -> Result<()> {
-    if let Some(dir) = &args.out_dir {
-        return crate::animate_many::run(&args, dir);
-    }
     let out = args.out.clone().context("give --out or --out-dir")?;
     // Everything the options say is checked before any long work.
     if let Some(more) = args.more_clips.first() {

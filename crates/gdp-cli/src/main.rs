@@ -64,7 +64,10 @@ fn main() -> anyhow::Result<()> {
     // A bad GDP_KERNELS is refused here rather than warned about at the first product.
     let path = gdp_core::nn::kernel_path::check_environment()?;
     match cli.command {
-        Command::Animate(args) => animate::run(args),
+        Command::Animate(args) => match args.out_dir.clone() {
+            Some(dir) => animate_many::run(&args, &dir),
+            None => animate::run(args),
+        },
         Command::Features(args) => animate::features(args),
         Command::Stream(args) => stream::run(args),
         Command::Bench(args) => bench::run(args),

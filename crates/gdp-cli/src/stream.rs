@@ -11,7 +11,7 @@ use anyhow::{bail, Context, Result};
 use gdp_core::audio::clip::{MAX_RATE_HZ, MIN_RATE_HZ};
 use gdp_core::audio::resample::StreamResampler;
 use gdp_core::cli::{LiveReceiverArgs, MotionArgs, StreamWindowArgs};
-use gdp_core::export::live_receivers::LiveReceivers;
+use gdp_core::live::LiveReceivers;
 use gdp_core::npy_recorder::NpyRecorder;
 use gdp_core::rig::arkit::in_arkit_spelling;
 use gdp_core::shipped::Shipped;
@@ -63,9 +63,9 @@ pub struct StreamArgs {
     /// a closed pipe keeps everything streamed.
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Speaking style: a subject name (S00–S07 for the shipped model), its index, or a blend
-    /// `S01=0.5,S04=0.5`.
-    #[arg(long, default_value = "0")]
+    /// Speaking style: a subject name (S00–S07 for the shipped model), its index, a blend
+    /// `S01=0.5,S04=0.5`, or `default` (the model's default style; see `gdp animate --help`).
+    #[arg(long, default_value = "default")]
     pub style: String,
     /// Model weights. Default: the shipped model (the one `gdp animate` uses).
     #[arg(long)]

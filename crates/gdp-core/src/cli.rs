@@ -8,6 +8,7 @@ use crate::error::{GdpError, Result};
 use crate::features::precomputed::Precomputed;
 use crate::features::whisper::EncoderWindow;
 use crate::features::{FrontEnd, SpeechFeatures};
+use crate::live::vmc::VmcNames;
 use crate::shipped::Shipped;
 
 /// How the Whisper encoder cuts long clips (see `EncoderWindow`): training features and inference
@@ -137,7 +138,7 @@ impl StreamWindowArgs {
     }
 }
 
-/// Live receivers of a stream's frames (see `gdp_core::export::live_receivers`).
+/// Live receivers of a stream's frames (see `gdp_core::live::receivers`).
 #[derive(clap::Args, Debug, Clone)]
 pub struct LiveReceiverArgs {
     /// Also send each frame's weights to a VMC receiver (VSeeFace, VMagicMirror, Warudo, VNyan, …)
@@ -148,7 +149,7 @@ pub struct LiveReceiverArgs {
     /// How --vmc names the blendshapes: ARKit's spelling (jawOpen) or capitalised (JawOpen), to
     /// match the avatar's perfect-sync clips.
     #[arg(long, value_enum, default_value = "arkit")]
-    pub vmc_names: crate::export::vmc::VmcNames,
+    pub vmc_names: VmcNames,
     /// Also send each frame's ARKit weights to Unreal Engine's Live Link at HOST[:PORT] (port 11111
     /// unless given), as Epic's Live Link Face app does: add a "Live Link Face" source there.
     #[arg(long, value_name = "HOST[:PORT]")]
@@ -158,9 +159,26 @@ pub struct LiveReceiverArgs {
     pub live_link_subject: String,
 }
 
+/// `--vmc-names` values (clap stays in this module: the library's enum does not derive it).
+impl clap::ValueEnum for VmcNames {
+    fn value_variants<'a>() -> &'a [Self] {
+        &[VmcNames::Arkit, VmcNames::Pascal]
+    }
+
+    fn to_possible_value(&self) -> Option<clap::builder::PossibleValue> {
+        Some(match self {
+            VmcNames::Arkit => {
+                clap::builder::PossibleValue::new("arkit").help("ARKit's own spelling: jawOpen")
+            }
+            VmcNames::Pascal => clap::builder::PossibleValue::new("pascal")
+                .help("Capitalised, as many perfect-sync VRM clips are named: JawOpen"),
+        })
+    }
+}
+
 impl LiveReceiverArgs {
-    pub fn spec(&self) -> crate::export::live_receivers::LiveReceiverSpec {
-        crate::export::live_receivers::LiveReceiverSpec {
+    pub fn spec(&self) -> crate::live::LiveReceiverSpec {
+        crate::live::LiveReceiverSpec {
             vmc: self.vmc.clone().map(|t| (t, self.vmc_names)),
             live_link: self
                 .live_link

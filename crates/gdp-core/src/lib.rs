@@ -29,6 +29,7 @@ pub mod cli;
 pub mod error;
 pub mod export;
 pub mod features;
+pub mod live;
 pub mod mesh;
 pub mod model;
 pub mod motion;

@@ -101,10 +101,13 @@ fn mutations() -> impl Strategy<Value = Vec<Mutation>> {
     )
 }
 
+/// (extension, file bytes) of each compressed seed.
+type Seeds = [(String, Vec<u8>); 3];
+
 /// Half a second of the fox clip as MP3, M4A (AAC) and Ogg Vorbis, made once by ffmpeg; `None`
 /// (said once) where ffmpeg is absent and not required.
-fn compressed_seeds() -> Option<&'static [(String, Vec<u8>); 3]> {
-    static SEEDS: std::sync::OnceLock<Option<[(String, Vec<u8>); 3]>> = std::sync::OnceLock::new();
+fn compressed_seeds() -> Option<&'static Seeds> {
+    static SEEDS: std::sync::OnceLock<Option<Seeds>> = std::sync::OnceLock::new();
     SEEDS
         .get_or_init(|| {
             let wav = root().join("tests/data/speech/espeak_fox_16k.wav");

@@ -1,9 +1,9 @@
-//! What `gdp_core::export::vmc` sends, read back by an OSC implementation that is not ours (rosc).
+//! What `gdp_core::live::vmc` sends, read back by an OSC implementation that is not ours (rosc).
 
 use std::net::UdpSocket;
 use std::time::Duration;
 
-use gdp_core::export::vmc::{frame_bundle, VmcNames, VmcSender};
+use gdp_core::live::vmc::{frame_bundle, VmcNames, VmcSender};
 use proptest::prelude::*;
 use rosc::{OscPacket, OscType};
 

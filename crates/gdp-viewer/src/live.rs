@@ -8,7 +8,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context, Result};
 use gdp_core::audio::resample::StreamResampler;
-use gdp_core::export::live_receivers::LiveReceivers;
+use gdp_core::live::LiveReceivers;
 use gdp_core::stream::{StreamFrame, Streamer};
 use gdp_core::AudioClip;
 use rodio::cpal::traits::{DeviceTrait, HostTrait, StreamTrait};

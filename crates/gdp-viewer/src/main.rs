@@ -27,9 +27,9 @@ pub struct Args {
     /// Frame rate of --animation.
     #[arg(long, default_value_t = 60.0)]
     pub animation_fps: f32,
-    /// Speaking style: a subject name (S00–S07 for the shipped model), its index, or a blend
-    /// `S01=0.5,S04=0.5`.
-    #[arg(long, default_value = "0")]
+    /// Speaking style: a subject name (S00–S07 for the shipped model), its index, a blend
+    /// `S01=0.5,S04=0.5`, or `default` (the model's default style, as `gdp info` shows).
+    #[arg(long, default_value = "default")]
     pub style: String,
     /// Write one PNG per frame into DIR instead of opening a window.
     #[arg(long, value_name = "DIR")]
@@ -147,7 +147,7 @@ fn run_live(args: &Args) -> Result<()> {
     };
     let streamer = streamer.with_motion(args.motion.config()?, shapes.as_ref());
     let template = streamer.template().clone();
-    let receivers = gdp_core::export::live_receivers::LiveReceivers::new(
+    let receivers = gdp_core::live::LiveReceivers::new(
         &args.live.spec(),
         &streamer.weight_names(),
         streamer.fps(),

@@ -4,6 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::{GdpError, Result};
+use crate::style::Style;
 
 /// The training-only identity constraint between the latent r and the MGCN code r̂ (paper eq. 4–7).
 /// Recorded so a file says how it was trained; inference is the same for all three.
@@ -57,10 +58,34 @@ pub struct GdpNetConfig {
     /// fewer: each frame fewer is 1/fps less look-ahead, the window reaching further into the past.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub window_future_frames: Option<usize>,
+    /// The speaking style `gdp` uses when none is asked for (the spec `default`): a subject name,
+    /// index or blend as [`crate::Style::parse`] reads them, chosen by the trainer on voices held
+    /// out by speaker (`gdp_train.default_style`). Absent, as in files written before the field:
+    /// subject 0, as VOCA evaluates.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub default_style: Option<String>,
 }
 
 impl GdpNetConfig {
     pub const METADATA_KEY: &'static str = "gdpnet_config";
+
+    /// The style spec that names [`Self::default_style`] wherever a style is asked for.
+    pub const DEFAULT_STYLE: &'static str = "default";
+
+    /// The spec of the style used when none is asked for (see `default_style`).
+    pub fn default_style_spec(&self) -> &str {
+        self.default_style.as_deref().unwrap_or("0")
+    }
+
+    /// A command-line style spec against the subjects ([`Style::parse`]); `default` is
+    /// [`Self::default_style_spec`].
+    pub fn style(&self, spec: &str) -> Result<Style> {
+        let spec = match spec.trim() {
+            Self::DEFAULT_STYLE => self.default_style_spec(),
+            other => other,
+        };
+        Style::parse(spec, &self.subject_names)
+    }
 
     pub fn num_subjects(&self) -> usize {
         self.subject_names.len()
@@ -128,6 +153,16 @@ impl GdpNetConfig {
                 "feature_dim, subjects, num_vertices and all layer widths must be positive".into(),
             );
         }
+        if self.subject_names.iter().any(|n| n == Self::DEFAULT_STYLE) {
+            return fail(format!(
+                "a subject may not be called `{}`: the name means the model's default style",
+                Self::DEFAULT_STYLE
+            ));
+        }
+        if let Some(spec) = &self.default_style {
+            Style::parse(spec, &self.subject_names)
+                .map_err(|e| GdpError::Config(format!("default_style `{spec}`: {e}")))?;
+        }
         if !(self.fps > 0.0 && self.feature_fps > 0.0) {
             return fail(format!(
                 "fps ({}) and feature_fps ({}) must be positive",
@@ -153,5 +188,65 @@ impl GdpNetConfig {
     /// Length of the flattened encoder output before the style is appended again.
     pub fn conv_flat_len(&self) -> usize {
         self.conv_filters[3] * (self.window_frames / 16)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn config(default_style: Option<&str>) -> serde_json::Value {
+        let mut json = serde_json::json!({
+            "window_frames": 16, "feature_dim": 4, "subject_names": ["S00", "S01", "S02"],
+            "num_vertices": 3, "fps": 60.0, "feature_fps": 50.0, "front_end": "mfcc",
+            "conv_filters": [2, 2, 2, 2], "encoder_hidden": 4, "latent_dim": 4,
+            "decoder_hidden": [4, 3], "dense": true, "attention": true, "batch_norm_eps": 1e-5,
+        });
+        if let Some(spec) = default_style {
+            json["default_style"] = spec.into();
+        }
+        json
+    }
+
+    fn parse(json: serde_json::Value) -> Result<GdpNetConfig> {
+        GdpNetConfig::from_json(&json.to_string())
+    }
+
+    #[test]
+    fn default_means_subject_zero_when_the_model_names_no_style() {
+        let cfg = parse(config(None)).unwrap();
+        assert_eq!(cfg.style("default").unwrap(), Style::one_hot(0, 3).unwrap());
+        assert!(!serde_json::to_string(&cfg)
+            .unwrap()
+            .contains("default_style"));
+    }
+
+    #[test]
+    fn default_means_the_named_style_and_other_specs_are_unchanged() {
+        let cfg = parse(config(Some("S02"))).unwrap();
+        assert_eq!(
+            cfg.style(" default ").unwrap(),
+            Style::one_hot(2, 3).unwrap()
+        );
+        assert_eq!(cfg.style("S01").unwrap(), Style::one_hot(1, 3).unwrap());
+        assert_eq!(cfg.style("0").unwrap(), Style::one_hot(0, 3).unwrap());
+        let blend = parse(config(Some("S00=0.5,S02=0.5"))).unwrap();
+        assert_eq!(
+            blend.style("default").unwrap(),
+            Style::blend(vec![0.5, 0.0, 0.5]).unwrap()
+        );
+    }
+
+    #[test]
+    fn a_default_style_the_subjects_lack_is_refused_at_load_by_name() {
+        let err = parse(config(Some("S09"))).unwrap_err().to_string();
+        assert!(
+            err.contains("default_style `S09`") && err.contains("unknown subject `S09`"),
+            "{err}"
+        );
+        let mut named_default = config(None);
+        named_default["subject_names"] = serde_json::json!(["S00", "default"]);
+        let err = parse(named_default).unwrap_err().to_string();
+        assert!(err.contains("may not be called `default`"), "{err}");
     }
 }

@@ -81,9 +81,17 @@ impl GdpNet {
         &self.config
     }
 
-    /// Resolves a command-line style spec against this model's subjects (see [`Style::parse`]).
+    /// Frames (each its own W-row window) that go through the network together with the same bits
+    /// as one at a time: as many as the kernel path's packed products take rows for (8 with AVX2, 2
+    /// with AVX-512); one where the products go to the `gemm` crate, whose bits depend on the rows.
+    pub fn bit_stable_batch_frames(&self) -> usize {
+        (crate::nn::panels::max_rows() / self.config.window_frames).max(1)
+    }
+
+    /// Resolves a command-line style spec against this model's subjects (see [`Style::parse`]);
+    /// `default` is the model's own default style ([`GdpNetConfig::default_style`]).
     pub fn style(&self, spec: &str) -> Result<Style> {
-        Style::parse(spec, &self.config.subject_names)
+        self.config.style(spec)
     }
 
     /// Windows `[B, W, D]` → displacements `[B, 3N]`.

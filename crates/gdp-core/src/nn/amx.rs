@@ -35,11 +35,6 @@ pub fn cpu_has_tiles() -> bool {
     *AVAILABLE.get_or_init(tiles::request_permission)
 }
 
-/// Whether layers that opt in take the tiles: the `amx` kernel path is the process's.
-pub fn in_use() -> bool {
-    super::kernel_path::selected() == super::kernel_path::KernelPath::Amx
-}
-
 impl PackedBf16 {
     /// Packs `w` `[K, N]` (any strides); `None` unless K and N are multiples of 32 and non-zero.
     pub fn pack(w: ArrayView2<f32>) -> Option<Self> {
@@ -57,10 +52,6 @@ impl PackedBf16 {
             }
         }
         Some(Self { k, n, data })
-    }
-
-    pub fn dims(&self) -> (usize, usize) {
-        (self.k, self.n)
     }
 }
 

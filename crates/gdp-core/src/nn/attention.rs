@@ -4,15 +4,8 @@ use ndarray::{s, Array2, ArrayView2, Axis};
 use rayon::prelude::*;
 
 use super::activation::{fast_exp, Activation};
-use super::linear::matmul_into;
+use super::matmul::matmul_into;
 use super::simd::map_view_in_place;
-
-/// `qkv` `[T, 3C]` (queries, keys, values side by side, as a fused projection emits them) →
-/// `[T, C]`, each of `heads` heads attending over all T positions (no mask).
-pub fn self_attention(qkv: ArrayView2<f32>, heads: usize) -> Array2<f32> {
-    let c = qkv.ncols() / 3;
-    attention(qkv.slice(s![.., ..c]), qkv.slice(s![.., c..]), heads)
-}
 
 /// Queries `q` `[Tq, C]` attending over keys and values `kv` `[T, 2C]` (side by side) →
 /// `[Tq, C]`, `heads` heads, no mask. The queries of a few positions alone give those positions'
@@ -57,6 +50,12 @@ pub fn attention(q: ArrayView2<f32>, kv: ArrayView2<f32>, heads: usize) -> Array
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `qkv` `[T, 3C]` (queries, keys, values side by side) → `[T, C]`: every position's query.
+    fn self_attention(qkv: ArrayView2<f32>, heads: usize) -> Array2<f32> {
+        let c = qkv.ncols() / 3;
+        attention(qkv.slice(s![.., ..c]), qkv.slice(s![.., c..]), heads)
+    }
 
     #[test]
     fn uniform_keys_average_the_values() {

@@ -11,8 +11,7 @@
 //! f16).
 
 #[cfg(target_arch = "x86_64")]
-use super::panels::by_row_count;
-use super::panels::{PanelBlock, PanelKernel};
+use super::panel_kernel::{by_row_count, PanelBlock, PanelKernel};
 
 /// Two 8-lane vectors per weight row, six rows per call. Up to [`KERNEL`]'s `max_rows` (a live
 /// stream's Whisper pass is 53 rows after the convolutions, 106 in them), beyond which the `gemm`
@@ -62,7 +61,7 @@ unsafe fn product_any_rows_f16(block: &PanelBlock<half::f16>) {
 mod avx2 {
     use std::arch::x86_64::*;
 
-    use super::super::panels::PanelBlock;
+    use super::super::panel_kernel::PanelBlock;
 
     const COLS: usize = 16;
 

@@ -7,8 +7,7 @@
 //! accumulators. Beyond [`MAX_ROWS`] rows the `gemm` crate's AVX-512 kernel is faster.
 
 #[cfg(target_arch = "x86_64")]
-use super::panels::by_row_count;
-use super::panels::{PanelBlock, PanelKernel};
+use super::panel_kernel::{by_row_count, PanelBlock, PanelKernel};
 
 /// Products with at most this many rows take this path (where the CPU has AVX-512).
 pub const MAX_ROWS: usize = 32;
@@ -47,7 +46,7 @@ unsafe fn product_any_rows(block: &PanelBlock) {
 mod avx512 {
     use std::arch::x86_64::*;
 
-    use super::super::panels::PanelBlock;
+    use super::super::panel_kernel::PanelBlock;
 
     const COLS: usize = 64;
 

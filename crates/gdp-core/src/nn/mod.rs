@@ -1,26 +1,28 @@
 //! Neural-network building blocks on ndarray. Every layer's matrix product goes through
-//! `linear::matmul_into` (the `gemm` crate's kernel, rows split over the rayon pool), or for a
+//! `matmul::matmul_into` (the `gemm` crate's kernel, rows split over the rayon pool), or for a
 //! layer's constant weights `weight::Weight`, which adds packed kernels (`panels`: `few_rows` with
 //! AVX-512, `avx2_panels`; `amx`), chosen for the whole process by `kernel_path`. Outside nn,
 //! the model's encoder (per-window assembly), the resampler and the mel spectrogram split their own
 //! loops over rayon too.
 
-pub mod activation;
-pub mod amx;
-pub mod attention;
-pub mod avx2_panels;
-pub mod conv1d;
-pub mod few_rows;
-pub mod hot_workers;
+pub(crate) mod activation;
+pub(crate) mod amx;
+pub(crate) mod attention;
+pub(crate) mod avx2_panels;
+pub(crate) mod conv1d;
+pub(crate) mod few_rows;
+pub(crate) mod hot_workers;
 pub mod kernel_path;
-pub mod linear;
-pub mod norm;
-pub mod panels;
-pub mod simd;
-pub mod weight;
+pub(crate) mod linear;
+pub(crate) mod matmul;
+pub(crate) mod norm;
+pub(crate) mod panel_kernel;
+pub(crate) mod panels;
+pub(crate) mod simd;
+pub(crate) mod weight;
 
-pub use conv1d::Conv1d;
+pub(crate) use conv1d::Conv1d;
 pub use kernel_path::KernelPath;
-pub use linear::{matmul_into, Linear};
-pub use norm::{ChannelAffine, LayerNorm};
-pub use weight::Weight;
+pub(crate) use linear::Linear;
+pub(crate) use norm::{ChannelAffine, LayerNorm};
+pub(crate) use weight::Weight;

@@ -6,7 +6,7 @@ use ndarray::{Array1, Array2, ArrayView2, ArrayViewMut2};
 
 use super::activation::Activation;
 use super::amx::PackedBf16;
-use super::linear::{add_bias_and_activate, matmul_into};
+use super::matmul::{add_bias_and_activate, matmul_into};
 use super::panels::{self, Panels};
 
 /// `[in, out]`, row-major, multiplied from the left by `[B, in]` rows.
@@ -40,7 +40,8 @@ impl Weight {
     /// The same weight with its products in bf16 on AMX tiles on the `amx` kernel path where the
     /// sizes are whole tiles (see [`super::amx`]); elsewhere unchanged, in f32.
     pub fn with_bf16_tiles(mut self) -> Self {
-        if super::amx::in_use() {
+        // Layers that opt in take the tiles when the `amx` kernel path is the process's.
+        if super::kernel_path::selected() == super::kernel_path::KernelPath::Amx {
             self.tiles = PackedBf16::pack(self.matrix.view());
         }
         self

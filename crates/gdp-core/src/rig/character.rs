@@ -1,11 +1,10 @@
 //! A user's character: every mesh node of a glTF scene in world space, and which source curve drives
-//! each of its morph targets (the retargeting rule of [`crate::export::RetargetPlan`]), posed per frame.
+//! each of its morph targets (the retargeting rule of [`super::TargetMatch`]), posed per frame.
 
 use std::path::{Path, PathBuf};
 
-use super::{GltfFile, MeshGeometry};
+use super::{GltfFile, MeshGeometry, TargetMatch};
 use crate::error::Result;
-use crate::export::RetargetPlan;
 
 /// One mesh node: its geometry moved into world space, and per target the source column driving it.
 #[derive(Debug, Clone)]
@@ -45,7 +44,7 @@ fn multiply(a: &[[f32; 4]; 4], b: &[[f32; 4]; 4]) -> [[f32; 4]; 4] {
 impl Character {
     /// Loads `path`'s default scene (else its first) and matches its targets to `source_names`.
     pub fn load(path: &Path, source_names: &[String]) -> Result<Self> {
-        let plan = RetargetPlan::new(path, source_names)?;
+        let plan = TargetMatch::new(path, source_names)?;
         let file = GltfFile::read(path)?;
         let scene = file
             .document

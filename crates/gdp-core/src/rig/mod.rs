@@ -5,12 +5,14 @@ pub mod arkit;
 pub mod character;
 pub mod gltf_file;
 pub mod solver;
+pub mod target_match;
 
 use std::path::{Path, PathBuf};
 
 pub use character::{Character, CharacterPart};
 pub use gltf_file::{GltfFile, MeshGeometry, MorphTarget};
 pub use solver::{BlendshapeSolver, SolvedWeights, SolverConfig};
+pub use target_match::TargetMatch;
 
 use crate::error::{GdpError, Result};
 use crate::mesh::Template;

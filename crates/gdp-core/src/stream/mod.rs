@@ -36,13 +36,14 @@ use crate::features::whisper::EncoderWindow;
 use crate::features::{front_end_by_name, WhisperEncoder};
 use crate::features::{resample_position, resample_step};
 use crate::mesh::Template;
+use crate::model::GdpNet;
 use crate::motion::apply::MotionApplier;
 use crate::motion::arkit::curves;
 use crate::motion::{MotionConfig, MotionFrame, MotionGenerator};
 use crate::rig::arkit::arkit_name;
 use crate::rig::{BlendshapeSolver, Rig, SolverConfig};
 use crate::shipped::Shipped;
-use crate::{GdpNet, Style};
+use crate::style::Style;
 use config::{last_feature_read, FEATURE_FPS};
 use std::collections::VecDeque;
 use std::path::Path;
@@ -373,13 +374,6 @@ impl Streamer {
         self.feature_position(self.next_frame).0
     }
 
-    /// Blended frames (each its own W-row window) that go through GdpNet together: as many as the
-    /// kernel path's panels take rows for (8 with AVX2, 2 with AVX-512), so that each product has
-    /// the same bits as the frames one at a time; one where the products go to the `gemm` crate.
-    fn blended_batch_frames(&self) -> usize {
-        (crate::nn::panels::max_rows() / self.net.config().window_frames).max(1)
-    }
-
     /// Where window row `r` (an animation frame, `past` before the one animated) falls in the
     /// features: (the feature frame before, the one after, the fraction between), exactly as
     /// `SpeechFeatures::resample` (clamped to the stream, the last repeated past its end).
@@ -482,7 +476,7 @@ impl Streamer {
             let first = self.next_frame;
             let (displacements, count) = match previous {
                 Some(previous) => {
-                    let count = (ready - first).min(self.blended_batch_frames());
+                    let count = (ready - first).min(self.net.bit_stable_batch_frames());
                     let windows = self.blended_windows(pass, previous, first, count);
                     (
                         self.net.forward_windows(windows.view(), &self.style)?,

@@ -24,7 +24,6 @@ pub const DEFAULT_PORT: u16 = 39539;
 /// How the blendshapes are named in the messages: receivers match them to the avatar's clips,
 /// some ignoring case (EVMC4U) and some not.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum VmcNames {
     /// ARKit's own spelling: `jawOpen`.
     #[default]

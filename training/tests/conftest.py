@@ -4,6 +4,16 @@ import pytest
 
 from gdp_train.corpus import generate
 
+# Fixtures that make a test slow (a corpus generated and trained on, or one run per kernel path):
+# tests taking them are marked `slow`, left out by `scripts/test.sh --fast`.
+SLOW_FIXTURES = {"smoke", "reports", "kernel_path", "f32_kernel_path"}
+
+
+def pytest_collection_modifyitems(items):
+    for item in items:
+        if SLOW_FIXTURES & set(getattr(item, "fixturenames", ())):
+            item.add_marker(pytest.mark.slow)
+
 
 @pytest.fixture(scope="session")
 def smoke(tmp_path_factory):

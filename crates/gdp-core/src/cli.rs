@@ -210,7 +210,7 @@ pub struct MotionArgs {
 impl MotionArgs {
     pub fn config(&self) -> Result<crate::motion::MotionConfig> {
         if !(0.0..=2.0).contains(&self.motion_amount) {
-            return Err(GdpError::Config(format!(
+            return Err(GdpError::Setting(format!(
                 "--motion-amount {} is not 0–2",
                 self.motion_amount
             )));

@@ -49,6 +49,17 @@ pub enum GdpError {
     #[error("bad model config: {0}")]
     Config(String),
 
+    /// An option or setting out of its range, or one the inputs cannot take.
+    #[error("bad setting: {0}")]
+    Setting(String),
+
+    /// A stream used out of order (pushed to after it ended, read before).
+    #[error("stream: {0}")]
+    StreamState(String),
+
+    #[error("thread pool: {0}")]
+    Threads(String),
+
     #[error("no {what} given and no shipped {relative} in {searched}; pass {flag} PATH, or set GDP_ASSETS to a folder holding the assets")]
     MissingDefault {
         relative: &'static str,

@@ -38,7 +38,7 @@ impl LiveReceivers {
     /// common ARKit spelling: they are sent in ARKit's) at `fps`.
     pub fn new(spec: &LiveReceiverSpec, weight_names: &[String], fps: f64) -> Result<Self> {
         if (spec.vmc.is_some() || spec.live_link.is_some()) && weight_names.is_empty() {
-            return Err(GdpError::Config(
+            return Err(GdpError::Setting(
                 "live receivers get the face rig's weights, and this stream has none (no rig whose neutral is the template)".into(),
             ));
         }

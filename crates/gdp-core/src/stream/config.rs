@@ -53,7 +53,7 @@ impl StreamConfig {
         };
         let finite = context_s.is_finite() && hop_s.is_finite() && right_s.is_finite();
         if !finite || c.hop_frames == 0 || c.window_frames() > 1500 {
-            return Err(GdpError::Config(format!(
+            return Err(GdpError::Setting(format!(
                 "stream window: context {context_s} s, hop {hop_s} s, right {right_s} s: need a hop of at least 20 ms and a window of at most 30 s"
             )));
         }

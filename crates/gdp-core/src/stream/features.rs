@@ -107,7 +107,7 @@ impl PassStream {
     /// Adds samples; their passes then come from [`PassStream::next_pass`].
     pub fn push(&mut self, samples: &[f32]) -> Result<()> {
         if self.finished {
-            return Err(GdpError::Config(
+            return Err(GdpError::StreamState(
                 "push after finish: the stream has ended".into(),
             ));
         }
@@ -144,7 +144,7 @@ impl PassStream {
     /// Ends the stream; its last pass then comes from [`PassStream::last_pass`].
     pub fn finish(&mut self) -> Result<()> {
         if self.finished {
-            return Err(GdpError::Config(
+            return Err(GdpError::StreamState(
                 "finish after finish: the stream has ended".into(),
             ));
         }
@@ -166,7 +166,7 @@ impl PassStream {
     /// pass made ended there), with rows from `first_row` on.
     pub fn last_pass(&mut self, first_row: usize) -> Result<EncoderPass> {
         let total = self.total_features().ok_or_else(|| {
-            GdpError::Config("last pass before finish: the stream has not ended".into())
+            GdpError::StreamState("last pass before finish: the stream has not ended".into())
         })?;
         self.encode(total, first_row, true)
     }

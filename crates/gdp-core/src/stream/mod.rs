@@ -7,14 +7,13 @@
 //!   → GdpNet's W-frame window → displacements ─(solve)→ rig weights
 //! ```
 //!
-//! Every row of a frame's window comes from one pass, the freshest that was due for it, so each
-//! frame sees its features encoded with as much of the future as the look-ahead allows (an earlier
-//! design kept each feature row from the pass that first made it, and the offline model streamed
-//! so missed closures of the lips on real speech; docs/results.md, "Streaming").
-//!
-//! A frame's window rows are blended with the pass before's where it has them, the more the earlier
-//! the frame falls in its pass's hop ([`PASS_BLEND`]): frames switch passes every hop, and without
-//! it the face jumps there (the lip gap's frame-to-frame second difference twice offline's).
+//! A frame's window rows come from the freshest pass that was due for it, so each frame sees its
+//! features encoded with as much of the future as the look-ahead allows (an earlier design kept
+//! each feature row from the pass that first made it, and the offline model streamed so missed
+//! closures of the lips on real speech; docs/results.md, "Streaming"); they are blended with the
+//! pass before's where it has them, the more the earlier the frame falls in its pass's hop
+//! ([`PASS_BLEND`]): frames switch passes every hop, and without it the face jumps there (the lip
+//! gap's frame-to-frame second difference twice offline's).
 //!
 //! Every step is a function of absolute sample and frame positions, never of how the audio was cut
 //! into chunks: pushing one sample at a time or three seconds at a time gives the same frames.
@@ -132,7 +131,7 @@ fn thread_pool(threads: usize) -> Result<Arc<rayon::ThreadPool>> {
         .thread_name(|i| format!("gdp-stream-{i}"))
         .build()
         .map(Arc::new)
-        .map_err(|e| GdpError::Config(format!("the stream's {threads} threads: {e}")))
+        .map_err(|e| GdpError::Threads(format!("the stream's {threads} threads: {e}")))
 }
 
 impl Streamer {
@@ -285,7 +284,7 @@ impl Streamer {
             msg: format!("stream_window `{name}` is not a stream window (whisper-tiny.en-stream-c<ms>-h<ms>-r<ms>)"),
         })?;
         match asked {
-            Some(c) if c != tuned => Err(GdpError::Config(format!(
+            Some(c) if c != tuned => Err(GdpError::Setting(format!(
                 "{}: the encoder was fine-tuned to stream with {tuned:?} ({name}); it cannot stream with {c:?} (pass Whisper's own weights with --whisper for another window)",
                 path.display()
             ))),

@@ -30,7 +30,7 @@ def score_style(model: Path, val: Path, rest: Path | None, style: int) -> dict:
     """One style's lip sync: the pooled validation row, its worst speaker, and the gap in silence."""
     rows = [r for r in lipsync_scores(model, val, ("real",), style=style) if r["who"] == "model"]
     pooled = next(r for r in rows if r["source"] == "real" and r["clip"] == "all")
-    speakers = [r for r in rows if r["source"] == "speaker"]
+    speakers = [r for r in rows if r["source"] == "speaker" and math.isfinite(r["openness_correlation"])]
     worst = min(speakers, key=lambda r: r["openness_correlation"]) if speakers else None
     silence = math.nan
     if rest is not None:

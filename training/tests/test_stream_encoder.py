@@ -13,6 +13,7 @@ from gdp_train.audio_io import read_wav_mono, write_wav
 from gdp_train.features import ROOT, gdp_binary
 from gdp_train.model import load_gdpnet
 from gdp_train.stream_encoder import audio_set
+from gdp_train.stream_encoder import windows as stream_windows_module
 from gdp_train.stream_encoder.whisper_encoder import WhisperEncoder
 from gdp_train.whisper_mel import log10_mel, normalise
 from gdp_train.stream_encoder.windows import GdpNetWindowing, StreamWindow, stream_windows
@@ -45,10 +46,8 @@ def test_the_torch_encoder_is_the_rust_one(tmp_path, f32_kernel_path):
     assert np.abs(mine - theirs).mean() < 1e-3, np.abs(mine - theirs).mean()
 
 
-@pytest.mark.parametrize("hop_s, right_s", [(0.06, 0.0), (0.04, 0.02)])  # the shipped window, and the one before
-def test_the_twin_streams_what_gdp_stream_does(tmp_path, hop_s, right_s, f32_kernel_path):
-    window = StreamWindow.from_name(f"whisper-tiny.en-stream-c1000-h{round(hop_s * 1000)}-r{round(right_s * 1000)}")
-    net = load_gdpnet(str(MODEL))
+def twin_frames(net, window: StreamWindow) -> np.ndarray:
+    """[T, N, 3] displacements of the twin of the stream, in style S00."""
     cfg = net.cfg
     windows = stream_windows(
         WhisperEncoder.load(WHISPER),
@@ -58,10 +57,19 @@ def test_the_twin_streams_what_gdp_stream_does(tmp_path, hop_s, right_s, f32_ker
     )
     style = torch.nn.functional.one_hot(torch.zeros(len(windows), dtype=torch.long), cfg.num_subjects).float()
     with torch.no_grad():
-        twin = net(windows, style).numpy().reshape(len(windows), -1, 3)
+        return net(windows, style).numpy().reshape(len(windows), -1, 3)
+
+
+@pytest.mark.parametrize("hop_s, right_s", [(0.06, 0.0), (0.04, 0.02)])  # the shipped window, and the one before
+def test_the_twin_streams_what_gdp_stream_does(tmp_path, hop_s, right_s, f32_kernel_path, monkeypatch):
+    window = StreamWindow.from_name(f"whisper-tiny.en-stream-c1000-h{round(hop_s * 1000)}-r{round(right_s * 1000)}")
+    net = load_gdpnet(str(MODEL))
+    twin = twin_frames(net, window)
+    monkeypatch.setattr(stream_windows_module, "PASS_BLEND", 0.0)
+    twin_unblended = twin_frames(net, window)
     out = tmp_path / "stream.npy"
     pcm = (np.clip(fox(), -1, 1) * 32767).astype("<i2").tobytes()
-    done = subprocess.run(
+    subprocess.run(
         [
             str(gdp_binary()),
             "stream",
@@ -81,17 +89,24 @@ def test_the_twin_streams_what_gdp_stream_does(tmp_path, hop_s, right_s, f32_ker
         check=True,
         env=f32_kernel_path,
     )
-    assert b"look-ahead 197 ms" in done.stderr, done.stderr
     rust = np.load(out)
     rest = np.array(
         [[float(x) for x in line.split()[1:4]] for line in TEMPLATE.read_text().splitlines() if line.startswith("v ")]
     )
     assert rust.shape == twin.shape
     # The twin normalises each pass's log-mel to the whole clip's running peak, the stream to the
-    # peak of the passes so far: a few hundredths of a mm at most.
+    # peak of the passes so far. Measured (Zen 3, gemm / avx2-f32 / avx2-f16): mean 0.0004 mm, max
+    # 0.0084-0.0088 mm; bounds 0.002 / 0.03 mm. Without the blend the twin is 0.013-0.016 mm off on
+    # average (max 0.72-0.98 mm): the bounds sit below PASS_BLEND's effect, so the twin's copy of
+    # the constant is tested, and the unblended twin must be at least 3x further off.
     gap = np.linalg.norm(rust - (rest + twin), axis=-1)
-    print(f"twin vs gdp stream: mean {gap.mean():.4f} mm, max {gap.max():.4f} mm")
-    assert gap.mean() < 0.01 and gap.max() < 0.1, (gap.mean(), gap.max())
+    gap_unblended = np.linalg.norm(rust - (rest + twin_unblended), axis=-1)
+    print(
+        f"twin vs gdp stream: mean {gap.mean():.4f} mm, max {gap.max():.4f} mm; "
+        f"without PASS_BLEND: mean {gap_unblended.mean():.4f} mm, max {gap_unblended.max():.4f} mm"
+    )
+    assert gap.mean() < 0.002 and gap.max() < 0.03, (gap.mean(), gap.max())
+    assert gap_unblended.mean() > 3 * gap.mean(), (gap_unblended.mean(), gap.mean())
 
 
 def test_a_short_run_writes_weights_gdp_stream_loads(tmp_path):

@@ -160,9 +160,9 @@ pub(crate) fn check_writable(out: &std::path::Path, kind: OutputKind) -> Result<
 fn template_rig(args: &AnimateArgs, template: &Template) -> Result<Option<Rig>> {
     let path = match &args.rig {
         Some(p) => p.clone(),
-        None => match Shipped::FaceRig.or_default(None) {
-            Ok(p) => p,
-            Err(_) => return Ok(None),
+        None => match Shipped::FaceRig.if_present() {
+            Some(p) => p,
+            None => return Ok(None),
         },
     };
     let rig = Rig::load(&path)?.in_millimetres();

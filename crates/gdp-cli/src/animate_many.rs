@@ -80,10 +80,7 @@ fn batch_recipe(
     if let Some(whisper) = whisper {
         parts.push(("whisper", file_sha256(whisper)?));
     }
-    let rig = args
-        .rig
-        .clone()
-        .or_else(|| Shipped::FaceRig.or_default(None).ok());
+    let rig = args.rig.clone().or_else(|| Shipped::FaceRig.if_present());
     if let Some(rig) = rig.filter(|_| format != "npy") {
         parts.push(("rig", file_sha256(&rig)?));
     }

@@ -60,7 +60,7 @@ pub fn run(args: BenchStreamArgs) -> Result<()> {
     println!("|---|---|---|---|---|---|");
     for &threads in &args.threads {
         let load = || -> Result<Streamer> {
-            let rig = Shipped::FaceRig.or_default(None).ok();
+            let rig = Shipped::FaceRig.if_present();
             Ok(Streamer::load(
                 &Shipped::Model.or_default(args.model.clone())?,
                 args.whisper.as_deref(),

@@ -180,7 +180,7 @@ pub fn run(args: StreamArgs) -> Result<()> {
         }
     }
     let template_path = Shipped::Template.or_default(args.template.clone())?;
-    let rig = Shipped::FaceRig.or_default(None).ok();
+    let rig = Shipped::FaceRig.if_present();
     let streamer = Streamer::load(
         &Shipped::Model.or_default(args.model.clone())?,
         args.whisper.as_deref(),

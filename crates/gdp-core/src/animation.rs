@@ -35,16 +35,13 @@ impl Animation {
                 got: n,
             });
         }
-        let mut frames = displacements
-            .into_shape_with_order((t, n, 3))
-            .expect("row-major [T, 3N]");
-        for mut frame in frames.outer_iter_mut() {
-            for (mut v, base) in frame.outer_iter_mut().zip(&template.vertices) {
-                v[0] += base[0];
-                v[1] += base[1];
-                v[2] += base[2];
-            }
-        }
+        let positions: Vec<f32> = displacements
+            .outer_iter()
+            .flat_map(|d| template.displaced(d))
+            .flatten()
+            .collect();
+        // Any layout of `displacements` works: its rows are read one by one, 3N values each.
+        let frames = Array3::from_shape_vec((t, n, 3), positions).expect("T·N·3 values made above");
         Ok(Self {
             frames,
             fps,
@@ -131,6 +128,16 @@ mod tests {
         a.write_npy(&npy).unwrap();
         let read: Array3<f32> = ndarray_npy::read_npy(&npy).unwrap();
         assert_eq!(read, a.frames);
+    }
+
+    #[test]
+    fn displacements_in_any_memory_layout_give_the_same_frames() {
+        let d = Array2::from_shape_fn((2, 9), |(t, k)| (t * 10 + k) as f32);
+        let column_major = d.t().as_standard_layout().into_owned().reversed_axes();
+        assert!(!column_major.is_standard_layout() && column_major == d);
+        let a = Animation::from_displacements(&tri(), d, 60.0).unwrap();
+        let b = Animation::from_displacements(&tri(), column_major, 60.0).unwrap();
+        assert_eq!(a.frames, b.frames);
     }
 
     #[test]

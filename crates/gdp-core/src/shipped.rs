@@ -102,6 +102,12 @@ impl Shipped {
         }
     }
 
+    /// The shipped file when it is there, `None` when it is not: for assets a command can do
+    /// without (the face rig: no rig weights then), where a missing one is not an error.
+    pub fn if_present(self) -> Option<PathBuf> {
+        Some(self.path()).filter(|p| p.is_file())
+    }
+
     /// `given` when the user named a file, else the shipped one, or an error saying it is absent.
     pub fn or_default(self, given: Option<PathBuf>) -> Result<PathBuf> {
         if let Some(p) = given {

@@ -131,7 +131,7 @@ fn run_live(args: &Args) -> Result<()> {
     use gdp_core::shipped::Shipped;
     use gdp_viewer::live::{Live, LiveSource};
     let template_path = args.input.template_path()?;
-    let rig = Shipped::FaceRig.or_default(None).ok();
+    let rig = Shipped::FaceRig.if_present();
     let model = Shipped::Model.or_default(args.input.model.clone())?;
     let streamer = gdp_core::stream::Streamer::load(
         &model,

@@ -499,6 +499,32 @@ mod tests {
     use super::EncoderWindow;
 
     #[test]
+    fn starts_match_the_table_the_trainers_twin_is_held_to() {
+        // tests/data/encoder_window_starts.json: bench_ct2.window_starts is held to it too.
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../tests/data/encoder_window_starts.json");
+        let table: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&path).expect("the table"))
+                .expect("JSON");
+        let cases = table["cases"].as_array().expect("cases");
+        assert!(cases.len() >= 50);
+        for c in cases {
+            let n = |k: &str| c[k].as_u64().expect("a count") as usize;
+            let window = EncoderWindow {
+                window_mel: n("window_mel"),
+                overlap_mel: n("overlap_mel"),
+            };
+            let want: Vec<usize> = c["starts"]
+                .as_array()
+                .expect("starts")
+                .iter()
+                .map(|s| s.as_u64().expect("a frame") as usize)
+                .collect();
+            assert_eq!(window.starts(n("t_mel")), want, "{c}");
+        }
+    }
+
+    #[test]
     fn windows_cover_the_clip_start_on_even_frames_and_none_is_short() {
         for (window_s, overlap_s) in [(5.0, 1.0), (4.0, 0.5), (30.0, 5.0), (2.0, 1.9)] {
             let w = EncoderWindow::from_secs(window_s, overlap_s).unwrap();

@@ -2,6 +2,8 @@
 
 use std::path::{Path, PathBuf};
 
+use ndarray::ArrayView1;
+
 use crate::error::{GdpError, Result};
 
 use super::{normals::vertex_normals, obj, ply};
@@ -79,6 +81,23 @@ impl Template {
 
     pub fn num_vertices(&self) -> usize {
         self.vertices.len()
+    }
+
+    /// The vertices moved by one frame's displacements `[3N]` (x, y, z of each vertex in turn);
+    /// `displacement` must hold 3N values.
+    pub fn displaced(&self, displacement: ArrayView1<f32>) -> Vec<[f32; 3]> {
+        debug_assert_eq!(displacement.len(), 3 * self.num_vertices());
+        self.vertices
+            .iter()
+            .enumerate()
+            .map(|(v, p)| {
+                [
+                    p[0] + displacement[3 * v],
+                    p[1] + displacement[3 * v + 1],
+                    p[2] + displacement[3 * v + 2],
+                ]
+            })
+            .collect()
     }
 
     /// Unit vertex normals of the neutral mesh.

@@ -492,13 +492,7 @@ impl Streamer {
                 }
             };
             for (k, d) in displacements.outer_iter().enumerate() {
-                let vertices: Vec<[f32; 3]> = self
-                    .template
-                    .vertices
-                    .iter()
-                    .enumerate()
-                    .map(|(v, p)| [p[0] + d[3 * v], p[1] + d[3 * v + 1], p[2] + d[3 * v + 2]])
-                    .collect();
+                let vertices = self.template.displaced(d);
                 let weights = match &self.solver {
                     Some(solver) => {
                         let flat: Vec<f32> = vertices.iter().flatten().copied().collect();

@@ -1,5 +1,5 @@
 """The live path against the offline one on the shared real recordings: `gdp stream` (PCM on stdin,
-the shipped model through the shipped streaming encoder, 197 ms of look-ahead) against `gdp
+the shipped model through the shipped streaming encoder, at most 200 ms of look-ahead) against `gdp
 animate` (the same model, offline features of the whole clip). The openness correlation within 0.05
 of offline; closure on p/b/m at most one of the 18 bilabials short of offline (measured: 17 of 18,
 offline 18); the mean vertex distance ≤ 0.15 mm (measured 0.10, 0.14, 0.12 mm: the live-streaming
@@ -7,6 +7,7 @@ issue's ≤ 0.1 mm is met on none of the three; docs/results.md, "Streaming"); a
 more jerkily than 1.75 times offline (the lip gap's mean frame-to-frame second difference; measured
 1.52 times with the passes blended, 1.97 without)."""
 
+import re
 import subprocess
 
 import numpy as np
@@ -44,7 +45,8 @@ def test_stream_matches_offline_on_real_speech(tmp_path, kernel_path):
             check=True,
             env=kernel_path,
         )
-        assert b"look-ahead 197 ms" in done.stderr, done.stderr
+        lookahead = re.search(rb"look-ahead (\d+) ms", done.stderr)
+        assert lookahead and int(lookahead.group(1)) <= 200, done.stderr  # issue 29: at most 200 ms
         a, b = np.load(offline), np.load(streamed)
         assert a.shape == b.shape, (a.shape, b.shape)
         distances.append(float(np.linalg.norm(a - b, axis=2).mean()))

@@ -4,7 +4,9 @@ use std::path::PathBuf;
 
 use anyhow::{bail, Context, Result};
 use gdp_core::audio::{Noise, NoiseInjector};
-use gdp_core::cli::{EncoderWindowArgs, InputArgs, MotionArgs, SpeechInput};
+use gdp_core::cli::{
+    EncoderWindowArgs, InputArgs, MotionArgs, SpeechInput, StyleArgs, WhisperArgs,
+};
 use gdp_core::export::{pca, principal_component_rig, write_rig_glb, ArkitCurves, RetargetPlan};
 use gdp_core::features::front_end_by_name;
 use gdp_core::motion::apply::apply_to_animation;
@@ -21,7 +23,7 @@ fn speech_features(input: &InputArgs, front_end: &str) -> Result<(SpeechFeatures
         SpeechInput::Clip(clip) => (
             front_end_by_name(
                 front_end,
-                &input.whisper_path()?,
+                &input.whisper.offline_path()?,
                 input.encoder_window.window()?,
             )?
             .features(&clip)?,
@@ -38,11 +40,8 @@ fn speech_features(input: &InputArgs, front_end: &str) -> Result<(SpeechFeatures
 pub struct AnimateArgs {
     #[command(flatten)]
     pub input: InputArgs,
-    /// Speaking style: a subject name (S00–S07 for the shipped model; `gdp info` lists a model's),
-    /// its index, a blend `S01=0.5,S04=0.5`, or `default`: the style the model names as its default
-    /// (`gdp info` shows it; subject 0 when it names none).
-    #[arg(long, default_value = "default")]
-    pub style: String,
+    #[command(flatten)]
+    pub style: StyleArgs,
     /// Output, by extension: `.npy` ([T, N, 3] float32 positions); `.glb` (the rig's morph targets and a
     /// weights animation at 60 fps; with --character, that character animated); `.csv` (Live Link
     /// Face's columns); `.json` (ARKit curves); a name without an extension is a folder for an OBJ
@@ -367,9 +366,9 @@ pub fn run(args: AnimateArgs) -> Result<()> {
         bail!("--keep-going and --force apply to --out-dir batches");
     }
     check_writable(&out, OutputKind::of(&out)?)?;
-    let net = GdpNet::load(args.input.model_path()?)?;
-    let template = Template::load(args.input.template_path()?)?;
-    let style = net.style(&args.style)?;
+    let net = GdpNet::load(args.input.net.model_path()?)?;
+    let template = Template::load(args.input.net.template_path()?)?;
+    let style = net.style(&args.style.style)?;
     let writer = OutputWriter::new(&args, &template, &out)?;
     let started = std::time::Instant::now();
     let progress = crate::progress::Spinner::start(match &args.input.clip {
@@ -405,9 +404,8 @@ pub struct FeaturesArgs {
     /// `whisper-tiny.en` (384-d) or `mfcc` (39-d), both at 50 fps.
     #[arg(long, default_value = "whisper-tiny.en")]
     pub front_end: String,
-    /// Whisper tiny.en encoder weights. Default: the shipped conversion.
-    #[arg(long)]
-    pub whisper: Option<PathBuf>,
+    #[command(flatten)]
+    pub whisper: WhisperArgs,
     /// Output `.npy` ([T, D] float32) for the single clip.
     #[arg(long, short, required_unless_present = "list")]
     pub out: Option<PathBuf>,
@@ -429,7 +427,7 @@ pub fn features(args: FeaturesArgs) -> Result<()> {
     let whisper = if args.front_end == "mfcc" {
         PathBuf::new()
     } else {
-        Shipped::Whisper.or_default(args.whisper)?
+        args.whisper.offline_path()?
     };
     let front_end = front_end_by_name(&args.front_end, &whisper, args.encoder_window.window()?)?;
     let jobs: Vec<(PathBuf, PathBuf)> = match (&args.list, args.audio, args.out) {

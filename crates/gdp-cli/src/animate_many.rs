@@ -68,7 +68,7 @@ fn batch_recipe(
         ("gdp", env!("CARGO_PKG_VERSION").to_string()),
         ("model", file_sha256(model)?),
         ("template", file_sha256(template)?),
-        ("style", args.style.clone()),
+        ("style", args.style.style.clone()),
         ("motion", format!("{:?}", args.motion.config()?)),
         ("mesh motion", args.motion.mesh_motion.to_string()),
         ("format", format.to_string()),
@@ -119,15 +119,15 @@ pub fn run(args: &AnimateArgs, dir: &Path) -> Result<()> {
     }
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     let started = Instant::now();
-    let model_path = args.input.model_path()?;
-    let template_path = args.input.template_path()?;
+    let model_path = args.input.net.model_path()?;
+    let template_path = args.input.net.template_path()?;
     let net = GdpNet::load(&model_path)?;
     let template = Template::load(&template_path)?;
-    let style = net.style(&args.style)?;
-    let whisper_path = args.input.whisper_path().ok();
+    let style = net.style(&args.style.style)?;
+    let whisper_path = args.input.whisper.offline_path().ok();
     let front_end = front_end_by_name(
         &net.config().front_end,
-        &args.input.whisper_path()?,
+        &args.input.whisper.offline_path()?,
         args.input.encoder_window.window()?,
     )?;
     let uses_whisper = net.config().front_end != "mfcc";

@@ -8,9 +8,11 @@ use std::path::PathBuf;
 use std::process::Command;
 use std::time::Instant;
 
-use anyhow::{bail, Context, Result};
+use anyhow::{bail, Result};
 use gdp_core::{features::npy::read_features_npy, GdpNet};
 use serde::Deserialize;
+
+use crate::python_peer::{comma_list, run_peer};
 
 #[derive(clap::Args)]
 pub struct BenchArgs {
@@ -53,43 +55,22 @@ pub fn run(args: BenchArgs) -> Result<()> {
     if let Some(frames) = args.memory_probe {
         return memory_probe(&args, frames);
     }
-    let training = gdp_core::shipped::workspace_dir().join("training");
-    let list = |v: &[usize]| {
-        v.iter()
-            .map(|x| x.to_string())
-            .collect::<Vec<_>>()
-            .join(",")
-    };
-    eprintln!(
-        "running the PyTorch peer with {} ...",
-        args.python.display()
-    );
-    let out = Command::new(&args.python)
-        .current_dir(&training)
-        .args(["-m", "gdp_train.bench_peer", "--dir"])
-        .arg(std::path::absolute(&args.dir)?)
-        .args([
-            "--vertices",
-            &list(&args.vertices),
-            "--frames",
-            &list(&args.frames),
-            "--threads",
-            &list(&args.threads),
-        ])
-        .args(["--batch", &args.batch.to_string()])
-        .output()
-        .with_context(|| format!("starting {}", args.python.display()))?;
-    if !out.status.success() {
-        bail!(
-            "PyTorch peer failed:\n{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-    }
-    let peers: Vec<PeerTiming> = String::from_utf8_lossy(&out.stdout)
-        .lines()
-        .map(serde_json::from_str)
-        .collect::<Result<_, _>>()
-        .context("parsing the PyTorch peer's output")?;
+    let peers: Vec<PeerTiming> = run_peer(
+        &args.python,
+        "gdp_train.bench_peer",
+        &args.dir,
+        &[
+            "--vertices".into(),
+            comma_list(&args.vertices),
+            "--frames".into(),
+            comma_list(&args.frames),
+            "--threads".into(),
+            comma_list(&args.threads),
+            "--batch".into(),
+            args.batch.to_string(),
+        ],
+        "the PyTorch peer",
+    )?;
 
     println!("GdpNet forward (dense + attention, D=384, S=8, W=16), best of 5; frames/s");
     println!(

@@ -2,13 +2,15 @@
 //! ctranslate2 (PyPI) on the same audio and weights, in one run.
 
 use std::path::PathBuf;
-use std::process::Command;
 use std::time::Instant;
 
-use anyhow::{bail, Context, Result};
+use anyhow::Result;
+use gdp_core::cli::WhisperArgs;
 use gdp_core::features::WhisperEncoder;
 use gdp_core::AudioClip;
 use serde::Deserialize;
+
+use crate::python_peer::{comma_list, run_peer};
 
 #[derive(clap::Args)]
 pub struct BenchFrontEndArgs {
@@ -21,9 +23,8 @@ pub struct BenchFrontEndArgs {
     /// Thread counts.
     #[arg(long, value_delimiter = ',', default_value = "1,2")]
     pub threads: Vec<usize>,
-    /// Whisper tiny.en encoder weights. Default: the shipped conversion.
-    #[arg(long)]
-    pub whisper: Option<PathBuf>,
+    #[command(flatten)]
+    pub whisper: WhisperArgs,
     /// Working folder for the shared clips.
     #[arg(long, default_value = "target/bench-front-end")]
     pub dir: PathBuf,
@@ -38,47 +39,24 @@ struct PeerTiming {
 }
 
 pub fn run(args: BenchFrontEndArgs) -> Result<()> {
-    let list = |v: &[String]| v.join(",");
-    let encoder =
-        WhisperEncoder::load(gdp_core::shipped::Shipped::Whisper.or_default(args.whisper)?)?;
+    let encoder = WhisperEncoder::load(args.whisper.offline_path()?)?;
     let window = encoder.window();
-    let out = Command::new(&args.python)
-        .current_dir(gdp_core::shipped::workspace_dir().join("training"))
-        .args(["-m", "gdp_train.bench_ct2", "--dir"])
-        .arg(std::path::absolute(&args.dir)?)
-        .args([
-            "--secs",
-            &list(&args.secs.iter().map(|s| s.to_string()).collect::<Vec<_>>()),
-        ])
-        .args([
-            "--threads",
-            &list(
-                &args
-                    .threads
-                    .iter()
-                    .map(|t| t.to_string())
-                    .collect::<Vec<_>>(),
-            ),
-        ])
-        .args([
-            "--window-mel",
-            &window.window_mel.to_string(),
-            "--overlap-mel",
-            &window.overlap_mel.to_string(),
-        ])
-        .output()
-        .with_context(|| format!("starting {}", args.python.display()))?;
-    if !out.status.success() {
-        bail!(
-            "ctranslate2 peer failed:\n{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-    }
-    let peers: Vec<PeerTiming> = String::from_utf8_lossy(&out.stdout)
-        .lines()
-        .map(serde_json::from_str)
-        .collect::<Result<_, _>>()
-        .context("parsing the peer's output")?;
+    let peers: Vec<PeerTiming> = run_peer(
+        &args.python,
+        "gdp_train.bench_ct2",
+        &args.dir,
+        &[
+            "--secs".into(),
+            comma_list(&args.secs),
+            "--threads".into(),
+            comma_list(&args.threads),
+            "--window-mel".into(),
+            window.window_mel.to_string(),
+            "--overlap-mel".into(),
+            window.overlap_mel.to_string(),
+        ],
+        "the ctranslate2 peer",
+    )?;
     println!(
         "Whisper tiny.en front-end, best of 3, both in {:.0} s encoder windows; real-time factor = audio seconds / compute seconds",
         window.window_secs()

@@ -9,7 +9,7 @@ use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
-use gdp_core::cli::StreamWindowArgs;
+use gdp_core::cli::{ModelArgs, StreamWindowArgs, WhisperArgs};
 use gdp_core::shipped::Shipped;
 use gdp_core::stream::Streamer;
 use gdp_core::AudioClip;
@@ -19,12 +19,10 @@ pub struct BenchStreamArgs {
     /// The clip to stream (default: the test clip of the checkout).
     #[arg(long)]
     pub clip: Option<PathBuf>,
-    /// The model to stream (default: the shipped model).
-    #[arg(long)]
-    pub model: Option<PathBuf>,
-    /// Whisper encoder weights (default: as `gdp stream`).
-    #[arg(long)]
-    pub whisper: Option<PathBuf>,
+    #[command(flatten)]
+    pub net: ModelArgs,
+    #[command(flatten)]
+    pub whisper: WhisperArgs,
     /// Thread counts.
     #[arg(long, value_delimiter = ',', default_value = "1,2")]
     pub threads: Vec<usize>,
@@ -62,9 +60,9 @@ pub fn run(args: BenchStreamArgs) -> Result<()> {
         let load = || -> Result<Streamer> {
             let rig = Shipped::FaceRig.if_present();
             Ok(Streamer::load(
-                &Shipped::Model.or_default(args.model.clone())?,
-                args.whisper.as_deref(),
-                &Shipped::Template.or_default(None)?,
+                &args.net.model_path()?,
+                args.whisper.streaming(),
+                &args.net.template_path()?,
                 rig.as_deref(),
                 "0",
                 args.window.config()?,

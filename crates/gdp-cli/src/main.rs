@@ -9,6 +9,7 @@ mod bench_solve;
 mod bench_stream;
 mod output_record;
 mod progress;
+mod python_peer;
 mod stream;
 
 use clap::{Parser, Subcommand};

@@ -10,7 +10,9 @@ use std::time::{Duration, Instant};
 use anyhow::{bail, Context, Result};
 use gdp_core::audio::clip::{MAX_RATE_HZ, MIN_RATE_HZ};
 use gdp_core::audio::resample::StreamResampler;
-use gdp_core::cli::{LiveReceiverArgs, MotionArgs, StreamWindowArgs};
+use gdp_core::cli::{
+    LiveReceiverArgs, ModelArgs, MotionArgs, StreamWindowArgs, StyleArgs, WhisperArgs,
+};
 use gdp_core::live::LiveReceivers;
 use gdp_core::npy_recorder::NpyRecorder;
 use gdp_core::rig::arkit::in_arkit_spelling;
@@ -63,21 +65,12 @@ pub struct StreamArgs {
     /// a closed pipe keeps everything streamed.
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Speaking style: a subject name (S00–S07 for the shipped model), its index, a blend
-    /// `S01=0.5,S04=0.5`, or `default` (the model's default style; see `gdp animate --help`).
-    #[arg(long, default_value = "default")]
-    pub style: String,
-    /// Model weights. Default: the shipped model (the one `gdp animate` uses).
-    #[arg(long)]
-    pub model: Option<PathBuf>,
-    /// Neutral face mesh (.obj or .ply) with the model's vertex count. Default: the shipped face.
-    #[arg(long)]
-    pub template: Option<PathBuf>,
-    /// Whisper encoder weights. Default: the shipped streaming encoder
-    /// (assets/models/whisper-tiny.en-stream-encoder.safetensors), fine-tuned for the default model;
-    /// Whisper's own (whisper-tiny.en-encoder.safetensors) streams with any window.
-    #[arg(long)]
-    pub whisper: Option<PathBuf>,
+    #[command(flatten)]
+    pub style: StyleArgs,
+    #[command(flatten)]
+    pub net: ModelArgs,
+    #[command(flatten)]
+    pub whisper: WhisperArgs,
     /// Threads the stream runs on (its passes are too small to split well: more threads cost more
     /// CPU for the same latency on a 2-core CPU).
     #[arg(long, default_value_t = gdp_core::stream::DEFAULT_THREADS)]
@@ -179,14 +172,14 @@ pub fn run(args: StreamArgs) -> Result<()> {
             ),
         }
     }
-    let template_path = Shipped::Template.or_default(args.template.clone())?;
+    let template_path = args.net.template_path()?;
     let rig = Shipped::FaceRig.if_present();
     let streamer = Streamer::load(
-        &Shipped::Model.or_default(args.model.clone())?,
-        args.whisper.as_deref(),
+        &args.net.model_path()?,
+        args.whisper.streaming(),
         &template_path,
         rig.as_deref(),
-        &args.style,
+        &args.style.style,
         args.window.config()?,
     )?
     .with_threads(args.threads)?;

@@ -20,7 +20,12 @@ fn stdin_pcm_becomes_json_lines_and_an_animation() {
     let done = stream(&["--out", out.to_str().unwrap()], s16.clone());
     let stderr = String::from_utf8_lossy(&done.stderr);
     assert!(done.status.success(), "{stderr}");
-    assert!(stderr.contains("look-ahead 197 ms"), "{stderr}");
+    let (lookahead, lookahead_ms) = gdp_core::testing::shipped_stream_lookahead();
+    assert!(
+        lookahead_ms <= 200.0,
+        "{lookahead}: more than issue 29's 200 ms"
+    );
+    assert!(stderr.contains(&lookahead), "{lookahead}: {stderr}");
     let lines: Vec<serde_json::Value> = String::from_utf8_lossy(&done.stdout)
         .lines()
         .map(|l| serde_json::from_str(l).unwrap())

@@ -1,7 +1,7 @@
 //! Command-line options shared by the `gdp` CLI and `gdp-viewer` (feature `cli`, which pulls in clap;
 //! library users without it get no clap dependency).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use crate::audio::AudioClip;
 use crate::error::{GdpError, Result};
@@ -41,17 +41,68 @@ pub struct InputArgs {
     /// Frame rate of --features.
     #[arg(long, default_value_t = 50.0)]
     pub features_fps: f32,
-    /// Whisper tiny.en encoder weights. Default: assets/models/whisper-tiny.en-encoder.safetensors.
-    #[arg(long)]
-    pub whisper: Option<PathBuf>,
+    #[command(flatten)]
+    pub net: ModelArgs,
+    #[command(flatten)]
+    pub whisper: WhisperArgs,
+    #[command(flatten)]
+    pub encoder_window: EncoderWindowArgs,
+}
+
+/// The network and the face it moves (`--model`, `--template`), for every command that runs one.
+#[derive(Debug, Clone, clap::Args)]
+pub struct ModelArgs {
     /// Model weights (.safetensors). Default: assets/models/gdpnet-default.safetensors.
     #[arg(long)]
     pub model: Option<PathBuf>,
     /// Neutral face mesh (.obj or .ply) with the model's vertex count. Default: assets/face/mediapipe_face.obj.
     #[arg(long)]
     pub template: Option<PathBuf>,
-    #[command(flatten)]
-    pub encoder_window: EncoderWindowArgs,
+}
+
+impl ModelArgs {
+    pub fn model_path(&self) -> Result<PathBuf> {
+        Shipped::Model.or_default(self.model.clone())
+    }
+
+    pub fn template_path(&self) -> Result<PathBuf> {
+        Shipped::Template.or_default(self.template.clone())
+    }
+}
+
+/// `--whisper`: the Whisper tiny.en encoder's weights, whose default depends on whether the speech
+/// is whole (a clip) or arrives as it is spoken (a stream).
+#[derive(Debug, Clone, clap::Args)]
+pub struct WhisperArgs {
+    /// Whisper tiny.en encoder weights. Default: assets/models/whisper-tiny.en-encoder.safetensors for
+    /// a clip; when streaming (`gdp stream`, the viewer's --stream and --mic) the streaming encoder
+    /// assets/models/whisper-tiny.en-stream-encoder.safetensors, fine-tuned for the default model and
+    /// its window (Whisper's own weights stream with any window).
+    #[arg(long)]
+    pub whisper: Option<PathBuf>,
+}
+
+impl WhisperArgs {
+    /// The weights for a whole clip.
+    pub fn offline_path(&self) -> Result<PathBuf> {
+        Shipped::Whisper.or_default(self.whisper.clone())
+    }
+
+    /// The weights asked for when streaming; `None` leaves the choice to `Streamer::load` (the
+    /// shipped streaming encoder).
+    pub fn streaming(&self) -> Option<&Path> {
+        self.whisper.as_deref()
+    }
+}
+
+/// `--style`, for every command that animates.
+#[derive(Debug, Clone, clap::Args)]
+pub struct StyleArgs {
+    /// Speaking style: a subject name (S00–S07 for the shipped model; `gdp info` lists a model's),
+    /// its index, a blend `S01=0.5,S04=0.5`, or `default`: the style the model names as its default
+    /// (`gdp info` shows it; subject 0 when it names none).
+    #[arg(long, default_value = "default")]
+    pub style: String,
 }
 
 /// What the user gave to speak: a clip for the model's front-end, or features from a file (checked
@@ -85,18 +136,6 @@ impl InputArgs {
                 msg: "give a speech clip (WAV, FLAC, MP3, M4A or Ogg) or --features F.npy".into(),
             }),
         }
-    }
-
-    pub fn model_path(&self) -> Result<PathBuf> {
-        Shipped::Model.or_default(self.model.clone())
-    }
-
-    pub fn template_path(&self) -> Result<PathBuf> {
-        Shipped::Template.or_default(self.template.clone())
-    }
-
-    pub fn whisper_path(&self) -> Result<PathBuf> {
-        Shipped::Whisper.or_default(self.whisper.clone())
     }
 }
 

@@ -9,6 +9,8 @@ use std::io::Write;
 use std::process::Command;
 
 use crate::nn::kernel_path::{self, KernelPath};
+use crate::shipped::Shipped;
+use crate::stream::Streamer;
 
 /// A line on stderr that survives the test harness's capture.
 fn say(line: &str) {
@@ -20,6 +22,27 @@ fn say(line: &str) {
 /// reported, never passed in silence.
 pub fn not_run(what: &str, why: &str) {
     say(&format!("not run: {what}: {why}"));
+}
+
+/// What `gdp stream` and `gdp-viewer --stream` print for the shipped model and streaming encoder,
+/// `look-ahead N ms`, read from [`Streamer::lookahead_ms`] (the tests compare the binaries' words
+/// with the API, not with a number written down), and the milliseconds themselves.
+pub fn shipped_stream_lookahead() -> (String, f64) {
+    let streamer = Shipped::Model
+        .or_default(None)
+        .and_then(|model| {
+            Streamer::load(
+                &model,
+                None,
+                &Shipped::Template.or_default(None)?,
+                None,
+                "default",
+                None,
+            )
+        })
+        .unwrap_or_else(|e| panic!("the shipped model streams: {e}"));
+    let ms = streamer.lookahead_ms();
+    (format!("look-ahead {ms:.0} ms"), ms)
 }
 
 /// Runs `body` on every kernel path this CPU has, each in a process of its own (the path is the

@@ -9,7 +9,7 @@ use std::path::PathBuf;
 use anyhow::{bail, Context, Result};
 use clap::Parser;
 use gdp_core::audio::Noise;
-use gdp_core::cli::InputArgs;
+use gdp_core::cli::{InputArgs, StyleArgs};
 
 #[derive(Parser)]
 #[command(
@@ -27,10 +27,8 @@ pub struct Args {
     /// Frame rate of --animation.
     #[arg(long, default_value_t = 60.0)]
     pub animation_fps: f32,
-    /// Speaking style: a subject name (S00–S07 for the shipped model), its index, a blend
-    /// `S01=0.5,S04=0.5`, or `default` (the model's default style, as `gdp info` shows).
-    #[arg(long, default_value = "default")]
-    pub style: String,
+    #[command(flatten)]
+    pub style: StyleArgs,
     /// Write one PNG per frame into DIR instead of opening a window.
     #[arg(long, value_name = "DIR")]
     pub render_frames: Option<PathBuf>,
@@ -95,7 +93,7 @@ fn precomputed_animation(args: &Args) -> Result<Option<gdp_core::Animation>> {
     let Some(path) = &args.animation else {
         return Ok(None);
     };
-    let template = gdp_core::Template::load(args.input.template_path()?)?;
+    let template = gdp_core::Template::load(args.input.net.template_path()?)?;
     let frames: ndarray::Array3<f32> = ndarray_npy_read(path)?;
     if frames.dim().1 != template.num_vertices() || frames.dim().2 != 3 {
         bail!(
@@ -130,15 +128,14 @@ fn scene(args: &Args, template: &gdp_core::Template) -> Result<Option<CharacterV
 fn run_live(args: &Args) -> Result<()> {
     use gdp_core::shipped::Shipped;
     use gdp_viewer::live::{Live, LiveSource};
-    let template_path = args.input.template_path()?;
+    let template_path = args.input.net.template_path()?;
     let rig = Shipped::FaceRig.if_present();
-    let model = Shipped::Model.or_default(args.input.model.clone())?;
     let streamer = gdp_core::stream::Streamer::load(
-        &model,
-        args.input.whisper.as_deref(),
+        &args.input.net.model_path()?,
+        args.input.whisper.streaming(),
         &template_path,
         rig.as_deref(),
-        &args.style,
+        &args.style.style,
         args.window.config()?,
     )?;
     let shapes = match &rig {
@@ -225,7 +222,7 @@ fn main() -> Result<()> {
     if let Some(animation) = precomputed_animation(&args)? {
         let mut character = scene(
             &args,
-            &gdp_core::Template::load(args.input.template_path()?)?,
+            &gdp_core::Template::load(args.input.net.template_path()?)?,
         )?;
         // The clip is only read for a video's sound track.
         let clip = match &args.video {
@@ -268,7 +265,7 @@ fn main() -> Result<()> {
         );
     }
     let pipeline = pipeline::Pipeline::load(&args.input)?;
-    let style = pipeline.net.style(&args.style)?;
+    let style = pipeline.net.style(&args.style.style)?;
     let mut character = scene(&args, &pipeline.template)?;
     if headless {
         let animated = pipeline.animate(&style, Noise::None, args.motion.config()?)?;

@@ -39,8 +39,8 @@ pub struct Pipeline {
 
 impl Pipeline {
     pub fn load(input: &InputArgs) -> Result<Self> {
-        let net = GdpNet::load(input.model_path()?)?;
-        let template = Template::load(input.template_path()?)?;
+        let net = GdpNet::load(input.net.model_path()?)?;
+        let template = Template::load(input.net.template_path()?)?;
         template.check_vertex_count(net.config().num_vertices)?;
         let (clip, precomputed) = match input.speech_input()? {
             SpeechInput::Clip(clip) => (Some(clip), None),
@@ -50,7 +50,7 @@ impl Pipeline {
             Some(_) => None,
             None => Some(front_end_by_name(
                 &net.config().front_end,
-                &input.whisper_path()?,
+                &input.whisper.offline_path()?,
                 input.encoder_window.window()?,
             )?),
         };

@@ -29,8 +29,9 @@ fn stream_without_a_display_is_a_message_and_a_failure() {
         !out.status.success() && !stderr.contains("panicked"),
         "{stderr}"
     );
+    let (lookahead, _) = gdp_core::testing::shipped_stream_lookahead();
     assert!(
-        stderr.contains("look-ahead 197 ms") && stderr.contains("could not open a window"),
-        "{stderr}"
+        stderr.contains(&lookahead) && stderr.contains("could not open a window"),
+        "{lookahead}: {stderr}"
     );
 }

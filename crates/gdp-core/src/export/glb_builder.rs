@@ -9,8 +9,6 @@ use crate::error::{GdpError, Result};
 use crate::rig::gltf_file::{gltf_error, parse_gltf, read_uri};
 
 const GLB_MAGIC: &[u8; 4] = b"glTF";
-const CHUNK_JSON: u32 = 0x4E4F_534A;
-const CHUNK_BIN: u32 = 0x004E_4942;
 /// `bufferView.target` of vertex attributes and of indices.
 pub const ARRAY_BUFFER: u32 = 34962;
 pub const ELEMENT_ARRAY_BUFFER: u32 = 34963;
@@ -197,7 +195,8 @@ impl GlbBuilder {
         self.push("accessors", json!({"bufferView": view, "componentType": UNSIGNED_INT, "count": triangles.len() * 3, "type": "SCALAR"}))
     }
 
-    /// The `.glb` bytes: header, JSON chunk (space-padded), BIN chunk (zero-padded).
+    /// The `.glb` bytes: header, JSON chunk (space-padded), BIN chunk (zero-padded), as the gltf
+    /// crate writes them.
     pub fn to_bytes(mut self) -> Result<Vec<u8>> {
         self.align();
         if self.bin.is_empty() {
@@ -206,34 +205,30 @@ impl GlbBuilder {
             self.json
                 .insert("buffers".into(), json!([{"byteLength": self.bin.len()}]));
         }
-        let mut text = serde_json::to_vec(&self.json)
+        let text = serde_json::to_vec(&self.json)
             .map_err(|e| GdpError::Export(format!("glTF JSON: {e}")))?;
-        while text.len() % 4 != 0 {
-            text.push(b' ');
-        }
+        // The container's length fields are 32-bit; the gltf crate would wrap past 4 GiB.
+        let chunk = |len: usize| 8 + len.next_multiple_of(4);
         let total = 12
-            + 8
-            + text.len()
+            + chunk(text.len())
             + if self.bin.is_empty() {
                 0
             } else {
-                8 + self.bin.len()
+                chunk(self.bin.len())
             };
-        let total = u32::try_from(total)
+        let length = u32::try_from(total)
             .map_err(|_| GdpError::Export("the glb would pass 4 GiB".into()))?;
-        let mut out = Vec::with_capacity(total as usize);
-        out.extend_from_slice(GLB_MAGIC);
-        out.extend_from_slice(&2u32.to_le_bytes());
-        out.extend_from_slice(&total.to_le_bytes());
-        out.extend_from_slice(&(text.len() as u32).to_le_bytes());
-        out.extend_from_slice(&CHUNK_JSON.to_le_bytes());
-        out.extend_from_slice(&text);
-        if !self.bin.is_empty() {
-            out.extend_from_slice(&(self.bin.len() as u32).to_le_bytes());
-            out.extend_from_slice(&CHUNK_BIN.to_le_bytes());
-            out.extend_from_slice(&self.bin);
-        }
-        Ok(out)
+        let glb = gltf::binary::Glb {
+            header: gltf::binary::Header {
+                magic: *GLB_MAGIC,
+                version: 2,
+                length,
+            },
+            json: text.into(),
+            bin: (!self.bin.is_empty()).then_some(self.bin.into()),
+        };
+        glb.to_vec()
+            .map_err(|e| GdpError::Export(format!("writing the glb: {e}")))
     }
 }
 

@@ -3,11 +3,53 @@
 //! `GdpNetConfig::past_frames`), the first and last frame repeated beyond the clip's ends (as the
 //! trainer's `data.window_index`).
 
-use ndarray::{s, Array2, Array3, ArrayView2};
+use ndarray::{Array2, Array3, ArrayView2, ArrayViewMut1, ArrayViewMut2, ArrayViewMut3};
 
-/// The feature rows under the windows of frames `first..first + count`: `[count + W − 1, D]`, row
-/// r being frame `first − P + r` clamped to the clip (P = `past_frames`), so window b is rows
-/// `b .. b + W`.
+/// The frame that row `r` of frame `first`'s window holds: `first − P + r`, clamped to the clip's
+/// `n_frames` (to its start only, while a stream's end is not known yet).
+pub fn window_row_frame(
+    first: usize,
+    r: usize,
+    past_frames: usize,
+    n_frames: Option<usize>,
+) -> usize {
+    let frame = (first + r).saturating_sub(past_frames);
+    n_frames.map_or(frame, |n| frame.min(n.saturating_sub(1)))
+}
+
+/// Fills `out` (`[count + W − 1, D]`) with the rows under the windows of frames
+/// `first..first + count`: row r is `row_of(frame)` for [`window_row_frame`]`(first, r, …)`, so
+/// window b is rows `b .. b + W`. Offline the rows are the clip's; streamed, a pass's.
+pub fn fill_window_rows(
+    mut out: ArrayViewMut2<f32>,
+    first: usize,
+    past_frames: usize,
+    n_frames: Option<usize>,
+    mut row_of: impl FnMut(usize, ArrayViewMut1<f32>),
+) {
+    for (r, row) in out.outer_iter_mut().enumerate() {
+        row_of(window_row_frame(first, r, past_frames, n_frames), row);
+    }
+}
+
+/// Fills `out` (`[count, W, D]`) with the windows of frames `first..first + count`, each its own
+/// copy: `row_of(b, frame, row)` for window b's rows (a streamed window blends by its own frame).
+pub fn fill_windows(
+    mut out: ArrayViewMut3<f32>,
+    first: usize,
+    past_frames: usize,
+    n_frames: Option<usize>,
+    mut row_of: impl FnMut(usize, usize, ArrayViewMut1<f32>),
+) {
+    for (b, window) in out.outer_iter_mut().enumerate() {
+        fill_window_rows(window, first + b, past_frames, n_frames, |frame, row| {
+            row_of(b, frame, row)
+        });
+    }
+}
+
+/// The feature rows under the windows of frames `first..first + count` of a whole clip:
+/// `[count + W − 1, D]`, laid out as [`fill_window_rows`].
 pub fn window_rows(
     frames: ArrayView2<f32>,
     first: usize,
@@ -16,16 +58,20 @@ pub fn window_rows(
     past_frames: usize,
 ) -> Array2<f32> {
     let (n, d) = frames.dim();
-    let start = first as isize - past_frames as isize;
     let mut out = Array2::zeros((count + window_frames - 1, d));
-    for (r, mut row) in out.rows_mut().into_iter().enumerate() {
-        row.assign(&frames.row((start + r as isize).clamp(0, n as isize - 1) as usize));
-    }
+    fill_window_rows(
+        out.view_mut(),
+        first,
+        past_frames,
+        Some(n),
+        |frame, mut row| row.assign(&frames.row(frame)),
+    );
     out
 }
 
-/// The windows for frames `first..first + count`: `[count, W, D]`, window t covering frames
-/// `t − P .. t − P + W − 1`, with the first and last frame repeated beyond the clip's ends.
+/// The windows for frames `first..first + count` of a whole clip: `[count, W, D]`, window t
+/// covering frames `t − P .. t − P + W − 1`, with the first and last frame repeated beyond the
+/// clip's ends.
 pub fn windows(
     frames: ArrayView2<f32>,
     first: usize,
@@ -33,11 +79,15 @@ pub fn windows(
     window_frames: usize,
     past_frames: usize,
 ) -> Array3<f32> {
-    let rows = window_rows(frames, first, count, window_frames, past_frames);
-    let mut out = Array3::zeros((count, window_frames, frames.ncols()));
-    for (b, mut window) in out.outer_iter_mut().enumerate() {
-        window.assign(&rows.slice(s![b..b + window_frames, ..]));
-    }
+    let (n, d) = frames.dim();
+    let mut out = Array3::zeros((count, window_frames, d));
+    fill_windows(
+        out.view_mut(),
+        first,
+        past_frames,
+        Some(n),
+        |_, frame, mut row| row.assign(&frames.row(frame)),
+    );
     out
 }
 
@@ -73,5 +123,21 @@ mod tests {
         assert_eq!(w[[19, 14, 0]], 19.0);
         assert_eq!(w[[19, 15, 0]], 19.0);
         assert_eq!(w[[19, 13, 0]], 18.0);
+    }
+
+    #[test]
+    fn a_stream_whose_end_is_unknown_clamps_only_at_its_start() {
+        assert_eq!(window_row_frame(0, 3, 8, None), 0);
+        assert_eq!(window_row_frame(100, 15, 8, None), 107);
+        assert_eq!(window_row_frame(100, 15, 8, Some(105)), 104);
+        // The sliding rows and the windows cut from them hold the same frames.
+        let f = Array::from_shape_fn((30, 1), |(t, _)| t as f32);
+        let rows = window_rows(f.view(), 20, 5, 16, 8);
+        let w = windows(f.view(), 20, 5, 16, 8);
+        for b in 0..5 {
+            for k in 0..16 {
+                assert_eq!(w[[b, k, 0]], rows[[b + k, 0]]);
+            }
+        }
     }
 }

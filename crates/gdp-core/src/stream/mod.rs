@@ -35,6 +35,7 @@ use crate::features::whisper::EncoderWindow;
 use crate::features::{front_end_by_name, WhisperEncoder};
 use crate::features::{resample_position, resample_step};
 use crate::mesh::Template;
+use crate::model::windows::{fill_window_rows, fill_windows, window_row_frame};
 use crate::model::GdpNet;
 use crate::motion::apply::MotionApplier;
 use crate::motion::arkit::curves;
@@ -370,20 +371,26 @@ impl Streamer {
     /// The first feature frame the next frame's window reads (no later frame reads an earlier
     /// one), so the only rows a pass needs are from there on.
     fn first_row_read(&self) -> usize {
-        self.feature_position(self.next_frame).0
+        self.feature_position(self.row_frame(self.next_frame, 0)).0
     }
 
-    /// Where window row `r` (an animation frame, `past` before the one animated) falls in the
-    /// features: (the feature frame before, the one after, the fraction between), exactly as
-    /// `SpeechFeatures::resample` (clamped to the stream, the last repeated past its end).
-    fn feature_position(&self, r: usize) -> (usize, usize, f32) {
+    /// Where animation frame `frame` falls in the features: (the feature frame before, the one
+    /// after, the fraction between), exactly as `SpeechFeatures::resample` (clamped to the
+    /// stream, the last repeated past its end).
+    fn feature_position(&self, frame: usize) -> (usize, usize, f32) {
         let step = resample_step(FEATURE_FPS as f32, self.net.config().fps);
-        let total = self.total_frames();
-        let mut j = r.saturating_sub(self.net.config().past_frames());
-        if let Some((_, n_frames)) = total {
-            j = j.min(n_frames - 1);
-        }
-        resample_position(j, step, total.map(|(n_feat, _)| n_feat))
+        resample_position(frame, step, self.total_frames().map(|(n_feat, _)| n_feat))
+    }
+
+    /// The frame row `r` of frame `first`'s windows holds (`model::windows`), clamped to the
+    /// stream.
+    fn row_frame(&self, first: usize, r: usize) -> usize {
+        window_row_frame(
+            first,
+            r,
+            self.net.config().past_frames(),
+            self.total_frames().map(|(_, n_frames)| n_frames),
+        )
     }
 
     /// Animation frames in the whole stream, once it has ended (as many as `gdp animate` makes).
@@ -400,10 +407,12 @@ impl Streamer {
     fn window_rows(&self, pass: &EncoderPass, first: usize, count: usize) -> Array2<f32> {
         let w = self.net.config().window_frames;
         let mut rows = Array2::zeros((count + w - 1, pass.rows.ncols()));
-        for (r, mut row) in rows.outer_iter_mut().enumerate() {
-            let (lo, hi, frac) = self.feature_position(first + r);
-            interpolate_into(row.view_mut(), pass, lo, hi, frac);
-        }
+        let n_frames = self.total_frames().map(|(_, n)| n);
+        let past = self.net.config().past_frames();
+        fill_window_rows(rows.view_mut(), first, past, n_frames, |frame, row| {
+            let (lo, hi, frac) = self.feature_position(frame);
+            interpolate_into(row, pass, lo, hi, frac);
+        });
         rows
     }
 
@@ -423,23 +432,33 @@ impl Streamer {
         let mut windows = Array3::zeros((count, w, pass.rows.ncols()));
         let mut before = ndarray::Array1::zeros(pass.rows.ncols());
         let last_read = (pass.end - self.config.right_frames) as f64 - 1.0;
-        for (i, mut window) in windows.outer_iter_mut().enumerate() {
-            let t = first + i;
-            let (lo, _, frac) = self.feature_position(t + w - 1);
-            let newest = lo as f64 + frac as f64;
-            let early = ((last_read - newest) / self.config.hop_frames as f64).clamp(0.0, 1.0);
-            let weight = (PASS_BLEND * early) as f32;
-            for (r, mut row) in window.outer_iter_mut().enumerate() {
-                let (lo, hi, frac) = self.feature_position(t + r);
+        let weights: Vec<f32> = (first..first + count)
+            .map(|t| {
+                let (lo, _, frac) = self.feature_position(self.row_frame(t, w - 1));
+                let newest = lo as f64 + frac as f64;
+                let early = ((last_read - newest) / self.config.hop_frames as f64).clamp(0.0, 1.0);
+                (PASS_BLEND * early) as f32
+            })
+            .collect();
+        let n_frames = self.total_frames().map(|(_, n)| n);
+        let past = self.net.config().past_frames();
+        fill_windows(
+            windows.view_mut(),
+            first,
+            past,
+            n_frames,
+            |b, frame, mut row| {
+                let (lo, hi, frac) = self.feature_position(frame);
                 interpolate_into(row.view_mut(), pass, lo, hi, frac);
                 if hi < previous.end {
                     interpolate_into(before.view_mut(), previous, lo, hi, frac);
+                    let weight = weights[b];
                     ndarray::Zip::from(&mut row)
                         .and(&before)
                         .for_each(|o, &b| *o = (1.0 - weight) * *o + weight * b);
                 }
-            }
-        }
+            },
+        );
         windows
     }
 

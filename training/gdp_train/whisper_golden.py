@@ -9,11 +9,11 @@ filters, `whisper_mel.py`), and the encoder run by PyPI
 from __future__ import annotations
 
 import argparse
-import wave
 from pathlib import Path
 
 import numpy as np
 
+from .audio_io import read_wav_mono
 from .whisper_mel import whisper_log_mel
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -22,10 +22,11 @@ OUT = ROOT / "tests/data/whisper/espeak_fox_golden.safetensors"
 
 
 def read_wav_16k(path: Path) -> np.ndarray:
-    with wave.open(str(path)) as w:
-        if (w.getframerate(), w.getnchannels(), w.getsampwidth()) != (16000, 1, 2):
-            raise ValueError(f"{path}: expected 16 kHz mono 16-bit PCM")
-        return np.frombuffer(w.readframes(w.getnframes()), dtype="<i2").astype(np.float32) / 32768.0
+    """A 16 kHz WAV's samples, as Whisper takes them (no resampling here: the goldens' clip is 16 kHz)."""
+    x, rate = read_wav_mono(path)
+    if rate != 16000:
+        raise ValueError(f"{path}: expected 16 kHz, got {rate} Hz")
+    return x
 
 
 def ct2_encode(mel: np.ndarray, threads: int = 2) -> np.ndarray:

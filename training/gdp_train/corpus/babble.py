@@ -8,27 +8,17 @@ from __future__ import annotations
 
 import subprocess
 import tempfile
-import wave
 from pathlib import Path
 
 import numpy as np
 
+from ..audio_io import read_wav_mono, resample_fft, write_wav
 from .rig import ROOT
 from .sentences import make_sentences
 
 OUT = ROOT / "assets/noise/babble.wav"
 SECONDS = 8.0
 RATE = 16000
-
-
-def read_wav(path: Path) -> np.ndarray:
-    with wave.open(str(path)) as w:
-        x = np.frombuffer(w.readframes(w.getnframes()), dtype="<i2").astype(np.float32) / 32768.0
-        rate = w.getframerate()
-    if rate != RATE:  # espeak-ng speaks at 22.05 kHz: linear interpolation is enough for noise
-        t = np.arange(int(len(x) * RATE / rate)) * rate / RATE
-        x = np.interp(t, np.arange(len(x)), x).astype(np.float32)
-    return x
 
 
 def main() -> None:
@@ -47,18 +37,14 @@ def main() -> None:
                 text = texts[(3 * i + k) % len(texts)]
                 cmd = voice + (["-t", text, "-o", str(wav)] if voice[0] == "flite" else ["-w", str(wav), text])
                 subprocess.run(cmd, check=True, capture_output=True)
-                track = np.concatenate([track, read_wav(wav)])
+                track = np.concatenate([track, resample_fft(*read_wav_mono(wav), RATE)])  # espeak-ng: 22.05 kHz
                 k += 1
             start = (i * 4321) % RATE  # stagger the voices
             track = np.roll(track[:n], start)
             mix += track / (np.sqrt(np.mean(track**2)) + 1e-9)
     mix *= 0.25 / np.abs(mix).max()
     OUT.parent.mkdir(parents=True, exist_ok=True)
-    with wave.open(str(OUT), "wb") as w:
-        w.setnchannels(1)
-        w.setsampwidth(2)
-        w.setframerate(RATE)
-        w.writeframes((mix * 32767).astype("<i2").tobytes())
+    write_wav(OUT, mix, RATE)
     print(f"{OUT}: {SECONDS} s, {len(voices)} voices")
 
 

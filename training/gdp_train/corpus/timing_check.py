@@ -9,11 +9,11 @@ from __future__ import annotations
 import argparse
 import difflib
 import re
-import wave
 from pathlib import Path
 
 import numpy as np
 
+from ..audio_io import read_wav_mono
 from .alignments import read_phones_tsv
 from .layout import read_subjects
 
@@ -26,10 +26,10 @@ def pocketsphinx_align(audio: Path, text: str, spell_unknown: bool = False) -> l
     the alignment fail, unless `spell_unknown` adds espeak-ng's pronunciation of it (corpus.pronounce)."""
     from pocketsphinx import Decoder
 
-    with wave.open(str(audio)) as w:
-        if w.getframerate() != 16000:
-            raise ValueError(f"{audio}: pocketsphinx's model wants 16 kHz")
-        raw = w.readframes(w.getnframes())
+    x, rate = read_wav_mono(audio)
+    if rate != 16000:
+        raise ValueError(f"{audio}: pocketsphinx's model wants 16 kHz")
+    raw = np.round(x * 32768.0).clip(-32768, 32767).astype("<i2").tobytes()
     if re.search(r"[0-9]", text):
         # The character filter below would drop them and leave their speech aligned as a pause.
         raise ValueError(

@@ -7,9 +7,8 @@
 
     synthesize("flite:slt", "hello there", out_wav) -> [(phone, start_s, end_s)]
 
-Every voice writes 16 kHz mono 16-bit WAV (festival and espeak-ng are resampled by their own
-code: festival's `utt.wave.resample`, espeak's rate is 22,050 Hz and goes through numpy's linear
-interpolation, which is enough for speech below 8 kHz after espeak's own band limit).
+Every voice writes 16 kHz mono 16-bit WAV (festival resampled by its own `utt.wave.resample`;
+espeak-ng's 22,050 Hz by `audio_io.resample_fft`, the trainer's one resampler).
 """
 
 from __future__ import annotations
@@ -18,10 +17,11 @@ import ctypes
 import shutil
 import subprocess
 import tempfile
-import wave
 from pathlib import Path
 
 import numpy as np
+
+from ..audio_io import resample_fft, write_wav
 
 FLITE_VOICES = ["slt", "rms", "awb", "kal16"]
 FESTIVAL_VOICES = {"us-slt-hts": "voice_cmu_us_slt_arctic_hts", "kallpc16k": "voice_kal_diphone"}
@@ -247,13 +247,7 @@ def _espeak(name: str, text: str, out_wav: Path, stretch: float):
     lib.espeak_Synchronize()
     audio = np.concatenate(samples).astype(np.float32) / 32768.0 if samples else np.zeros(1, np.float32)
     total = len(audio) / rate
-    t = np.arange(int(total * RATE)) * rate / RATE
-    audio16 = np.interp(t, np.arange(len(audio)), audio)
-    with wave.open(str(out_wav), "wb") as w:
-        w.setnchannels(1)
-        w.setsampwidth(2)
-        w.setframerate(RATE)
-        w.writeframes((np.clip(audio16, -1, 1) * 32767).astype("<i2").tobytes())
+    write_wav(out_wav, resample_fft(audio, rate, RATE), RATE)
     phones = []
     for k, (ph, start) in enumerate(starts):
         end = starts[k + 1][1] if k + 1 < len(starts) else total

@@ -21,35 +21,43 @@ import math
 from pathlib import Path
 
 from .evaluate import lipsync_scores
+from .lipsync import worst_speaker
 from .model import load_gdpnet, save_gdpnet
 
 REST_BOUND_MM = 0.5
 
 
-def score_style(model: Path, val: Path, rest: Path | None, style: int) -> dict:
-    """One style's lip sync: the pooled validation row, its worst speaker, and the gap in silence."""
-    rows = [r for r in lipsync_scores(model, val, ("real",), style=style) if r["who"] == "model"]
-    pooled = next(r for r in rows if r["source"] == "real" and r["clip"] == "all")
-    speakers = [r for r in rows if r["source"] == "speaker" and math.isfinite(r["openness_correlation"])]
-    worst = min(speakers, key=lambda r: r["openness_correlation"]) if speakers else None
-    silence = math.nan
-    if rest is not None:
-        rest_rows = lipsync_scores(model, rest, ("real",), style=style)
-        silence = next(r for r in rest_rows if r["who"] == "model" and r["clip"] == "all")["rest_gap_mm"]
-    return {
-        "closure_rate": pooled["closure_rate"],
-        "median_gap_mm": pooled["median_gap_mm"],
-        "open_vowel_gap_mm": pooled["open_vowel_gap_mm"],
-        "openness_correlation": pooled["openness_correlation"],
-        "worst_speaker": worst["clip"] if worst else None,
-        "worst_speaker_correlation": worst["openness_correlation"] if worst else math.nan,
-        "rest_gap_mm": pooled["rest_gap_mm"],
-        "silence_gap_mm": silence,
-    }
+def score_styles(model: Path, val: Path, rest: Path | None) -> dict[str, dict]:
+    """Every training style's lip sync, by subject name: the pooled validation row, its worst
+    speaker, and the gap in silence (NaN without `rest`)."""
+    names = load_gdpnet(str(model)).cfg.subject_names
+    styles = list(range(len(names)))
+    val_rows = [r for r in lipsync_scores(model, val, ("real",), styles=styles) if r["who"] == "model"]
+    rest_rows = [] if rest is None else lipsync_scores(model, rest, ("real",), styles=styles)
+    scores = {}
+    for style, name in enumerate(names):
+        rows = [r for r in val_rows if r["style"] == style]
+        pooled = next(r for r in rows if r["source"] == "real" and r["clip"] == "all")
+        worst = worst_speaker({r["clip"]: r["openness_correlation"] for r in rows if r["source"] == "speaker"})
+        silence = next(
+            (r["rest_gap_mm"] for r in rest_rows if r["who"] == "model" and r["style"] == style and r["clip"] == "all"),
+            math.nan,
+        )
+        scores[name] = {
+            "closure_rate": pooled["closure_rate"],
+            "median_gap_mm": pooled["median_gap_mm"],
+            "open_vowel_gap_mm": pooled["open_vowel_gap_mm"],
+            "openness_correlation": pooled["openness_correlation"],
+            "worst_speaker": worst[0] if worst else None,
+            "worst_speaker_correlation": worst[1] if worst else math.nan,
+            "rest_gap_mm": pooled["rest_gap_mm"],
+            "silence_gap_mm": silence,
+        }
+    return scores
 
 
 def choose(rows: dict[str, dict], rest_bound_mm: float = REST_BOUND_MM) -> str:
-    """The module docstring's rule over {style name: score_style row}."""
+    """The module docstring's rule over {style name: score_styles row}."""
     if not rows:
         raise ValueError("no styles to choose from")
     resting = {k: r for k, r in rows.items() if not r["silence_gap_mm"] > rest_bound_mm}  # nan: not measured
@@ -92,11 +100,9 @@ def main() -> None:
     ap.add_argument("--write", action="store_true", help="write the chosen style into the model's config")
     ap.add_argument("--json", type=Path, help="write every style's scores as JSON")
     args = ap.parse_args()
-    names = load_gdpnet(str(args.model)).cfg.subject_names
-    rows = {}
-    for index, name in enumerate(names):
-        rows[name] = score_style(args.model, args.val, args.rest, index)
-        print(f"{name}: {json.dumps(rows[name])}", flush=True)
+    rows = score_styles(args.model, args.val, args.rest)
+    for name, row in rows.items():
+        print(f"{name}: {json.dumps(row)}", flush=True)
     chosen = choose(rows)
     print(markdown(rows, chosen))
     if args.json:

@@ -106,19 +106,21 @@ def lipsync_scores(
     model_path: Path,
     corpus_dir: Path,
     splits=("val", "test"),
-    style: int | None = None,
+    styles: list[int] | None = None,
     region: str = "mouth",
     encoder_window: tuple[float, float] | None = None,
 ) -> list[dict]:
-    """Lip sync (gdp_train.lipsync) of a model conditioned on training subject `style` (None: the
-    model's default style, what `gdp animate` shows when no --style is given), and of the teacher's own targets (the ceiling), per split and voice
-    source, and per clip of a "real" split (and per speaker where its subjects.json names them, as the
-    held-out voices of corpus.many_voices do). Sequences need a phones.tsv."""
+    """Lip sync (gdp_train.lipsync) of a model conditioned on each training subject of `styles` (None:
+    the model's default style, what `gdp animate` shows when no --style is given), and of the
+    teacher's own targets (the ceiling), per split and voice source, and per clip of a "real" split
+    (and per speaker where its subjects.json names them, as the held-out voices of
+    corpus.many_voices do). Each row names its `style` (the subject index; None for the teacher).
+    Sequences need a phones.tsv; the model and corpus are loaded once for every style."""
     from .corpus.alignments import read_phones_tsv
 
     model = load_gdpnet(str(model_path))
     cfg = model.cfg
-    style = cfg.default_style_index if style is None else style
+    styles = [cfg.default_style_index] if styles is None else list(styles)
     corpus = Corpus(corpus_dir, cfg.front_end, cfg.feature_fps, region=region, encoder_window=encoder_window)
     upper, lower = corpus.centre_pair()
     speakers = {
@@ -133,30 +135,29 @@ def lipsync_scores(
             phones = read_phones_tsv(seq.folder / "phones.tsv")
             rest = corpus.subject_rest(seq.name)
             scores = {
-                "model": lipsync.score(
+                ("model", style): lipsync.score(
                     lipsync.centre_gap_mm(rest + predict(model, seq, style), upper, lower), phones, corpus.fps
-                ),
-                "teacher": lipsync.score(
-                    lipsync.centre_gap_mm(
-                        rest + seq.displacements.reshape(len(seq.displacements), -1, 3), upper, lower
-                    ),
-                    phones,
-                    corpus.fps,
-                ),
+                )
+                for style in styles
             }
+            scores[("teacher", None)] = lipsync.score(
+                lipsync.centre_gap_mm(rest + seq.displacements.reshape(len(seq.displacements), -1, 3), upper, lower),
+                phones,
+                corpus.fps,
+            )
             keys = [(split, voice_source(seq.source), "all")]
             if split == "real":
                 keys.append((split, "real", seq.folder.name))
             if (seq.name, seq.folder.name) in speakers:
                 keys.append((split, "speaker", speakers[(seq.name, seq.folder.name)]))
             for key in keys:
-                pool = pools.setdefault(key, {"model": lipsync.EMPTY, "teacher": lipsync.EMPTY})
+                pool = pools.setdefault(key, {})
                 for who, sc in scores.items():
-                    pool[who] = pool[who] + sc
+                    pool[who] = pool.get(who, lipsync.EMPTY) + sc
     return [
-        {"split": sp, "source": src, "clip": clip, "who": who, **sc.row()}
+        {"split": sp, "source": src, "clip": clip, "who": who, "style": style, **sc.row()}
         for (sp, src, clip), pool in pools.items()
-        for who, sc in pool.items()
+        for (who, style), sc in pool.items()
     ]
 
 
@@ -177,18 +178,16 @@ def lipsync_markdown(rows: list[dict]) -> str:
             f"{m['median_gap_mm']:.2f} / {t['median_gap_mm']:.2f} | {m['open_vowel_gap_mm']:.2f} / {t['open_vowel_gap_mm']:.2f} | "
             f"{m['openness_correlation']:.2f} / {t['openness_correlation']:.2f} | {m['rest_gap_mm']:.2f} / {t['rest_gap_mm']:.2f} |"
         )
-    speakers = {
-        k[2]: pair
-        for k, pair in by_key.items()
-        if k[1] == "speaker" and np.isfinite(pair["model"]["openness_correlation"])
+    speakers = {k[2]: pair for k, pair in by_key.items() if k[1] == "speaker"}
+    worst = {
+        who: lipsync.worst_speaker({s: pair[who]["openness_correlation"] for s, pair in speakers.items()})
+        for who in ("model", "teacher")
     }
-    if speakers:
-        worst = {
-            who: min(speakers, key=lambda s: speakers[s][who]["openness_correlation"]) for who in ("model", "teacher")
-        }
+    if worst["model"] and worst["teacher"]:
+        (m_name, m_r), (t_name, t_r) = worst["model"], worst["teacher"]
         lines.append(
-            f"\nworst speaker's openness correlation over {len(speakers)} speakers: model {speakers[worst['model']]['model']['openness_correlation']:.2f} "
-            f"({worst['model']}), teacher {speakers[worst['teacher']]['teacher']['openness_correlation']:.2f} ({worst['teacher']})"
+            f"\nworst speaker's openness correlation over {len(speakers)} speakers: model {m_r:.2f} ({m_name}), "
+            f"teacher {t_r:.2f} ({t_name})"
         )
     return "\n".join(lines)
 

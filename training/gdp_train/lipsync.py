@@ -150,3 +150,13 @@ def score(gap_mm: np.ndarray, phones: list[tuple[str, float, float]], fps: float
     if n > 2 and np.std(gap_mm) > 1e-9 and np.std(target) > 1e-9:
         corr = [float(np.corrcoef(gap_mm, target)[0, 1])]
     return LipSync(len(minima), closed, minima, corr, open_maxima, rest_gaps(gap_mm, phones, fps))
+
+
+def worst_speaker(correlations: dict[str, float]) -> tuple[str, float] | None:
+    """The speaker (or clip) whose openness correlation is lowest, among those that have one (a
+    speaker with no open vowel or a mouth that never moves has none); None when none has."""
+    finite = {k: r for k, r in correlations.items() if np.isfinite(r)}
+    if not finite:
+        return None
+    name = min(finite, key=finite.get)
+    return name, finite[name]

@@ -24,6 +24,7 @@ from . import lipsync
 from .audio_io import read_audio_mono, resample_fft
 from .corpus import teacher
 from .corpus.rig import load_mediapipe
+from .corpus.timing_check import as_teacher_phone
 from .route_scores import print_route, score_route
 
 RATE = 16000
@@ -47,9 +48,7 @@ def recognize_phones(audio_16k: np.ndarray) -> list[tuple[str, float, float]]:
     d.end_utt()
     phones = []
     for seg in d.seg():
-        name = seg.word.lower()
-        name = "pau" if name in ("sil", "+spn+", "+nsn+") or name.startswith("+") else name
-        phones.append((name, seg.start_frame * FRAME_S, (seg.end_frame + 1) * FRAME_S))
+        phones.append((as_teacher_phone(seg.word.lower()), seg.start_frame * FRAME_S, (seg.end_frame + 1) * FRAME_S))
     end = len(audio_16k) / RATE
     if not phones:
         return [("pau", 0.0, end)]

@@ -40,10 +40,10 @@ def print_route(
 ) -> None:
     """One markdown row: closure, gaps (when the route's scale is mm), openness r and its worst speaker."""
     rows = {k: v.row() for k, v in pools.items()}
-    speakers = [v.openness_correlation for k, v in pools.items() if k != "all" and np.isfinite(v.openness_correlation)]
+    worst_one = lipsync.worst_speaker({k: v.openness_correlation for k, v in pools.items() if k != "all"})
     a = rows["all"]
     mm = (lambda v: f"{v:.2f}") if gaps_in_mm else (lambda v: "–")
-    worst = f"{min(speakers):.2f}" if speakers else "–"
+    worst = f"{worst_one[1]:.2f}" if worst_one else "–"
     print(
         "| route | p/b/m | closure | median gap at p/b/m (mm) | opening on open vowels (mm) | openness r (worst speaker) | rest gap (mm) |"
     )

@@ -1,6 +1,7 @@
 """The ablation runner: VOCA baseline (a) and GDPnet with the HSIC constraint (f) on the smoke corpus,
 the exported constrained model in the Rust CLI, and both tables rendered."""
 
+import json
 import subprocess
 import tomllib
 
@@ -111,3 +112,20 @@ def test_lipsync_scores_rows_per_split_and_voice_with_the_teacher_as_ceiling(rep
     assert who["teacher"]["median_gap_mm"] < 0.3 and who["teacher"]["openness_correlation"] > 0.5
     assert 0.0 <= who["model"]["closure_rate"] <= 1.0 and np.isfinite(who["model"]["open_vowel_gap_mm"])
     assert "| val | flite | all |" in lipsync_markdown(rows)
+
+
+def test_lipsync_scores_of_several_styles_equal_each_style_scored_alone(smoke):
+    """gdp_train.default_style scores every style in one pass over the corpus (the shipped model: the
+    smoke models have one training subject)."""
+    from gdp_train.evaluate import lipsync_scores
+
+    shipped = ROOT / "assets/models/gdpnet-default.safetensors"
+    both = lipsync_scores(shipped, smoke, ("val",), styles=[0, 5])
+    assert {r["style"] for r in both} == {0, 5, None}
+    for k in (0, 5):
+        alone = lipsync_scores(shipped, smoke, ("val",), styles=[k])
+
+        def of_style(rows):
+            return json.dumps(sorted((r for r in rows if r["style"] in (k, None)), key=json.dumps), sort_keys=True)
+
+        assert of_style(both) == of_style(alone)

@@ -29,7 +29,7 @@ from .alignments import read_phones_tsv, write_phones_tsv
 from .generate import write_teacher_targets
 from .layout import read_subjects, sequence_source, write_subjects
 from .rig import load_ict, load_mediapipe
-from .timing_check import pocketsphinx_align
+from .timing_check import as_teacher_phone, pocketsphinx_align
 from .transcribe import RATE, transcribe
 
 
@@ -55,7 +55,7 @@ def align(audio: Path, cache: Path, spell_unknown: bool = False) -> tuple[str, l
         write_wav(wav, x16, RATE)
         phones = pocketsphinx_align(wav, text, spell_unknown)
     # pocketsphinx reads "sil" for pauses; the teacher calls them "pau". Fill the span to the clip's end.
-    phones = [("pau" if p in ("sil", "+spn+", "+nsn+") else p, s, e) for p, s, e in phones]
+    phones = [(as_teacher_phone(p), s, e) for p, s, e in phones]
     end = len(x) / rate
     if phones and phones[-1][2] < end - 1e-3:
         phones.append(("pau", phones[-1][2], end))

@@ -21,6 +21,12 @@ from .layout import read_subjects
 TO_CMU = {"ax": "ah", "pau": "sil"}
 
 
+def as_teacher_phone(name: str) -> str:
+    """A pocketsphinx phone as the teacher names it: its silence ("sil") and filler words ("+spn+",
+    "+nsn+", any "+...+") are the teacher's pause, "pau"; every other phone is already ARPAbet."""
+    return "pau" if name == "sil" or name.startswith("+") else name
+
+
 def pocketsphinx_align(audio: Path, text: str, spell_unknown: bool = False) -> list[tuple[str, float, float]]:
     """Phones of `text` forced-aligned to 16 kHz `audio`. A word outside pocketsphinx's dictionary makes
     the alignment fail, unless `spell_unknown` adds espeak-ng's pronunciation of it (corpus.pronounce)."""

@@ -169,26 +169,8 @@ fn a_template_without_a_rig_gets_its_principal_components() {
 fn synthetic_character(path: &Path) {
     let mut b = GlbBuilder::new();
     let (rows, cols) = (8usize, 10usize);
-    let positions: Vec<[f32; 3]> = (0..rows * cols)
-        .map(|i| {
-            [
-                (i % cols) as f32 * 0.01 - 0.045,
-                (i / cols) as f32 * 0.012,
-                0.0,
-            ]
-        })
-        .collect();
-    let triangles: Vec<[u32; 3]> = (0..rows - 1)
-        .flat_map(|r| {
-            (0..cols - 1).flat_map(move |c| {
-                let i = (r * cols + c) as u32;
-                [
-                    [i, i + 1, i + cols as u32],
-                    [i + 1, i + 1 + cols as u32, i + cols as u32],
-                ]
-            })
-        })
-        .collect();
+    let (positions, triangles) =
+        gdp_core::testing::grid_mesh(rows, cols, [0.01, 0.012], [-0.045, 0.0]);
     let uv_bytes: Vec<u8> = positions
         .iter()
         .flat_map(|p| [p[0] * 10.0 + 0.5, p[1] * 10.0])

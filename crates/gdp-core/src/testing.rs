@@ -45,6 +45,38 @@ pub fn shipped_stream_lookahead() -> (String, f64) {
     (format!("look-ahead {ms:.0} ms"), ms)
 }
 
+/// A flat grid of `rows × cols` vertices in the z = 0 plane, `step` apart from `origin` (x along a
+/// row, y across rows), two triangles a cell: a stand-in character for the retargeting tests.
+pub fn grid_mesh(
+    rows: usize,
+    cols: usize,
+    step: [f32; 2],
+    origin: [f32; 2],
+) -> (Vec<[f32; 3]>, Vec<[u32; 3]>) {
+    let positions = (0..rows * cols)
+        .map(|i| {
+            [
+                origin[0] + (i % cols) as f32 * step[0],
+                origin[1] + (i / cols) as f32 * step[1],
+                0.0,
+            ]
+        })
+        .collect();
+    let cols_u32 = cols as u32;
+    let triangles = (0..rows.saturating_sub(1))
+        .flat_map(|r| {
+            (0..cols.saturating_sub(1)).flat_map(move |c| {
+                let i = (r * cols + c) as u32;
+                [
+                    [i, i + 1, i + cols_u32],
+                    [i + 1, i + 1 + cols_u32, i + cols_u32],
+                ]
+            })
+        })
+        .collect();
+    (positions, triangles)
+}
+
 /// Runs `body` on every kernel path this CPU has, each in a process of its own (the path is the
 /// process's, decided at its first product): the test binary runs `test` alone again with
 /// `GDP_KERNELS` set to each path. `test` must be the test's full name as the harness lists it

@@ -23,26 +23,7 @@ struct Args {
 
 fn square_character(path: &std::path::Path) {
     let n = 11usize;
-    let positions: Vec<[f32; 3]> = (0..n * n)
-        .map(|i| {
-            [
-                (i % n) as f32 * 0.01 - 0.05,
-                (i / n) as f32 * 0.01 - 0.05,
-                0.0,
-            ]
-        })
-        .collect();
-    let triangles: Vec<[u32; 3]> = (0..n - 1)
-        .flat_map(|r| {
-            (0..n - 1).flat_map(move |c| {
-                let i = (r * n + c) as u32;
-                [
-                    [i, i + 1, i + n as u32],
-                    [i + 1, i + 1 + n as u32, i + n as u32],
-                ]
-            })
-        })
-        .collect();
+    let (positions, triangles) = gdp_core::testing::grid_mesh(n, n, [0.01, 0.01], [-0.05, -0.05]);
     let jaw: Vec<[f32; 3]> = positions
         .iter()
         .map(|p| {

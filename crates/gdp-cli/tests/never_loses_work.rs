@@ -427,10 +427,12 @@ fn case_15_an_mp3_clip_animates_like_its_wav() {
         .status();
     match made {
         Ok(status) => assert!(status.success()),
-        Err(e) if std::env::var_os("GDP_REQUIRE_CLIENTS").is_none() => {
-            return gdp_core::testing::not_run("gdp animate on an MP3", &format!("no ffmpeg ({e})"))
+        Err(e) => {
+            return gdp_core::testing::client_missing(
+                "gdp animate on an MP3",
+                &format!("no ffmpeg ({e})"),
+            )
         }
-        Err(e) => panic!("ffmpeg is required (GDP_REQUIRE_CLIENTS): {e}"),
     }
     let out = dir.join("fox.json");
     let o = gdp(&["animate", s(&mp3), "--out", s(&out)]);

@@ -24,6 +24,17 @@ pub fn not_run(what: &str, why: &str) {
     say(&format!("not run: {what}: {why}"));
 }
 
+/// A client the tests need is missing (ffmpeg, the glTF validator, Blender, a graphics adapter):
+/// on a developer's machine a check [`not_run`], said so; where `GDP_REQUIRE_CLIENTS=1`
+/// (`scripts/test.sh`, so CI, which installs them all) a failure.
+pub fn client_missing(what: &str, why: &str) {
+    assert!(
+        std::env::var("GDP_REQUIRE_CLIENTS").as_deref() != Ok("1"),
+        "{what}: {why}; GDP_REQUIRE_CLIENTS=1 requires it"
+    );
+    not_run(what, why);
+}
+
 /// What `gdp stream` and `gdp-viewer --stream` print for the shipped model and streaming encoder,
 /// `look-ahead N ms`, read from [`Streamer::lookahead_ms`] (the tests compare the binaries' words
 /// with the API, not with a number written down), and the milliseconds themselves.

@@ -219,14 +219,13 @@ fn ffmpeg_encode(wav: &std::path::Path, out: &std::path::Path, args: &[&str]) ->
     match run {
         Ok(s) if s.success() => Some(()),
         Ok(s) => panic!("ffmpeg {args:?} -> {}: {s}", out.display()),
-        Err(e) if std::env::var_os("GDP_REQUIRE_CLIENTS").is_none() => {
-            gdp_core::testing::not_run(
+        Err(e) => {
+            gdp_core::testing::client_missing(
                 "MP3/M4A/Ogg decoding",
                 &format!("no ffmpeg to encode the clips ({e})"),
             );
             None
         }
-        Err(e) => panic!("ffmpeg is required (GDP_REQUIRE_CLIENTS): {e}"),
     }
 }
 

@@ -123,11 +123,7 @@ fn compressed_seeds() -> Option<&'static Seeds> {
                     Ok(s) if s.success() => Some((format!("m.{ext}"), std::fs::read(&out).ok()?)),
                     Ok(s) => panic!("ffmpeg -c:a {codec}: {s}"),
                     Err(e) => {
-                        assert!(
-                            std::env::var_os("GDP_REQUIRE_CLIENTS").is_none(),
-                            "ffmpeg is required: {e}"
-                        );
-                        gdp_core::testing::not_run(
+                        gdp_core::testing::client_missing(
                             "MP3/M4A/Ogg parser properties",
                             &format!("no ffmpeg ({e})"),
                         );

@@ -1,6 +1,6 @@
 //! `--character`: a glTF character (here a small one the test makes: a red square whose lower half
 //! drops with `jawOpen`, under a parent node that moves it) is drawn in its base colour and
-//! moves with the speech. Skips only when the machine has no graphics adapter at all.
+//! moves with the speech. Skips only when the machine has no graphics adapter at all (a failure under GDP_REQUIRE_CLIENTS=1, as in CI).
 
 #![allow(clippy::unwrap_used)]
 
@@ -101,7 +101,7 @@ fn a_character_is_drawn_in_its_colour_and_moves_with_the_speech() {
         // Only a machine without any adapter is excused (and said so); any other renderer error
         // is a failure.
         Err(e) if e.to_string().contains("no graphics adapter at all") => {
-            return gdp_core::testing::not_run("the character render", &format!("{e:#}"));
+            return gdp_core::testing::client_missing("the character render", &format!("{e:#}"));
         }
         Err(e) => panic!("{e:#}"),
     };

@@ -85,7 +85,7 @@ fn frames_rendered_into_a_used_folder_leave_no_stale_frames() {
     ]);
     let err = String::from_utf8_lossy(&o.stderr);
     if !o.status.success() && err.contains("no graphics adapter at all") {
-        return gdp_core::testing::not_run("rendering frames", &err);
+        return gdp_core::testing::client_missing("rendering frames", &err);
     }
     assert!(o.status.success(), "{err}");
     let mut names: Vec<String> = std::fs::read_dir(&out)

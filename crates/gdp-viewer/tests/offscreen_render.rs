@@ -66,7 +66,7 @@ fn default_face_renders_open_and_closed_mouths_and_styles_differ() {
     let mut offscreen = match Offscreen::new(geometry, SIZE, SIZE) {
         Ok(o) => o,
         Err(e) if e.to_string().contains("no graphics adapter at all") => {
-            return gdp_core::testing::not_run("the offscreen render", &format!("{e:#}"));
+            return gdp_core::testing::client_missing("the offscreen render", &format!("{e:#}"));
         }
         Err(e) => panic!("{e:#}"),
     };

@@ -13,11 +13,7 @@ pub fn checkout() -> PathBuf {
 }
 
 fn missing(what: &str) -> Option<serde_json::Value> {
-    assert!(
-        std::env::var("GDP_REQUIRE_CLIENTS").as_deref() != Ok("1"),
-        "{what} is required (GDP_REQUIRE_CLIENTS=1) but missing"
-    );
-    gdp_core::testing::not_run(what, "not installed");
+    gdp_core::testing::client_missing(what, "not installed");
     None
 }
 

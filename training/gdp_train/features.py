@@ -1,5 +1,5 @@
 """Speech features for the trainer, computed by the Rust front-end (`gdp features`) so training and
-inference see the same numbers, cached next to each clip as features_<front-end>.npy [T, D] @ 50 fps."""
+inference see the same numbers, cached next to each clip as features_<front-end>[_<noise>][_window…][_<tiling>].npy [T, D] @ 50 fps."""
 
 from __future__ import annotations
 
@@ -11,6 +11,10 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[2]
 GDP = ROOT / "target/release/gdp"
+# gdp-core's EncoderWindow tiling (windows of one length spread evenly over a long clip, issue 29),
+# in the Whisper caches' names: a cache made by the earlier tiling (fixed windows, the last moved
+# back to the clip's end) is not read as this one's.
+WHISPER_TILING = "even"
 
 
 def gdp_binary() -> Path:
@@ -26,6 +30,8 @@ def cache_path(
     suffix = "" if noise == "none" else "_" + noise.replace(":", "")
     if encoder_window is not None:
         suffix += f"_window{encoder_window[0]:g}s{encoder_window[1]:g}s"
+    if front_end.startswith("whisper"):
+        suffix += f"_{WHISPER_TILING}"
     return audio.with_name(f"features_{front_end}{suffix}.npy")
 
 

@@ -110,7 +110,7 @@ def train(corpus_dir: Path, cfg: dict, out: Path, log: Path | None = None) -> di
     t, m = cfg["train"], cfg["model"]
     torch.manual_seed(t["seed"])
     torch.set_num_threads(t.get("threads", 2))
-    # [data] encoder_window = [window_s, overlap_s] overrides the Whisper encoder's default 5 s windows
+    # [data] encoder_window = [window_s, overlap_s] overrides the Whisper encoder's default windows (up to 6 s)
     # (long joined training clips are encoded whole with [30, 1]); evaluate with the same --encoder-window.
     encoder_window = tuple(cfg["data"]["encoder_window"]) if "encoder_window" in cfg["data"] else None
     corpus = Corpus(

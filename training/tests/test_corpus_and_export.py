@@ -10,7 +10,7 @@ import torch
 
 from gdp_train.corpus import generate
 from gdp_train.data import window_index
-from gdp_train.features import ROOT, gdp_binary, resample
+from gdp_train.features import ROOT, cache_path, gdp_binary, resample
 from gdp_train.model import load_gdpnet
 from gdp_train.train import train
 
@@ -68,7 +68,7 @@ def test_training_steps_export_and_rust_parity(smoke, tmp_path):
     )
 
     model = load_gdpnet(str(model_path))
-    feats = resample(np.load(seq / "features_whisper-tiny.en.npy"), 50.0, 60.0)
+    feats = resample(np.load(cache_path(seq / "audio.wav", "whisper-tiny.en")), 50.0, 60.0)
     windows = torch.from_numpy(feats[window_index(len(feats), 16)])
     style = torch.zeros(len(windows), 1)
     style[:, 0] = 1.0

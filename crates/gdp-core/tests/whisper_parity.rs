@@ -139,59 +139,93 @@ gdp_core::kernel_path_test! {
     }
 }
 
+/// Checks `feats` (a long clip's features, `starts` / `length` its windows) against the windows'
+/// own encodings: inside a window's own span (no overlap) the features are that window's; across
+/// the first seam, the linear cross-fade of the two. Returns the largest differences (own spans,
+/// fades).
+fn check_windows(
+    enc: &WhisperEncoder,
+    mel: ndarray::ArrayView2<f32>,
+    feats: ndarray::ArrayView2<f32>,
+    starts: &[usize],
+    length: usize,
+) -> (f32, f32) {
+    let t_mel = mel.nrows();
+    let windows: Vec<_> = starts
+        .iter()
+        .map(|&s| {
+            enc.encode_mel(mel.slice(s![s..(s + length).min(t_mel), ..]))
+                .unwrap()
+        })
+        .collect();
+    let (mut largest, mut largest_in_fades) = (0.0f32, 0.0f32);
+    for (k, &start) in starts.iter().enumerate() {
+        // The encoder frames no neighbour reaches: from the previous window's end to the next's start.
+        let own_from = if k > 0 {
+            (starts[k - 1] + length) / 2
+        } else {
+            0
+        };
+        let own_to = starts.get(k + 1).map_or(feats.nrows(), |&n| n / 2);
+        assert!(own_from < own_to, "window {k} has no span of its own");
+        for j in [own_from, (own_from + own_to) / 2, own_to - 1] {
+            let err = max_abs_error(feats.row(j), windows[k].row(j - start / 2));
+            largest = largest.max(err);
+        }
+    }
+    let (from, to) = (starts[1] / 2, length / 2);
+    let fade = (to - from) as f32;
+    for j in [from, (from + to) / 2, to - 1] {
+        let w = (j - from) as f32 / fade + 0.5 / fade;
+        let want = &windows[0].row(j) * (1.0 - w) + &windows[1].row(j - from) * w;
+        largest_in_fades = largest_in_fades.max(max_abs_error(feats.row(j), want.view()));
+    }
+    (largest, largest_in_fades)
+}
+
 gdp_core::kernel_path_test! {
     fn long_clips_are_chunked_and_match_per_chunk_features_away_from_the_seams() {
-        let mut largest_in_fades = 0.0f32;
         let clip = AudioClip::load(root().join("tests/data/speech/espeak_fox_16k.wav")).unwrap();
-        // 13 copies of a 5.1 s clip: 66 s, three 30 s chunks. (Equal loudness, so the log-mel's
-        // clip-wide "max − 8" floor is the same for the whole clip and for one chunk cut from it.)
+        // 13 copies of a 5.1 s clip: 66 s, three windows of up to 30 s. (Equal loudness, so the
+        // log-mel's clip-wide "max − 8" floor is the same for the whole clip and for one window
+        // cut from it.)
         let samples: Vec<f32> = (0..13)
             .flat_map(|_| clip.samples().iter().copied())
             .collect();
         let long = AudioClip::from_samples(samples, 16_000, "long").unwrap();
         let enc = encoder_30s();
         let feats = enc.features(&long).unwrap();
-        assert_eq!(feats.num_frames(), enc.log_mel(&long).nrows().div_ceil(2));
-        // Chunks start at 0, 25 s and (the last one moved back to end at the clip's end) 36.34 s. The second
-        // one's cross-fades span 25–30 s and 36.34–55 s; between them (30.5–36 s, inside the chunk's own
-        // context) the features are the chunk's own.
-        let chunk = long.slice_secs(25.0, 55.0).unwrap();
-        let own = enc.features(&chunk).unwrap();
-        assert_eq!(
-            EncoderWindow::from_secs(30.0, 5.0)
-                .unwrap()
-                .starts(enc.log_mel(&long).nrows()),
-            vec![0, 2500, 3634]
-        );
-        let (a, b) = (1525, 36 * 50);
+        let mel = enc.log_mel(&long);
+        assert_eq!(feats.num_frames(), mel.nrows().div_ceil(2));
+        let window = EncoderWindow::from_secs(30.0, 5.0).unwrap();
+        let (starts, length) = (window.starts(mel.nrows()), window.length(mel.nrows()));
+        assert_eq!(starts.len(), 3, "{starts:?}");
+        // The middle window as a clip of its own (its own log-mel, its own reflection padding)
+        // matches the long clip's features away from the seams.
+        let (first, last) = (starts[1], starts[1] + length);
+        let own = enc
+            .features(&long.slice_secs(first as f64 / 100.0, last as f64 / 100.0).unwrap())
+            .unwrap();
+        let (a, b) = ((starts[0] + length) / 2 + 25, starts[2] / 2);
         let cos = min_cosine(
             feats.frames.slice(s![a..b, ..]),
-            own.frames.slice(s![a - 1250..b - 1250, ..]),
+            own.frames.slice(s![a - first / 2..b - first / 2, ..]),
         );
-        eprintln!("long clip vs its own chunk away from the seams: min cosine {cos:.6}");
+        eprintln!("long clip vs its own middle window away from the seams: min cosine {cos:.6}");
         assert!(cos >= 0.999, "{cos}");
-        // Across the seams the output is the cross-fade of the two chunks' own encodings.
-        let mel = enc.log_mel(&long);
-        let first = enc.encode_mel(mel.slice(s![0..3000, ..])).unwrap();
-        let second = enc.encode_mel(mel.slice(s![2500..5500, ..])).unwrap();
-        for j in [1250usize, 1300, 1499] {
-            let w = (j - 1250) as f32 / 250.0 + 0.5 / 250.0;
-            let want = &first.row(j) * (1.0 - w) + &second.row(j - 1250) * w;
-            let err = max_abs_error(feats.frames.row(j), want.view());
-            largest_in_fades = largest_in_fades.max(err);
-            // Largest measured: 9.5e-7 (long clips), 4.8e-7 (5 s windows), on every path.
-            assert!(err < 1e-4, "frame {j}: cross-fade off by {err}");
-        }
+        let (largest, largest_in_fades) =
+            check_windows(&enc, mel.view(), feats.frames.view(), &starts, length);
+        // Largest measured: 9.5e-7 (long clips), 4.8e-7 (6 s windows), on every path.
         eprintln!("measured: largest difference in the cross-fades {largest_in_fades:e} (bound 1e-4)");
+        assert!(largest_in_fades < 1e-4, "cross-fade off by {largest_in_fades}");
+        assert!(largest < 1e-5, "{largest} from a window's own encoding");
     }
 }
 
 gdp_core::kernel_path_test! {
-    fn default_window_cuts_clips_into_5s_windows_cross_faded() {
-        let mut largest_in_fades = 0.0f32;
-        let mut largest = 0.0f32;
+    fn default_window_cuts_clips_into_even_windows_cross_faded() {
         let clip = AudioClip::load(root().join("tests/data/speech/espeak_fox_16k.wav")).unwrap();
-        // 12.0 s: windows at 0, 4 and 7 s (the last moved back to end at the clip's end).
+        // 12.0 s: three windows of 4.68 s at 0, 3.66 and 7.32 s (spread evenly, 1 s overlaps).
         let samples: Vec<f32> = (0..3)
             .flat_map(|_| clip.samples().iter().copied())
             .take(12 * 16_000)
@@ -200,35 +234,18 @@ gdp_core::kernel_path_test! {
         let enc = encoder();
         assert_eq!(enc.window(), EncoderWindow::DEFAULT);
         let mel = enc.log_mel(&long);
-        assert_eq!(
+        let (starts, length) = (
             EncoderWindow::DEFAULT.starts(mel.nrows()),
-            vec![0, 400, 700]
+            EncoderWindow::DEFAULT.length(mel.nrows()),
         );
+        assert_eq!((starts.clone(), length), (vec![0, 366, 732], 468), "{} mel frames", mel.nrows());
         let feats = enc.features(&long).unwrap();
-        let windows: Vec<_> = [0usize, 400, 700]
-            .iter()
-            .map(|&s| enc.encode_mel(mel.slice(s![s..s + 500, ..])).unwrap())
-            .collect();
-        // Inside a window's own span (no overlap) the features are that window's.
-        for (j, w, first) in [(100usize, 0usize, 0usize), (300, 1, 200), (560, 2, 350)] {
-            let err = max_abs_error(feats.frames.row(j), windows[w].row(j - first));
-            largest = largest.max(err);
-            assert!(
-                err < 1e-5,
-                "frame {j}: {err} from window {w}'s own encoding"
-            );
-        }
-        // In an overlap, the linear cross-fade of the two.
-        for j in [200usize, 225, 249] {
-            let wt = (j - 200) as f32 / 50.0 + 0.5 / 50.0;
-            let want = &windows[0].row(j) * (1.0 - wt) + &windows[1].row(j - 200) * wt;
-            let err = max_abs_error(feats.frames.row(j), want.view());
-            largest_in_fades = largest_in_fades.max(err);
-            // Largest measured: 9.5e-7 (long clips), 4.8e-7 (5 s windows), on every path.
-            assert!(err < 1e-4, "frame {j}: cross-fade off by {err}");
-        }
+        let (largest, largest_in_fades) =
+            check_windows(&enc, mel.view(), feats.frames.view(), &starts, length);
         eprintln!("measured: largest difference in the cross-fades {largest_in_fades:e} (bound 1e-4)");
         eprintln!("measured: largest difference {largest:e} (bound 1e-5)");
+        assert!(largest_in_fades < 1e-4, "cross-fade off by {largest_in_fades}");
+        assert!(largest < 1e-5, "{largest} from a window's own encoding");
     }
 }
 

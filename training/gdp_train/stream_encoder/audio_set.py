@@ -1,5 +1,5 @@
 """The speech the streaming encoder is fine-tuned on, and its targets: 16 kHz WAVs (one folder per
-clip, `<name>/audio.wav`) and, beside each, the offline encoder's features of the whole clip (`gdp features`, the default 5 s windows: what
+clip, `<name>/audio.wav`) and, beside each, the offline encoder's features of the whole clip (`gdp features`, the default encoder windows: what
 the offline model reads), the teacher the stream's windows are trained to match.
 
     python -m gdp_train.stream_encoder.audio_set --out ../data/stream-encoder-audio \

@@ -29,9 +29,13 @@ const LAYER_NORM_EPS: f32 = 1e-5;
 /// Mel frames per second (hop 160 at 16 kHz).
 const MEL_FPS: f32 = 100.0;
 
-/// How long clips are cut for the encoder: windows of `window_mel` mel frames (100 a second), each
-/// overlapping the next by `overlap_mel`, the overlaps cross-faded linearly; the last window ends
-/// at the clip's end, so no window is shorter than `window_mel` unless the clip is.
+/// How long clips are cut for the encoder: a clip of up to `window_mel` mel frames (100 a second)
+/// is one window; a longer one is cut into the fewest windows of one length, at most `window_mel`,
+/// that overlap their neighbours by `overlap_mel` (give or take the two frames that keep starts
+/// even), spread evenly from the clip's start to its end, the overlaps cross-faded linearly. The
+/// encoder's work is then the clip plus one overlap per seam: for the default (windows up to 6 s,
+/// 1 s overlaps) at most 1.21 times the clip's length (a 6.01 s clip: two 3.5 s windows, 1.17),
+/// where fixed 5 s windows cost up to twice it (a 5.01 s clip: two 5 s windows).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct EncoderWindow {
     pub window_mel: usize,
@@ -39,14 +43,14 @@ pub struct EncoderWindow {
 }
 
 impl EncoderWindow {
-    /// The default: 5 s windows overlapping by 1 s (the training clips' length; docs/results.md).
+    /// The default: windows up to 6 s overlapping by 1 s (issue 29's tiling; docs/results.md).
     pub const DEFAULT: Self = Self {
-        window_mel: 500,
+        window_mel: 600,
         overlap_mel: 100,
     };
 
-    /// A window of `window_s` seconds overlapping the next by `overlap_s` (rounded to even mel frames,
-    /// so encoder frames align); errors unless 0 < overlap < window ≤ 30 s.
+    /// A window of up to `window_s` seconds overlapping the next by `overlap_s` (rounded to even
+    /// mel frames, so encoder frames align); errors unless 0 < overlap < window ≤ 30 s.
     pub fn from_secs(window_s: f32, overlap_s: f32) -> Result<Self> {
         let even = |s: f32| 2 * ((s * MEL_FPS / 2.0).round().max(0.0) as usize);
         let w = Self {
@@ -74,19 +78,41 @@ impl EncoderWindow {
         self.overlap_mel as f32 / MEL_FPS
     }
 
-    /// First mel frame of each window over `t_mel` frames: every `window - overlap`, the last one
-    /// moved back to end at the clip's end.
+    /// How many windows a clip of `t_mel` frames is cut into.
+    fn count(&self, t_mel: usize) -> usize {
+        if t_mel <= self.window_mel {
+            1
+        } else {
+            (t_mel - self.overlap_mel).div_ceil(self.window_mel - self.overlap_mel)
+        }
+    }
+
+    /// The length in mel frames of each window over `t_mel` frames (even, at most `window_mel`;
+    /// the clip's own length when it fits one window).
+    pub fn length(&self, t_mel: usize) -> usize {
+        let n = self.count(t_mel);
+        if n == 1 {
+            return t_mel;
+        }
+        let length = (t_mel + (n - 1) * self.overlap_mel).div_ceil(n);
+        (length + (length & 1)).min(self.window_mel)
+    }
+
+    /// First mel frame of each window over `t_mel` frames: `count` windows of [`Self::length`]
+    /// spread evenly from 0 to the clip's end, each start rounded up to an even frame (a last
+    /// window may then reach one frame past the clip, which it does not have).
     pub fn starts(&self, t_mel: usize) -> Vec<usize> {
-        let mut starts = vec![0usize];
-        while starts[starts.len() - 1] + self.window_mel < t_mel {
-            starts.push(starts[starts.len() - 1] + self.window_mel - self.overlap_mel);
+        let n = self.count(t_mel);
+        if n == 1 {
+            return vec![0];
         }
-        if let Some(last) = starts.last_mut() {
-            if *last > 0 {
-                *last = (*last).min((t_mel - self.window_mel + 1) & !1);
-            }
-        }
-        starts
+        let span = t_mel - self.length(t_mel);
+        (0..n)
+            .map(|k| {
+                let start = (k * span).div_ceil(n - 1);
+                start + (start & 1)
+            })
+            .collect()
     }
 }
 
@@ -425,8 +451,8 @@ impl WhisperEncoder {
     /// [`EncoderWindow::starts`]) whose overlaps are cross-faded linearly. Window starts are even mel
     /// frames, so encoder frames align.
     pub fn encode_long_mel(&self, mel: ArrayView2<f32>) -> Result<Array2<f32>> {
-        let (t_mel, max) = (mel.nrows(), self.window.window_mel);
-        if t_mel <= max {
+        let (t_mel, length) = (mel.nrows(), self.window.length(mel.nrows()));
+        if t_mel <= self.window.window_mel {
             return self.encode_mel(mel);
         }
         let starts = self.window.starts(t_mel);
@@ -439,7 +465,9 @@ impl WhisperEncoder {
         let encoded = starts.chunks(group).flat_map(|starts| {
             let feats: Vec<Result<Array2<f32>>> = starts
                 .par_iter()
-                .map(|&start| self.encode_mel(mel.slice(s![start..(start + max).min(t_mel), ..])))
+                .map(|&start| {
+                    self.encode_mel(mel.slice(s![start..(start + length).min(t_mel), ..]))
+                })
                 .collect();
             feats
         });
@@ -448,7 +476,7 @@ impl WhisperEncoder {
             let first = start / 2;
             // Overlaps (in encoder frames) with the previous and the next chunk.
             let fade_in = if c > 0 {
-                (starts[c - 1] + max).min(t_mel) / 2 - first
+                (starts[c - 1] + length).min(t_mel) / 2 - first
             } else {
                 0
             };
@@ -521,36 +549,50 @@ mod tests {
                 .map(|s| s.as_u64().expect("a frame") as usize)
                 .collect();
             assert_eq!(window.starts(n("t_mel")), want, "{c}");
+            assert_eq!(window.length(n("t_mel")), n("length"), "{c}");
         }
     }
 
     #[test]
-    fn windows_cover_the_clip_start_on_even_frames_and_none_is_short() {
-        for (window_s, overlap_s) in [(5.0, 1.0), (4.0, 0.5), (30.0, 5.0), (2.0, 1.9)] {
+    fn windows_cover_the_clip_on_even_starts_overlap_and_cost_at_most_1_21_times_it() {
+        for (window_s, overlap_s) in [(6.0, 1.0), (5.0, 1.0), (4.0, 0.5), (30.0, 5.0), (2.0, 1.9)] {
             let w = EncoderWindow::from_secs(window_s, overlap_s).unwrap();
-            for t_mel in [1usize, 2, 399, 500, 501, 999, 1000, 1001, 4321, 60_000] {
-                let starts = w.starts(t_mel);
-                assert_eq!(starts[0], 0);
-                assert!(starts.iter().all(|s| s % 2 == 0), "{starts:?}");
+            for t_mel in (1usize..2000).chain([4321, 60_000, 60_001]) {
+                let (starts, length) = (w.starts(t_mel), w.length(t_mel));
+                let case = format!("{t_mel} frames, window {window_s} s: {starts:?} of {length}");
+                assert_eq!(starts[0], 0, "{case}");
+                assert!(
+                    length <= w.window_mel.max(t_mel.min(w.window_mel)),
+                    "{case}"
+                );
+                assert!(starts.iter().all(|s| s % 2 == 0), "{case}");
+                // Neighbours overlap by the overlap, less at most the two frames of even starts.
                 assert!(
                     starts
                         .windows(2)
-                        .all(|p| p[0] < p[1] && p[1] < p[0] + w.window_mel),
-                    "gaps or repeats: {starts:?}"
+                        .all(|p| p[0] < p[1] && p[0] + length >= p[1] + w.overlap_mel - 2),
+                    "gaps, repeats or short overlaps: {case}"
                 );
                 let last = *starts.last().unwrap();
-                assert!(
-                    last + w.window_mel >= t_mel,
-                    "{t_mel} frames not covered by {starts:?}"
-                );
-                if t_mel >= w.window_mel {
-                    assert!(
-                        last + w.window_mel <= t_mel + 1,
-                        "last window runs past the clip: {starts:?} of {t_mel}"
-                    );
-                }
+                assert!(last + length >= t_mel, "not covered: {case}");
+                assert!(last + length <= t_mel + 1, "past the clip: {case}");
+                // The encoder's work: the clip and an overlap per seam (and up to two frames a
+                // window of rounding to even lengths).
+                let work = starts.len() * length;
+                let bound = t_mel + (starts.len() - 1) * w.overlap_mel + 2 * starts.len();
+                assert!(work <= bound, "{work} frames of work: {case}");
             }
         }
+        // The default never encodes more than 1.21 times the clip (1.2 and the rounding; issue
+        // 29 asks for at most 1.3).
+        let d = EncoderWindow::DEFAULT;
+        let mut worst = 0.0f64;
+        for t_mel in 1..30_000usize {
+            let work = d.starts(t_mel).len() * d.length(t_mel);
+            worst = worst.max(work as f64 / t_mel as f64);
+        }
+        eprintln!("measured: the default's largest work / clip length over 1..300 s: {worst:.4}");
+        assert!(worst <= 1.21, "{worst}");
     }
 
     #[test]
@@ -568,7 +610,7 @@ mod tests {
             );
         }
         assert_eq!(
-            EncoderWindow::from_secs(5.0, 1.0).unwrap(),
+            EncoderWindow::from_secs(6.0, 1.0).unwrap(),
             EncoderWindow::DEFAULT
         );
     }

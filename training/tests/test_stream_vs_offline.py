@@ -2,7 +2,7 @@
 the shipped model through the shipped streaming encoder, at most 200 ms of look-ahead) against `gdp
 animate` (the same model, offline features of the whole clip). The openness correlation within 0.05
 of offline; closure on p/b/m at most one of the 18 bilabials short of offline (measured: 17 of 18,
-offline 18); the mean vertex distance ≤ 0.15 mm (measured 0.10, 0.14, 0.12 mm: the live-streaming
+offline 16 with the even encoder windows, 18 with the fixed 5 s ones); the mean vertex distance ≤ 0.15 mm (measured 0.10, 0.14, 0.12 mm: the live-streaming
 issue's ≤ 0.1 mm is met on none of the three; docs/results.md, "Streaming"); and the lips move no
 more jerkily than 1.75 times offline (the lip gap's mean frame-to-frame second difference; measured
 1.52 times with the passes blended, 1.97 without)."""

@@ -178,7 +178,11 @@ def lipsync_markdown(rows: list[dict]) -> str:
             f"{m['median_gap_mm']:.2f} / {t['median_gap_mm']:.2f} | {m['open_vowel_gap_mm']:.2f} / {t['open_vowel_gap_mm']:.2f} | "
             f"{m['openness_correlation']:.2f} / {t['openness_correlation']:.2f} | {m['rest_gap_mm']:.2f} / {t['rest_gap_mm']:.2f} |"
         )
-    speakers = {k[2]: pair for k, pair in by_key.items() if k[1] == "speaker"}
+    speakers = {
+        k[2]: pair
+        for k, pair in by_key.items()
+        if k[1] == "speaker" and np.isfinite(pair["model"]["openness_correlation"])
+    }
     worst = {
         who: lipsync.worst_speaker({s: pair[who]["openness_correlation"] for s, pair in speakers.items()})
         for who in ("model", "teacher")

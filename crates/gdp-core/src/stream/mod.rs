@@ -382,15 +382,19 @@ impl Streamer {
         resample_position(frame, step, self.total_frames().map(|(n_feat, _)| n_feat))
     }
 
-    /// The frame row `r` of frame `first`'s windows holds (`model::windows`), clamped to the
-    /// stream.
-    fn row_frame(&self, first: usize, r: usize) -> usize {
-        window_row_frame(
-            first,
-            r,
+    /// What places a window's rows (`model::windows`): the model's past frames, and the stream's
+    /// frames once it has ended.
+    fn window_clamp(&self) -> (usize, Option<usize>) {
+        (
             self.net.config().past_frames(),
             self.total_frames().map(|(_, n_frames)| n_frames),
         )
+    }
+
+    /// The frame row `r` of frame `first`'s windows holds, clamped to the stream.
+    fn row_frame(&self, first: usize, r: usize) -> usize {
+        let (past, n_frames) = self.window_clamp();
+        window_row_frame(first, r, past, n_frames)
     }
 
     /// Animation frames in the whole stream, once it has ended (as many as `gdp animate` makes).
@@ -407,8 +411,7 @@ impl Streamer {
     fn window_rows(&self, pass: &EncoderPass, first: usize, count: usize) -> Array2<f32> {
         let w = self.net.config().window_frames;
         let mut rows = Array2::zeros((count + w - 1, pass.rows.ncols()));
-        let n_frames = self.total_frames().map(|(_, n)| n);
-        let past = self.net.config().past_frames();
+        let (past, n_frames) = self.window_clamp();
         fill_window_rows(rows.view_mut(), first, past, n_frames, |frame, row| {
             let (lo, hi, frac) = self.feature_position(frame);
             interpolate_into(row, pass, lo, hi, frac);
@@ -440,8 +443,7 @@ impl Streamer {
                 (PASS_BLEND * early) as f32
             })
             .collect();
-        let n_frames = self.total_frames().map(|(_, n)| n);
-        let past = self.net.config().past_frames();
+        let (past, n_frames) = self.window_clamp();
         fill_windows(
             windows.view_mut(),
             first,
@@ -455,7 +457,7 @@ impl Streamer {
                     let weight = weights[b];
                     ndarray::Zip::from(&mut row)
                         .and(&before)
-                        .for_each(|o, &b| *o = (1.0 - weight) * *o + weight * b);
+                        .for_each(|o, &p| *o = (1.0 - weight) * *o + weight * p);
                 }
             },
         );

@@ -9,6 +9,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .whisper_models import encoder_weights
+
 ROOT = Path(__file__).resolve().parents[2]
 GDP = ROOT / "target/release/gdp"
 # gdp-core's EncoderWindow tiling (windows of one length spread evenly over a long clip, issue 29),
@@ -53,8 +55,21 @@ def ensure_features(
             if encoder_window is None
             else ["--whisper-window-s", str(encoder_window[0]), "--whisper-overlap-s", str(encoder_window[1])]
         )
+        weights = encoder_weights(front_end) if front_end.startswith("whisper") else None
+        whisper = [] if weights is None else ["--whisper", str(weights)]
         subprocess.run(
-            [str(gdp_binary()), "features", "--front-end", front_end, "--noise", noise, *window, "--list", f.name],
+            [
+                str(gdp_binary()),
+                "features",
+                "--front-end",
+                front_end,
+                *whisper,
+                "--noise",
+                noise,
+                *window,
+                "--list",
+                f.name,
+            ],
             check=True,
         )
     return outs

@@ -5,7 +5,7 @@ from pathlib import Path
 
 from safetensors.numpy import load_file
 
-from gdp_train import whisper_convert, whisper_golden
+from gdp_train import whisper_convert, whisper_golden, whisper_models
 from gdp_train.tensor_compare import assert_tensors_match
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -30,7 +30,7 @@ def test_whisper_golden_is_fresh(tmp_path):
 
 def test_converted_encoder_is_fresh(tmp_path):
     out = tmp_path / "enc.safetensors"
-    whisper_convert.convert(whisper_convert.default_model_dir(), out)
+    whisper_convert.convert(whisper_models.model_dir("whisper-tiny.en"), out)
     committed = ROOT / "assets/models/whisper-tiny.en-encoder.safetensors"
     assert_tensors_match(
         load_file(str(out)), load_file(str(committed)), committed.name, "python -m gdp_train.whisper_convert"

@@ -401,7 +401,8 @@ pub struct FeaturesArgs {
     /// Speech clip (WAV, FLAC, MP3, M4A/AAC or Ogg Vorbis); or use --list.
     #[arg(required_unless_present = "list")]
     pub audio: Option<PathBuf>,
-    /// `whisper-tiny.en` (384-d) or `mfcc` (39-d), both at 50 fps.
+    /// `whisper-tiny.en` (384-d), `whisper-base` (512-d, multilingual: its converted weights by
+    /// --whisper) or `mfcc` (39-d), all at 50 fps.
     #[arg(long, default_value = "whisper-tiny.en")]
     pub front_end: String,
     #[command(flatten)]

@@ -53,6 +53,8 @@ TARGETS: dict[str, dict[str, float]] = {
     "f": {"jaw": 0.1, "tuck": 0.85, "upper_up": 0.3},
     "v": {"jaw": 0.1, "tuck": 0.8, "upper_up": 0.25},
     "w": {"jaw": 0.12, "round": 0.9},
+    # The bilabial approximant [β] (Spanish "la boca"): the lips approach without meeting, not sealed.
+    "bh": {"jaw": 0.1, "closure": 0.55},
     "r": {"jaw": 0.16, "round": 0.4, "funnel": 0.3},
     "sh": {"jaw": 0.14, "round": 0.35, "funnel": 0.6},
     "zh": {"jaw": 0.14, "round": 0.35, "funnel": 0.6},

@@ -27,15 +27,29 @@ pub trait FrontEnd: Send + Sync {
     fn features(&self, clip: &AudioClip) -> Result<SpeechFeatures>;
 }
 
-/// The audio front-end a model's config names (`whisper-tiny.en` or `mfcc`); Whisper's weights are
-/// read from `whisper_weights`, and long clips are cut into `window`s.
+/// The audio front-end a model's config names (`whisper-tiny.en`, `whisper-base` or `mfcc`);
+/// Whisper's weights are read from `whisper_weights` and must be that model's, and long clips are
+/// cut into `window`s.
 pub fn front_end_by_name(
     name: &str,
     whisper_weights: &std::path::Path,
     window: whisper::EncoderWindow,
 ) -> Result<Box<dyn FrontEnd>> {
     match name {
-        "whisper-tiny.en" => Ok(Box::new(WhisperEncoder::load(whisper_weights)?.with_window(window))),
+        WhisperEncoder::TINY_EN | WhisperEncoder::BASE => {
+            let encoder = WhisperEncoder::load(whisper_weights)?;
+            if encoder.name() != name {
+                return Err(GdpError::Weights {
+                    path: whisper_weights.to_path_buf(),
+                    msg: format!(
+                        "these are {}'s encoder weights, the front-end asked for is {name} (make them with \
+                         `python -m gdp_train.whisper_convert --model {name} --out F`, pass --whisper F)",
+                        encoder.name()
+                    ),
+                });
+            }
+            Ok(Box::new(encoder.with_window(window)))
+        }
         "mfcc" => Ok(Box::new(Mfcc::default())),
         other => Err(GdpError::Features {
             source_name: other.into(),

@@ -118,12 +118,20 @@ impl EncoderWindow {
 
 #[derive(Debug, Clone, Deserialize)]
 struct WhisperConfig {
+    /// The front-end name a model trained on these weights records (`whisper-base`); files
+    /// without one are tiny.en's (converted before the name was written).
+    #[serde(default = "tiny_en")]
+    name: String,
     n_mels: usize,
     d_model: usize,
     n_heads: usize,
     n_layers: usize,
     /// Encoder positions: 1500 = 30 s.
     n_ctx: usize,
+}
+
+fn tiny_en() -> String {
+    WhisperEncoder::TINY_EN.into()
 }
 
 #[derive(Debug, Clone)]
@@ -207,6 +215,11 @@ fn dense(weight: Array2<f32>, bias: Array1<f32>) -> Linear {
 }
 
 impl WhisperEncoder {
+    /// The front-end names of the Whisper encoders `training/gdp_train/whisper_convert.py` makes:
+    /// English-only tiny.en (4 layers of width 384, shipped) and multilingual base (6 of 512).
+    pub const TINY_EN: &'static str = "whisper-tiny.en";
+    pub const BASE: &'static str = "whisper-base";
+
     /// Loads `assets/models/whisper-tiny.en-encoder.safetensors` (see `training/gdp_train/whisper_convert.py`).
     /// On a CPU with AMX the convolutions' and dense layers' products run in bf16 on its tiles
     /// (`nn::amx`, on the `amx` kernel path; [`WhisperEncoder::in_f32`] or `GDP_KERNELS=avx512` keeps
@@ -504,7 +517,7 @@ impl WhisperEncoder {
 
 impl FrontEnd for WhisperEncoder {
     fn name(&self) -> &str {
-        "whisper-tiny.en"
+        &self.config.name
     }
 
     fn dim(&self) -> usize {

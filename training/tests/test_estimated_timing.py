@@ -1,0 +1,67 @@
+"""Phone timings for languages pocketsphinx cannot align: the phonemizer's phones per language, and
+Whisper base's word timings with the phones spread over them, against a clip whose true timings are
+known (espeak-ng's own phone events while it spoke it)."""
+
+import numpy as np
+import pytest
+
+from gdp_train.corpus import tts
+from gdp_train.corpus.estimated_timing import bilabial_centres, compare, estimate
+from gdp_train.corpus.phonemize import ipa_segment_phones, japanese_words, pinyin_phones, word_phones
+from gdp_train.corpus.word_timing import RATE
+from gdp_train.audio_io import read_wav_mono
+
+
+def test_spanish_b_between_vowels_is_the_approximant_and_after_m_the_stop():
+    words, phones = word_phones("la boca y ambos", "es")
+    assert words == ["la", "boca", "y", "ambos"]
+    assert phones[1][0] == "bh"  # [β]: lips approach, the teacher does not seal them
+    assert phones[3][:3] == ["aa", "m", "b"]
+
+
+def test_ipa_segments_map_or_say_what_is_missing():
+    assert ipa_segment_phones("pf") == ["p", "f"]
+    assert ipa_segment_phones("ˈaʊ") == ["aw"]
+    assert ipa_segment_phones("ɔ̃") == ["ao"]
+    with pytest.raises(ValueError, match="ʘ"):
+        ipa_segment_phones("ʘ")
+
+
+def test_pinyin_syllables():
+    assert pinyin_phones("bai2") == ["b", "ay"]
+    assert pinyin_phones("mao") == ["m", "aw"]
+    assert pinyin_phones("yuan") == ["y", "eh", "n"]
+    assert pinyin_phones("xu") == ["sh", "uw"]
+    with pytest.raises(ValueError, match="final"):
+        pinyin_phones("bq")
+    words, phones = word_phones("这 并 不 是", "zh")
+    assert words == ["这", "并", "不", "是"] and phones[1][0] == "b" and phones[2][0] == "b"
+
+
+def test_japanese_kanji_get_their_readings():
+    words, readings = japanese_words("日本の文化")
+    assert "".join(words) == "日本の文化"
+    assert readings[0] in ("ニホン", "ニッポン")
+    _, phones = word_phones("文化", "ja")
+    assert phones[0][0] == "b"
+
+
+def test_estimated_bilabials_sit_on_espeaks_own(tmp_path):
+    text = "the quick brown fox jumps over the lazy dog, then speaks to a mouse by the pond"
+    wav = tmp_path / "a.wav"
+    truth = tts.synthesize("espeak:en-us", text, wav)
+    audio, rate = read_wav_mono(wav)
+    assert rate == RATE
+    est = estimate(audio, text, "en")
+    # Every phone inside the clip, in order, pauses only between words.
+    assert all(a < b for _, a, b in est) and all(est[k][2] <= est[k + 1][1] + 1e-9 for k in range(len(est) - 1))
+    row = compare(est, truth)
+    offsets = np.array(row["offsets_s"])
+    print(
+        f"{row['bilabials']} p/b/m, offsets {np.round(1000 * offsets)} ms, classes agree {row['class_agreement']:.0%}"
+    )
+    assert len(bilabial_centres(est)) == row["bilabials"] == 7
+    # Measured: median 59 ms, largest 201 ms ("jumps": Whisper's words start up to 250 ms early;
+    # its steps are 20 ms, and a word's phones are spread by length class, not measured). A word
+    # given to its neighbour's span is off by a word's length (300 ms and more).
+    assert np.median(offsets) <= 0.1 and offsets.max() <= 0.3

@@ -25,6 +25,7 @@ from pathlib import Path
 
 from .evaluate import evaluate
 from .train import train
+from .whisper_models import WHISPER_MODELS
 
 VARIANTS = {
     "a": {"dense": False, "attention": False, "constraint": "none"},
@@ -150,9 +151,9 @@ def table2_markdown(baseline: list[dict], gdpnet: list[dict]) -> str:
 
 def front_end_name(text: str) -> str:
     """A front-end `gdp features` computes."""
-    if text in ("whisper-tiny.en", "mfcc"):
+    if text in (*WHISPER_MODELS, "mfcc"):
         return text
-    raise argparse.ArgumentTypeError(f"{text!r}: use whisper-tiny.en or mfcc")
+    raise argparse.ArgumentTypeError(f"{text!r}: use {', '.join(WHISPER_MODELS)} or mfcc")
 
 
 def main() -> None:
@@ -165,7 +166,9 @@ def main() -> None:
     ap.add_argument("--region", default="mouth", choices=["mouth", "face"], help="vertices of an ICT corpus")
     ap.add_argument("--epochs", type=int, help="override [train] epochs")
     ap.add_argument("--threads", type=int, help="override [train] threads (1 per job when two jobs share 2 cores)")
-    ap.add_argument("--front-end", type=front_end_name, help="override [data] front_end: whisper-tiny.en or mfcc")
+    ap.add_argument(
+        "--front-end", type=front_end_name, help="override [data] front_end: whisper-tiny.en, whisper-base or mfcc"
+    )
     ap.add_argument(
         "--window-future-frames",
         type=int,

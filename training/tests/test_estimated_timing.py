@@ -46,22 +46,29 @@ def test_japanese_kanji_get_their_readings():
     assert phones[0][0] == "b"
 
 
-def test_estimated_bilabials_sit_on_espeaks_own(tmp_path):
+@pytest.mark.parametrize("method", ["synthesis", "whisper"])
+def test_estimated_bilabials_sit_on_another_voices_own(tmp_path, method):
+    # flite (another synthesizer) speaks it; its phone times are the truth; espeak-ng's rendition
+    # (synthesis) or Whisper base's word times (whisper) estimate them.
     text = "the quick brown fox jumps over the lazy dog, then speaks to a mouse by the pond"
     wav = tmp_path / "a.wav"
-    truth = tts.synthesize("espeak:en-us", text, wav)
+    truth = tts.synthesize("flite:slt", text, wav)
     audio, rate = read_wav_mono(wav)
     assert rate == RATE
-    est = estimate(audio, text, "en")
-    # Every phone inside the clip, in order, pauses only between words.
-    assert all(a < b for _, a, b in est) and all(est[k][2] <= est[k + 1][1] + 1e-9 for k in range(len(est) - 1))
+    est = estimate(audio, text, "en", method)
+    assert all(a < b for _, a, b in est) and all(abs(est[k][2] - est[k + 1][1]) < 1e-9 for k in range(len(est) - 1))
+    assert est[0][1] == 0.0 and abs(est[-1][2] - len(audio) / RATE) < 1e-9
     row = compare(est, truth)
     offsets = np.array(row["offsets_s"])
     print(
-        f"{row['bilabials']} p/b/m, offsets {np.round(1000 * offsets)} ms, classes agree {row['class_agreement']:.0%}"
+        f"{method}: {row['bilabials']} p/b/m, offsets {np.round(1000 * offsets)} ms, classes agree {row['class_agreement']:.0%}"
     )
     assert len(bilabial_centres(est)) == row["bilabials"] == 7
-    # Measured: median 59 ms, largest 201 ms ("jumps": Whisper's words start up to 250 ms early;
-    # its steps are 20 ms, and a word's phones are spread by length class, not measured). A word
-    # given to its neighbour's span is off by a word's length (300 ms and more).
-    assert np.median(offsets) <= 0.1 and offsets.max() <= 0.3
+    # Measured: synthesis median 32 ms, largest 57 ms; whisper median 95 ms, largest 217 ms (its
+    # words start up to 250 ms early). A phone given to the wrong word is off by 300 ms and more.
+    assert np.median(offsets) <= {"synthesis": 0.05, "whisper": 0.1}[method] and offsets.max() <= 0.3
+
+
+def test_methods_are_named():
+    with pytest.raises(ValueError, match="method"):
+        estimate(np.zeros(16000, np.float32), "a", "en", "guess")

@@ -1,7 +1,12 @@
-"""Phone timings for recordings in languages pocketsphinx cannot align: Whisper base's word timings of
-the given transcript (`word_timing`), each word's phones from `phonemize`, spread over the word in
-proportion to a phone's typical length (vowels twice a consonant's), and the word trimmed of the
-quiet at its edges (Whisper's word spans are contiguous: a pause is given to a neighbouring word).
+"""Phone timings for recordings in languages pocketsphinx cannot align, two ways:
+
+- `synthesis` (the default where espeak-ng speaks the language: en, de, fr, es, pt, ja): espeak-ng says
+  the transcript and its phones' times are warped onto the recording (`tts_alignment`);
+- `whisper` (Mandarin's only way: espeak-ng cannot read hanzi): Whisper base's word timings of the
+  transcript (`word_timing`), each word's phones from `phonemize` spread over it in proportion to a
+  phone's typical length (vowels twice a consonant's), each word trimmed of the quiet at its edges
+  (Whisper's word spans are contiguous: a pause goes to a neighbouring word).
+
 Written as a lip-sync score set in the real-speech layout, so that
 
     python -m gdp_train.corpus.estimated_timing --data ../../shared/data/real_speech_multilingual/german \\
@@ -9,7 +14,8 @@ Written as a lip-sync score set in the real-speech layout, so that
     python -m gdp_train.evaluate --corpus ../data/ml-de --model M --splits real --lipsync
 
 scores a model on them; `--check` instead compares the estimate with each clip's own alignment (MFA
-TextGrid or pocketsphinx .tsv, English) to say how far off it is.
+TextGrid or pocketsphinx, English: a folder, or a corpus in the real-speech layout) to say how far
+off it is.
 
 Shapes: audio [S] float32 @ 16 kHz; phones [(phone, start_s, end_s)].
 """
@@ -23,11 +29,12 @@ from pathlib import Path
 import numpy as np
 
 from ..audio_io import read_audio_mono, resample_fft, write_wav
-from .phonemize import LANGUAGES, word_phones
+from .phonemize import ESPEAK_VOICES, LANGUAGES, japanese_words, transcript_words, word_phones
 from .teacher import BILABIALS, SILENCE, VOWELS, normalise_phone
 from .word_timing import RATE, word_times
 
-QUIET_DB = 35.0  # below the clip's loud speech (95th percentile of 10 ms RMS) by this much is a pause
+QUIET_DB = 35.0  # below the clip's loud speech (95th percentile of 10 ms RMS) by this much is a pause...
+FLOOR_DB = 12.0  # ...and so is anything within this much of its noise floor (5th percentile)
 MIN_WORD_S = 0.06
 MIN_PAUSE_S = 0.04
 
@@ -52,37 +59,95 @@ def trim_to_speech(start: float, end: float, loud: np.ndarray) -> tuple[float, f
     return s, e
 
 
-def phone_timeline(
-    words: list[tuple[str, float, float]], phones: list[list[str]], audio_16k: np.ndarray, trim: bool = True
-) -> list[tuple[str, float, float]]:
-    """Whole-clip phones: `pau` between words, each word's phones spread over its (trimmed) span."""
+def loud_frames(audio_16k: np.ndarray) -> np.ndarray:
+    """[F] whether each 10 ms frame is speech: louder than QUIET_DB below the clip's loud speech
+    and FLOOR_DB above its noise floor."""
     db = frame_db(audio_16k)
-    loud = db > np.percentile(db, 95) - QUIET_DB
-    clip_end = len(audio_16k) / RATE
+    return db > max(np.percentile(db, 95) - QUIET_DB, np.percentile(db, 5) + FLOOR_DB)
+
+
+def speech_span(audio_16k: np.ndarray) -> tuple[int, int]:
+    """(first, last + 1) 10 ms frame of speech (the whole clip if none is)."""
+    loud = np.flatnonzero(loud_frames(audio_16k))
+    return (int(loud[0]), int(loud[-1]) + 1) if len(loud) else (0, len(audio_16k) // 160)
+
+
+def with_pauses(phones: list[tuple[str, float, float]], clip_end: float) -> list[tuple[str, float, float]]:
+    """The clip's timeline from phones in order: overlaps cut, gaps of MIN_PAUSE_S or more a `pau`,
+    shorter gaps joined to the phone after them, a `pau` to the clip's end."""
     out: list[tuple[str, float, float]] = []
     t = 0.0
-    for (_, start, end), ph in zip(words, phones):
-        if trim:
-            start, end = trim_to_speech(start, end, loud)
-        start = max(start, t)
-        if not ph or end <= start:
+    for p, a, b in phones:
+        a, b = max(a, t), min(b, clip_end)
+        if b <= a:
             continue
-        if start - t >= MIN_PAUSE_S:
-            out.append(("pau", t, start))
+        if a - t >= MIN_PAUSE_S:
+            out.append(("pau", t, a))
         elif out:
-            start = t  # a gap too short for a pause joins the word
-        weights = np.array([2.0 if p in VOWELS else 1.0 for p in ph])
-        edges = start + (end - start) * np.concatenate([[0], np.cumsum(weights) / weights.sum()])
-        out.extend((p, float(a), float(b)) for p, a, b in zip(ph, edges[:-1], edges[1:]))
-        t = end
-    if clip_end - t > 0:
+            a = t
+        out.append((p, float(a), float(b)))
+        t = b
+    if clip_end > t:
         out.append(("pau", t, clip_end))
     return out
 
 
-def estimate(audio_16k: np.ndarray, text: str, language: str, trim: bool = True) -> list[tuple[str, float, float]]:
+def spread_over_words(
+    words: list[tuple[str, float, float]], phones: list[list[str]], audio_16k: np.ndarray
+) -> list[tuple[str, float, float]]:
+    """Each word's phones spread over its span trimmed to speech (the `whisper` way)."""
+    loud = loud_frames(audio_16k)
+    if loud.any():
+        # Whisper ends the last word where it expects the end of text, often before the speech ends.
+        last = words[-1]
+        words = [*words[:-1], (last[0], last[1], max(last[2], (np.flatnonzero(loud)[-1] + 1) / 100))]
+    out = []
+    for (_, start, end), ph in zip(words, phones):
+        start, end = trim_to_speech(start, end, loud)
+        if not ph or end <= start:
+            continue
+        weights = np.array([2.0 if p in VOWELS else 1.0 for p in ph])
+        edges = start + (end - start) * np.concatenate([[0], np.cumsum(weights) / weights.sum()])
+        out.extend(zip(ph, edges[:-1], edges[1:]))
+    return with_pauses(out, len(audio_16k) / RATE)
+
+
+def by_synthesis(audio_16k: np.ndarray, text: str, language: str) -> list[tuple[str, float, float]]:
+    """espeak-ng's rendition of `text` warped onto the recording, speech span to speech span (the
+    `synthesis` way); synthetic time before or after its speech keeps its distance from the span."""
+    from .tts_alignment import normalised_log_mel, synthesize_ipa, warp
+
+    spoken = "".join(japanese_words(text)[1]) if language == "ja" else " ".join(transcript_words(text, language))
+    synth, phones = synthesize_ipa(ESPEAK_VOICES[language], spoken)
+    (r0, r1), (s0, s1) = speech_span(audio_16k), speech_span(synth)
+    frame_of = warp(normalised_log_mel(audio_16k[r0 * 160 : r1 * 160]), normalised_log_mel(synth[s0 * 160 : s1 * 160]))
+
+    def real_time(t: float) -> float:
+        j = int(round(t * 100)) - s0
+        if j < 0:
+            return (r0 + j) / 100
+        if j >= len(frame_of):
+            return (r0 + frame_of[-1] + 1 + j - len(frame_of)) / 100
+        return (r0 + frame_of[j]) / 100
+
+    mapped = [(p, max(0.0, real_time(a)), real_time(b)) for p, a, b in phones if p != "pau"]
+    return with_pauses(mapped, len(audio_16k) / RATE)
+
+
+METHODS = ("synthesis", "whisper")
+
+
+def estimate(
+    audio_16k: np.ndarray, text: str, language: str, method: str = "synthesis"
+) -> list[tuple[str, float, float]]:
+    """The phones of `text` (in `language`) with their times in the recording; `synthesis` falls back
+    to `whisper` where espeak-ng cannot speak the language."""
+    if method not in METHODS:
+        raise ValueError(f"method {method!r}: use one of {', '.join(METHODS)}")
+    if method == "synthesis" and language in ESPEAK_VOICES:
+        return by_synthesis(audio_16k, text, language)
     words, ph = word_phones(text, language)
-    return phone_timeline(word_times(audio_16k, words, language), ph, audio_16k, trim)
+    return spread_over_words(word_times(audio_16k, words, language), ph, audio_16k)
 
 
 def read_16k(path: Path) -> np.ndarray:
@@ -150,7 +215,7 @@ def main() -> None:
     ap.add_argument("--language", choices=LANGUAGES, required=True)
     ap.add_argument("--out", type=Path, help="write the score set (real-speech layout) here")
     ap.add_argument("--check", action="store_true", help="compare with each clip's own alignment (English)")
-    ap.add_argument("--no-trim", action="store_true", help="keep Whisper's contiguous word spans")
+    ap.add_argument("--method", choices=METHODS, default="synthesis", help="see above")
     ap.add_argument("--every", type=int, default=1, help="every N-th clip only (a quicker check)")
     args = ap.parse_args()
     clips = clips_with_text(args.data)[:: args.every]
@@ -161,7 +226,7 @@ def main() -> None:
             reference = read_phones_tsv(tsv) if tsv is not None else references.get(audio)
             if reference is None:
                 continue
-            row = compare(estimate(read_16k(audio), text, args.language, not args.no_trim), reference)
+            row = compare(estimate(read_16k(audio), text, args.language, args.method), reference)
             rows.append({"clip": str(audio), **row})
             off = np.array(row["offsets_s"])
             print(
@@ -187,11 +252,11 @@ def main() -> None:
             wav = Path(tmp) / f"{audio.parent.name if audio.stem == 'audio' else audio.stem}.wav"
             write_wav(wav, audio_16k)
             try:
-                phones = estimate(audio_16k, text, args.language, not args.no_trim)
+                phones = estimate(audio_16k, text, args.language, args.method)
             except ValueError as e:
                 print(f"skipping {audio}: {e}")
                 continue
-            written.append((wav, phones, {"language": args.language, **extra, "text": text}))
+            written.append((wav, phones, {"language": args.language, "timing": args.method, **extra, "text": text}))
             print(f"{audio}: {sum(normalise_phone(p) in BILABIALS for p, _, _ in phones)} p/b/m")
         write_real_corpus(args.out, written)
     print(f"{args.out}: {len(written)} clips")

@@ -200,6 +200,9 @@ class _EspeakEvent(ctypes.Structure):
 
 _ESPEAK = None
 EVENT_PHONEME, EVENT_END = 7, 5
+# Phoneme events in IPA instead of espeak-ng's mnemonics (espeakINITIALIZE_PHONEME_IPA): fixed for
+# the process at the first synthesis, so only a process of its own sets it (corpus.tts_alignment).
+PHONEME_IPA = False
 
 
 def _espeak_lib():
@@ -209,19 +212,22 @@ def _espeak_lib():
             lib = ctypes.CDLL("libespeak-ng.so.1")
         except OSError as e:
             raise FileNotFoundError("libespeak-ng is not installed (Debian: apt install espeak-ng)") from e
-        # AUDIO_OUTPUT_SYNCHRONOUS = 2, espeakINITIALIZE_PHONEME_EVENTS = 1
-        rate = lib.espeak_Initialize(2, 500, None, 1)
+        # AUDIO_OUTPUT_SYNCHRONOUS = 2, espeakINITIALIZE_PHONEME_EVENTS = 1 (| PHONEME_IPA = 2)
+        rate = lib.espeak_Initialize(2, 500, None, 3 if PHONEME_IPA else 1)
         if rate <= 0:
             raise RuntimeError("espeak_Initialize failed")
         _ESPEAK = (lib, rate)
     return _ESPEAK
 
 
-def _espeak(name: str, text: str, out_wav: Path, stretch: float):
+def espeak_events(
+    name: str, text: str, stretch: float = 1.0
+) -> tuple[np.ndarray, list[tuple[str, float, float]], float]:
+    """espeak-ng voice `name` speaking `text`: 16 kHz samples [S], its phoneme events (mnemonic, or
+    IPA where PHONEME_IPA, start_s, end_s), each lasting until the next, and its length in seconds."""
     lib, rate = _espeak_lib()
     samples: list[np.ndarray] = []
     starts: list[tuple[str, float]] = []
-    end_s = [0.0]
 
     @ctypes.CFUNCTYPE(ctypes.c_int, ctypes.POINTER(ctypes.c_short), ctypes.c_int, ctypes.POINTER(_EspeakEvent))
     def callback(wav, n, events):
@@ -231,9 +237,7 @@ def _espeak(name: str, text: str, out_wav: Path, stretch: float):
         while events[i].type != 0:
             e = events[i]
             if e.type == EVENT_PHONEME:
-                starts.append((e.id.decode("ascii", "replace"), e.audio_position / 1000.0))
-            elif e.type == EVENT_END:
-                end_s[0] = max(end_s[0], e.audio_position / 1000.0)
+                starts.append((e.id.decode("utf-8" if PHONEME_IPA else "ascii", "replace"), e.audio_position / 1000.0))
             i += 1
         return 0
 
@@ -247,12 +251,14 @@ def _espeak(name: str, text: str, out_wav: Path, stretch: float):
     lib.espeak_Synchronize()
     audio = np.concatenate(samples).astype(np.float32) / 32768.0 if samples else np.zeros(1, np.float32)
     total = len(audio) / rate
-    write_wav(out_wav, resample_fft(audio, rate, RATE), RATE)
-    phones = []
-    for k, (ph, start) in enumerate(starts):
-        end = starts[k + 1][1] if k + 1 < len(starts) else total
-        if end > start:
-            phones.append((espeak_to_arpabet(ph), start, end))
+    events = [(ph, start, starts[k + 1][1] if k + 1 < len(starts) else total) for k, (ph, start) in enumerate(starts)]
+    return resample_fft(audio, rate, RATE), [e for e in events if e[2] > e[1]], total
+
+
+def _espeak(name: str, text: str, out_wav: Path, stretch: float):
+    audio, events, total = espeak_events(name, text, stretch)
+    write_wav(out_wav, audio, RATE)
+    phones = [(espeak_to_arpabet(ph), start, end) for ph, start, end in events]
     if not phones or phones[0][1] > 0:
         phones.insert(0, ("pau", 0.0, phones[0][1] if phones else total))
     if phones[-1][2] < total:

@@ -98,10 +98,15 @@ def _espeak_ipa(text: str, voice: str) -> str:
     return run.stdout
 
 
+def drop_language_switches(ipa: str) -> str:
+    """espeak-ng's IPA without the markers of words it reads as another language's (a name: `(en)`);
+    their phones are kept."""
+    return re.sub(r"\([a-z-]+\)", "", ipa)
+
+
 def _groups(ipa: str) -> list[list[str]]:
-    """espeak-ng's IPA output -> its word groups, each a list of teacher phones; where it reads a word
-    as another language's (a name: `(en)`), that language's phones are kept and the marker dropped."""
-    ipa = re.sub(r"\([a-z-]+\)", "", ipa)
+    """espeak-ng's IPA output -> its word groups, each a list of teacher phones."""
+    ipa = drop_language_switches(ipa)
     groups = []
     for group in ipa.split():
         phones = [p for seg in group.split("_") if seg for p in ipa_segment_phones(seg)]

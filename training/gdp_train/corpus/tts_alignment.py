@@ -19,7 +19,7 @@ from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
-from .phonemize import ipa_segment_phones
+from .phonemize import drop_language_switches, ipa_segment_phones
 
 RATE = 16000
 FRAME_S = 0.01
@@ -47,10 +47,12 @@ def _speak(voice: str, text: str):
 
 def synthesize_ipa(voice: str, text: str) -> tuple[np.ndarray, list[tuple[str, float, float]]]:
     """16 kHz audio of espeak-ng voice `voice` saying `text`, and its teacher phones with their times
-    (an IPA event of two phones, an affricate like [pf], is split in half; its pauses are `pau`)."""
+    (an IPA event of two phones, an affricate like [pf], is split in half; its pauses are `pau`; the
+    marker of a word it reads as another language's, `(en)`, is dropped, its phones kept)."""
     audio, events, _ = _ipa_worker().submit(_speak, voice, text).result()
     phones = []
     for ipa, a, b in events:
+        ipa = drop_language_switches(ipa)
         parts = ipa_segment_phones(ipa) if ipa.strip() else ["pau"]
         edges = np.linspace(a, b, len(parts) + 1)
         phones.extend((p, float(s), float(e)) for p, s, e in zip(parts, edges[:-1], edges[1:]))
@@ -69,7 +71,8 @@ def warp(real: np.ndarray, synth: np.ndarray) -> np.ndarray:
     """[S] the recording's frame for each synthetic frame, from the cheapest path (Euclidean frame
     distances) from both firsts to both lasts with the step pattern above."""
     n, m = len(real), len(synth)
-    cost = np.sqrt(((real[:, None, :] - synth[None, :, :]) ** 2).sum(-1))
+    squared = (real**2).sum(1)[:, None] + (synth**2).sum(1)[None, :] - 2 * real @ synth.T
+    cost = np.sqrt(np.maximum(squared, 0.0))
     total = np.full((n, m), np.inf)
     back = np.zeros((n, m), dtype=np.int8)
     total[0, 0] = cost[0, 0]

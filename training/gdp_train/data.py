@@ -177,16 +177,19 @@ def window_index(n: int, window: int, past: int | None = None) -> np.ndarray:
 
 
 class FrameData:
-    """All frames of a split as tensors; batches are pairs of consecutive frames."""
+    """All frames of a split as tensors; batches are pairs of consecutive frames. Each frame's
+    window of features is gathered when a batch asks for it (`windows`): stored whole, the windows
+    would hold every feature frame W times (16 GB for the many-voices corpus with Whisper base)."""
 
     def __init__(self, seqs: list[Sequence], window: int, num_subjects: int, past: int | None = None):
-        feats, disps, subj, pair_ok, groups = [], [], [], [], []
+        feats, rows, disps, subj, pair_ok, groups = [], [], [], [], [], []
         names = sorted({s.name for s in seqs})
         self.offsets = []
         base = 0
         for s in seqs:
             n = len(s.features)
-            feats.append(s.features[window_index(n, window, past)])
+            feats.append(s.features)
+            rows.append(base + window_index(n, window, past))
             disps.append(s.displacements)
             subj.append(np.full(n, s.subject))
             groups.append(np.full(n, names.index(s.name)))
@@ -195,7 +198,8 @@ class FrameData:
             pair_ok.append(ok)
             self.offsets.append((base, n))
             base += n
-        self.windows = torch.from_numpy(np.concatenate(feats))  # [F, W, D]
+        self.features = torch.from_numpy(np.concatenate(feats))  # [F, D]
+        self.window_rows = torch.from_numpy(np.concatenate(rows))  # [F, W] rows of `features`
         self.targets = torch.from_numpy(np.concatenate(disps))  # [F, 3N]
         self.subjects = torch.from_numpy(np.concatenate(subj))
         self.pair_starts = torch.from_numpy(np.where(np.concatenate(pair_ok))[0])
@@ -205,6 +209,10 @@ class FrameData:
 
     def __len__(self) -> int:
         return len(self.targets)
+
+    def windows(self, idx: torch.Tensor) -> torch.Tensor:
+        """[B, W, D] the feature windows of frames `idx` [B]."""
+        return self.features[self.window_rows[idx]]
 
     def one_hot(self, idx: torch.Tensor) -> torch.Tensor:
         return torch.nn.functional.one_hot(self.subjects[idx], self.num_subjects).float()

@@ -60,7 +60,7 @@ def vertex_errors_mm(model: GdpNet, data: FrameData, style: int | None = None, b
                 if style is None
                 else torch.nn.functional.one_hot(torch.full((len(idx),), style), data.num_subjects).float()
             )
-            pred = model(data.windows[idx].to(device), one_hot.to(device))
+            pred = model(data.windows(idx).to(device), one_hot.to(device))
             out.append(vertex_distances(pred, data.targets[idx].to(device)).mean(dim=1).cpu())
     model.train()
     return torch.cat(out)
@@ -165,7 +165,7 @@ def train(corpus_dir: Path, cfg: dict, out: Path, log: Path | None = None) -> di
         for batch in train_data.pair_batches(t["batch_pairs"], g):
             bar.update(1)
             idx, share = dist.shard(batch)
-            pred, r = net(train_data.windows[idx].to(device), train_data.one_hot(idx).to(device))
+            pred, r = net(train_data.windows(idx).to(device), train_data.one_hot(idx).to(device))
             target = train_data.targets[idx].to(device)
             loss = losses.reconstruction(pred, target) + t["lambda_v"] * losses.velocity(pred, target)
             if lambda_lip:

@@ -208,3 +208,29 @@ def test_many_voices_puts_held_out_speakers_in_validation_only(smoke, tmp_path):
     assert entry["speaker"] == "vctk/p227" and "text" not in entry
     assert (val / "real/sequences/000/text.txt").read_text().strip() == text
     assert json.loads((val / "subjects.json").read_text())["subjects"][0]["split"] == "real"
+
+
+def test_a_clip_list_selects_its_clips_and_names_what_is_missing(tmp_path):
+    from gdp_train.corpus.many_voices import read_clip_list, select_clips
+
+    touch(tmp_path / "vctk", ["p227_001.flac", "p227_002.flac", "p225_001.flac"])
+    clips = list_clips(tmp_path)
+    listed = tmp_path / "clips.txt"
+    listed.write_text("# the corpus's clips\np225_001.flac\n\np227_002.flac  # held out\n")
+    assert read_clip_list(listed) == ["p225_001.flac", "p227_002.flac"]
+    assert [c.audio.name for c in select_clips(clips, read_clip_list(listed), "clips.txt")] == [
+        "p225_001.flac",
+        "p227_002.flac",
+    ]
+    with pytest.raises(ValueError, match=r"clips.txt: 1 listed clips are not in the data \(first: p999_001.flac\)"):
+        select_clips(clips, ["p225_001.flac", "p999_001.flac"], "clips.txt")
+
+
+def test_the_committed_clip_list_names_only_shared_recordings():
+    from gdp_train.corpus.many_voices import read_clip_list, select_clips
+
+    if not TRAIN.exists():
+        pytest.skip(f"not run: {TRAIN} is absent")
+    names = read_clip_list(ROOT / "training/configs/corpus-many-clips.txt")
+    assert len(names) == len(set(names)) == 765
+    assert len(select_clips(list_clips(TRAIN), names, "corpus-many-clips.txt")) == 765

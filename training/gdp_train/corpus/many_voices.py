@@ -14,6 +14,10 @@ dictionary lacks; both cached), split by speaker
         --alignments ../data/alignments-real-train --val-out ../data/real-val \\
         --corpus ../data/corpus-many --styles-per-clip 2 --workers 2
 
+`--clips FILE` takes only the recordings a list names (one file name a line, `#` comments), so a
+corpus can be made again from the same clips whatever the alignment cache holds by then; the list of
+the corpus behind the many-voices models is `training/configs/corpus-many-clips.txt`.
+
 Clips that pocketsphinx cannot align (or Whisper cannot transcribe: longer than 30 s) are skipped with
 the reason; the report counts them per folder. Never point --data at ../shared/data/real_speech: it is
 the final score.
@@ -63,6 +67,22 @@ def align_all(
         else:
             aligned.append((clip, text, phones))
     return aligned, skipped
+
+
+def read_clip_list(path: Path) -> list[str]:
+    """The file names of a clip list (one a line; blank lines and `#` comments skipped)."""
+    lines = (line.split("#", 1)[0].strip() for line in path.read_text(encoding="utf-8").splitlines())
+    return [line for line in lines if line]
+
+
+def select_clips(clips: list[Clip], names: list[str], source: str) -> list[Clip]:
+    """The clips `names` names, in the listing's order; a name no clip has is an error naming `source`."""
+    by_name = {c.audio.name: c for c in clips}
+    missing = [n for n in names if n not in by_name]
+    if missing:
+        raise ValueError(f"{source}: {len(missing)} listed clips are not in the data (first: {', '.join(missing[:5])})")
+    wanted = set(names)
+    return [c for c in clips if c.audio.name in wanted]
 
 
 def bilabial_count(phones: list) -> int:
@@ -140,6 +160,7 @@ def main() -> None:
     )
     ap.add_argument("--styles-per-clip", type=int, default=2, help="training subjects each training clip is spoken in")
     ap.add_argument("--workers", type=int, default=2, help="alignment processes")
+    ap.add_argument("--clips", type=Path, help="only the recordings this list names (see above)")
     ap.add_argument(
         "--cached-only",
         action="store_true",
@@ -151,7 +172,12 @@ def main() -> None:
     clips = list_clips(args.data)
     if not clips:
         raise SystemExit(f"{args.data}: no .wav or .flac recordings in its folders")
-    held = held_out_speakers(clips)
+    held = held_out_speakers(clips)  # by rule over every clip of the folder, whatever --clips takes
+    if args.clips:
+        try:
+            clips = select_clips(clips, read_clip_list(args.clips), str(args.clips))
+        except ValueError as e:
+            raise SystemExit(str(e)) from e
     aligned, skipped = align_all(clips, args.alignments, args.workers, held, args.cached_only)
     rep = report(aligned, skipped, held)
     for s in rep["skipped"]:

@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from ..audio_io import read_audio_mono, resample_fft, write_wav
-from .phonemize import ESPEAK_VOICES, LANGUAGES, japanese_words, transcript_words, word_phones
+from .phonemize import ESPEAK_VOICES, LANGUAGES, word_phones
 from .teacher import BILABIALS, SILENCE, VOWELS, normalise_phone
 from .word_timing import RATE, word_times
 
@@ -115,10 +115,9 @@ def spread_over_words(
 def by_synthesis(audio_16k: np.ndarray, text: str, language: str) -> list[tuple[str, float, float]]:
     """espeak-ng's rendition of `text` warped onto the recording, speech span to speech span (the
     `synthesis` way); synthetic time before or after its speech keeps its distance from the span."""
-    from .tts_alignment import normalised_log_mel, synthesize_ipa, warp
+    from .tts_alignment import normalised_log_mel, spoken_text, synthesize_ipa, warp
 
-    spoken = "".join(japanese_words(text)[1]) if language == "ja" else " ".join(transcript_words(text, language))
-    synth, phones = synthesize_ipa(ESPEAK_VOICES[language], spoken)
+    synth, phones = synthesize_ipa(ESPEAK_VOICES[language], spoken_text(text, language))
     (r0, r1), (s0, s1) = speech_span(audio_16k), speech_span(synth)
     frame_of = warp(normalised_log_mel(audio_16k[r0 * 160 : r1 * 160]), normalised_log_mel(synth[s0 * 160 : s1 * 160]))
 

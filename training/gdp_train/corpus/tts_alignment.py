@@ -19,7 +19,7 @@ from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
-from .phonemize import drop_language_switches, ipa_segment_phones
+from .phonemize import drop_language_switches, ipa_segment_phones, japanese_words, transcript_words
 
 RATE = 16000
 FRAME_S = 0.01
@@ -39,17 +39,25 @@ def _ipa_worker() -> ProcessPoolExecutor:
     return ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"), initializer=_init_ipa_worker)
 
 
-def _speak(voice: str, text: str):
+def _speak(voice: str, text: str, stretch: float):
     from . import tts
 
-    return tts.espeak_events(voice, text)
+    return tts.espeak_events(voice, text, stretch)
 
 
-def synthesize_ipa(voice: str, text: str) -> tuple[np.ndarray, list[tuple[str, float, float]]]:
+def spoken_text(text: str, language: str) -> str:
+    """What espeak-ng is given to say a transcript: its words, punctuation dropped; for Japanese
+    their kana readings (it cannot read kanji)."""
+    if language == "ja":
+        return "".join(japanese_words(text)[1])
+    return " ".join(transcript_words(text, language))
+
+
+def synthesize_ipa(voice: str, text: str, stretch: float = 1.0) -> tuple[np.ndarray, list[tuple[str, float, float]]]:
     """16 kHz audio of espeak-ng voice `voice` saying `text`, and its teacher phones with their times
     (an IPA event of two phones, an affricate like [pf], is split in half; its pauses are `pau`; the
     marker of a word it reads as another language's, `(en)`, is dropped, its phones kept)."""
-    audio, events, _ = _ipa_worker().submit(_speak, voice, text).result()
+    audio, events, _ = _ipa_worker().submit(_speak, voice, text, stretch).result()
     phones = []
     for ipa, a, b in events:
         ipa = drop_language_switches(ipa)

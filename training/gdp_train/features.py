@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .whisper_models import encoder_weights
+from .whisper_convert import encoder_weights
 
 ROOT = Path(__file__).resolve().parents[2]
 GDP = ROOT / "target/release/gdp"

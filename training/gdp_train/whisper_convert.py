@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .whisper_models import WHISPER_MODELS, model_dir
+from .whisper_models import WHISPER_MODELS, cache_root, model_dir
 
 CT2_DTYPES = {0: np.float32, 1: np.int8, 2: np.int16, 3: np.int32, 4: np.float16}
 
@@ -102,6 +102,18 @@ def convert(model_dir: Path, out: Path, name: str = "whisper-tiny.en") -> dict[s
     )
     tmp.replace(out)
     return encoder
+
+
+def encoder_weights(name: str) -> Path | None:
+    """gdp-core's encoder weights for Whisper `name` (its `--whisper`): None for tiny.en (shipped, the
+    default), else converted from the model folder into the cache on first use."""
+    if name == "whisper-tiny.en":
+        return None
+    src = model_dir(name) / "model.bin"
+    out = cache_root() / f"{name}-encoder.safetensors"
+    if not out.exists() or out.stat().st_mtime < src.stat().st_mtime:
+        convert(src.parent, out, name)
+    return out
 
 
 def main() -> None:

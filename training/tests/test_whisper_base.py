@@ -8,7 +8,7 @@ import numpy as np
 from gdp_train.features import gdp_binary
 from gdp_train.whisper_golden import CLIP, ct2_encode, read_wav_16k
 from gdp_train.whisper_mel import whisper_log_mel
-from gdp_train.whisper_models import encoder_weights
+from gdp_train.whisper_convert import encoder_weights
 
 
 def test_base_encoder_matches_ctranslate2(tmp_path, kernel_path):

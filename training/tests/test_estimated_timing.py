@@ -1,6 +1,9 @@
 """Phone timings for languages pocketsphinx cannot align: the phonemizer's phones per language, and
-Whisper base's word timings with the phones spread over them, against a clip whose true timings are
-known (espeak-ng's own phone events while it spoke it)."""
+both estimates (espeak-ng's rendition warped onto the recording; Whisper base's word times with the
+phones spread over them) against a clip whose true timings are known (flite's own, as it spoke it);
+the per-language table's arguments."""
+
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -72,3 +75,14 @@ def test_estimated_bilabials_sit_on_another_voices_own(tmp_path, method):
 def test_methods_are_named():
     with pytest.raises(ValueError, match="method"):
         estimate(np.zeros(16000, np.float32), "a", "en", "guess")
+
+
+def test_language_table_reads_named_paths():
+    import argparse
+
+    from gdp_train.language_table import named_path
+
+    assert named_path("de=../data/ml-de") == ("de", Path("../data/ml-de"))
+    for bad in ("../data/ml-de", "=x", "de="):
+        with pytest.raises(argparse.ArgumentTypeError, match="NAME=PATH"):
+            named_path(bad)

@@ -70,12 +70,14 @@ impl ModelArgs {
     }
 }
 
-/// `--whisper`: the Whisper tiny.en encoder's weights, whose default depends on whether the speech
-/// is whole (a clip) or arrives as it is spoken (a stream).
+/// `--whisper`: the Whisper encoder's weights, whose default (tiny.en's) depends on whether the
+/// speech is whole (a clip) or arrives as it is spoken (a stream).
 #[derive(Debug, Clone, clap::Args)]
 pub struct WhisperArgs {
-    /// Whisper tiny.en encoder weights. Default: assets/models/whisper-tiny.en-encoder.safetensors for
-    /// a clip; when streaming (`gdp stream`, the viewer's --stream and --mic) the streaming encoder
+    /// Whisper encoder weights, of the model the front-end names (a model trained on
+    /// `whisper-base` needs that encoder's, from `python -m gdp_train.whisper_convert --model
+    /// whisper-base --out F`). Default: assets/models/whisper-tiny.en-encoder.safetensors for a
+    /// clip; when streaming (`gdp stream`, the viewer's --stream and --mic) the streaming encoder
     /// assets/models/whisper-tiny.en-stream-encoder.safetensors, fine-tuned for the default model and
     /// its window (Whisper's own weights stream with any window).
     #[arg(long)]

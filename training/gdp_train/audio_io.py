@@ -57,6 +57,12 @@ def read_audio_mono(path: Path) -> tuple[np.ndarray, int]:
     return np.frombuffer(pcm.stdout, dtype="<i2").astype(np.float32) / 32768.0, rate
 
 
+def read_audio_16k(path: Path) -> np.ndarray:
+    """Any recording as float32 mono samples at 16 kHz (resample_fft where its rate differs)."""
+    x, rate = read_audio_mono(path)
+    return resample_fft(x, rate, 16000)
+
+
 def write_wav(path: Path, audio: np.ndarray, rate: int = 16000) -> None:
     """Mono 16-bit PCM; integer samples are taken as 16-bit PCM, floats as [-1, 1] (clipped)."""
     a = np.asarray(audio)

@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from . import lipsync
-from .audio_io import read_audio_mono, resample_fft
+from .audio_io import read_audio_16k
 from .corpus import teacher
 from .corpus.rig import load_mediapipe
 from .corpus.timing_check import as_teacher_phone
@@ -59,8 +59,7 @@ def recognize_phones(audio_16k: np.ndarray) -> list[tuple[str, float, float]]:
 
 def route_gap(audio: Path, n_frames: int, rig) -> np.ndarray:
     """[T]: the teacher's centre-lip gap (mm) on the phones recognized in `audio`, neutral style."""
-    x, rate = read_audio_mono(audio)
-    phones = recognize_phones(resample_fft(x, rate, RATE))
+    phones = recognize_phones(read_audio_16k(audio))
     w = teacher.weights(phones, n_frames, rig.shape_names, closure=rig.closure_coefficients())
     return lipsync.centre_gap_mm(rig.weights_to_vertices(w), *rig.centre_pair)
 

@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..audio_io import read_audio_mono, resample_fft, write_wav
+from ..audio_io import read_audio_16k, write_wav
 from .phonemize import ESPEAK_VOICES, LANGUAGES, word_phones
 from .teacher import BILABIALS, SILENCE, VOWELS, normalise_phone
 from .word_timing import RATE, word_times
@@ -149,11 +149,6 @@ def estimate(
     return spread_over_words(word_times(audio_16k, words, language), ph, audio_16k)
 
 
-def read_16k(path: Path) -> np.ndarray:
-    audio, rate = read_audio_mono(path)
-    return audio if rate == RATE else resample_fft(audio, rate, RATE)
-
-
 def clips_with_text(data: Path) -> list[tuple[Path, str, dict, Path | None]]:
     """(recording, transcript, metadata, reference phones.tsv or None) for each clip of `data`: a
     folder of recordings beside .txt/.lab transcripts, or a corpus in the real-speech layout (each
@@ -207,6 +202,7 @@ def compare(estimated: list, reference: list) -> dict:
 
 def main() -> None:
     from .alignments import read_phones_tsv
+    from .many_voices import bilabial_count
     from .real_speech import aligned_clips, write_real_corpus
 
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -225,7 +221,7 @@ def main() -> None:
             reference = read_phones_tsv(tsv) if tsv is not None else references.get(audio)
             if reference is None:
                 continue
-            row = compare(estimate(read_16k(audio), text, args.language, args.method), reference)
+            row = compare(estimate(read_audio_16k(audio), text, args.language, args.method), reference)
             rows.append({"clip": str(audio), **row})
             off = np.array(row["offsets_s"])
             print(
@@ -246,7 +242,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         written = []
         for audio, text, extra, _ in clips:
-            audio_16k = read_16k(audio)
+            audio_16k = read_audio_16k(audio)
             # Named after the clip's folder in a corpus (its audio is audio.*), else after the file.
             wav = Path(tmp) / f"{audio.parent.name if audio.stem == 'audio' else audio.stem}.wav"
             write_wav(wav, audio_16k)
@@ -256,7 +252,7 @@ def main() -> None:
                 print(f"skipping {audio}: {e}")
                 continue
             written.append((wav, phones, {"language": args.language, "timing": args.method, **extra, "text": text}))
-            print(f"{audio}: {sum(normalise_phone(p) in BILABIALS for p, _, _ in phones)} p/b/m")
+            print(f"{audio}: {bilabial_count(phones)} p/b/m")
         write_real_corpus(args.out, written)
     print(f"{args.out}: {len(written)} clips")
 

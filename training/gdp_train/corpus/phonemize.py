@@ -64,6 +64,9 @@ EXTRA_IPA = {
     "ɽ": "d",
     "??": "uh",  # espeak-ng's German [ʊɐ] of "wurde", "durch", which its IPA table cannot name
 }
+DIPHTHONGS = {"aɪ": "ay", "ai": "ay", "aʊ": "aw", "au": "aw", "ɔʏ": "oy", "ɔɪ": "oy", "oi": "oy", "eɪ": "ey"}
+DIPHTHONGS.update({"ei": "ey", "oʊ": "ow", "ou": "ow", "əʊ": "ow", "tʃ": "ch", "dʒ": "jh"})
+SEGMENT_PHONES = {**IPA_TO_ARPABET, **EXTRA_IPA, **DIPHTHONGS}
 DIACRITICS = MODIFIERS + "-ᵝˈˌ\u200d\u0361\u035c.̞̝̟̠̪̥̩̯̆ˑ"
 
 
@@ -71,8 +74,7 @@ def ipa_segment_phones(segment: str) -> list[str]:
     """Teacher phones of one espeak-ng IPA segment (a phone, a diphthong or an affricate like [ts], [pf]):
     the whole segment when it is known, else its longest known pieces from the left."""
     s = unicodedata.normalize("NFC", "".join(c for c in unicodedata.normalize("NFD", segment) if c not in DIACRITICS))
-    table = {**IPA_TO_ARPABET, **EXTRA_IPA, "aɪ": "ay", "ai": "ay", "aʊ": "aw", "au": "aw", "ɔʏ": "oy", "ɔɪ": "oy"}
-    table.update({"oi": "oy", "eɪ": "ey", "ei": "ey", "oʊ": "ow", "ou": "ow", "əʊ": "ow", "tʃ": "ch", "dʒ": "jh"})
+    table = SEGMENT_PHONES
     out, k = [], 0
     while k < len(s):
         for n in (3, 2, 1):

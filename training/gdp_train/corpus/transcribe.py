@@ -46,17 +46,23 @@ def decode_tokens(tokens: list[str]) -> str:
     return bytes(decoder[c] for c in text if c in decoder).decode("utf-8", errors="replace").strip()
 
 
-def transcribe(audio_16k: np.ndarray) -> str:
-    """English text of up to 30 s of 16 kHz audio."""
-    import ctranslate2
-
+def window_mel(audio_16k: np.ndarray) -> np.ndarray:
+    """[80, 3000] the log-mel of one Whisper window: up to 30 s of 16 kHz audio, padded to 30 s
+    first as Whisper pads it."""
     from ..whisper_mel import whisper_log_mel
 
     if len(audio_16k) > WHISPER_SAMPLES:
         raise ValueError(f"{len(audio_16k) / RATE:.1f} s is longer than Whisper's 30 s window")
-    padded = np.zeros(WHISPER_SAMPLES + 400, dtype=np.float32)  # whisper pads audio to 30 s before the mel
+    padded = np.zeros(WHISPER_SAMPLES + 400, dtype=np.float32)
     padded[: len(audio_16k)] = audio_16k
-    mel = whisper_log_mel(padded)[:, :3000]
+    return whisper_log_mel(padded)[:, :3000]
+
+
+def transcribe(audio_16k: np.ndarray) -> str:
+    """English text of up to 30 s of 16 kHz audio."""
+    import ctranslate2
+
+    mel = window_mel(audio_16k)
     model, _ = _model()
     result = model.generate(
         ctranslate2.StorageView.from_array(np.ascontiguousarray(mel[None])),

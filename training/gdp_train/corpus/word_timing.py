@@ -16,8 +16,8 @@ import functools
 
 import numpy as np
 
-RATE = 16000
-WINDOW_SAMPLES = 30 * RATE
+from .transcribe import RATE, window_mel
+
 SECONDS_PER_STEP = 0.02  # one encoder output frame (two mel hops of 10 ms)
 
 
@@ -47,19 +47,13 @@ def word_times(
     `language` is Whisper's code (en, de, fr, es, pt, ja, zh)."""
     import ctranslate2
 
-    from ..whisper_mel import whisper_log_mel
-
-    if len(audio_16k) > WINDOW_SAMPLES:
-        raise ValueError(f"{len(audio_16k) / RATE:.1f} s is longer than Whisper's 30 s window")
     if not words:
         raise ValueError("no words to align")
     model, tokenizer = _aligner(threads)
     tokens = [tokenizer.encode(" " + w, add_special_tokens=False).ids for w in words]
     if any(not t for t in tokens):
         raise ValueError(f"a word has no Whisper tokens: {[w for w, t in zip(words, tokens) if not t]}")
-    padded = np.zeros(WINDOW_SAMPLES + 400, dtype=np.float32)  # Whisper pads audio to 30 s before the mel
-    padded[: len(audio_16k)] = audio_16k
-    mel = whisper_log_mel(padded)[:, :3000]
+    mel = window_mel(audio_16k)
     content_frames = min(3000, len(audio_16k) // 160)
     start = [
         _special(tokenizer, "<|startoftranscript|>"),

@@ -240,7 +240,7 @@ impl Streamer {
     ) -> Result<Self> {
         let net = GdpNet::load(model)?;
         let front_end_name = net.config().front_end.as_str();
-        let (front_end, config) = if front_end_name == "whisper-tiny.en" {
+        let (front_end, config) = if front_end_name == WhisperEncoder::TINY_EN {
             let path = Shipped::StreamWhisper.or_default(whisper.map(Path::to_path_buf))?;
             let encoder = WhisperEncoder::load(&path)?;
             let config = Self::encoder_window(&path, &encoder, config)?;

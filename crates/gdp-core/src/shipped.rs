@@ -69,7 +69,7 @@ impl Shipped {
     fn extracted(self) -> Option<PathBuf> {
         let bytes = EMBEDDED.get()?.iter().find(|(s, _)| *s == self)?.1;
         let path = cache_dir()
-            .join(format!("gdp/assets-{:016x}", fnv1a(bytes)))
+            .join(format!("gdp/assets-{:016x}", content_hash(bytes)))
             .join(self.relative());
         if std::fs::metadata(&path).is_ok_and(|m| m.len() == bytes.len() as u64) {
             return Some(path);
@@ -187,11 +187,21 @@ fn cache_dir() -> PathBuf {
         .unwrap_or_else(std::env::temp_dir)
 }
 
-/// 64-bit FNV-1a: the cache folder's name, so that other contents never reuse it.
-fn fnv1a(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
-        (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
-    })
+/// The cache folder's name, so that other contents never reuse it: 64-bit FNV-1a over 8-byte
+/// little-endian words (then the last bytes one by one, then the length). Byte by byte, hashing the
+/// built-in model and encoder was a tenth of a 5 s clip's whole `gdp animate`; by words it is an
+/// eighth of that.
+fn content_hash(bytes: &[u8]) -> u64 {
+    const PRIME: u64 = 0x0100_0000_01b3;
+    let words = bytes.chunks_exact(8);
+    let tail = words.remainder();
+    let mut h = words.fold(0xcbf2_9ce4_8422_2325, |h, w| {
+        (h ^ u64::from_le_bytes(w.try_into().expect("8 bytes"))).wrapping_mul(PRIME)
+    });
+    for &b in tail {
+        h = (h ^ u64::from(b)).wrapping_mul(PRIME);
+    }
+    (h ^ bytes.len() as u64).wrapping_mul(PRIME)
 }
 
 /// The workspace this crate was built from.
@@ -237,6 +247,27 @@ mod tests {
                 s.relative()
             );
         }
+    }
+
+    #[test]
+    fn the_content_hash_tells_apart_what_differs_in_one_byte_or_in_length() {
+        let base: Vec<u8> = (0..37u8).collect();
+        let mut seen = vec![
+            content_hash(&base),
+            content_hash(&base[..36]),
+            content_hash(&[]),
+        ];
+        for at in [0, 7, 8, 31, 32, 36] {
+            let mut changed = base.clone();
+            changed[at] ^= 1;
+            seen.push(content_hash(&changed));
+        }
+        let mut with_zero = base.clone();
+        with_zero.push(0);
+        seen.push(content_hash(&with_zero));
+        let distinct: std::collections::HashSet<_> = seen.iter().collect();
+        assert_eq!(distinct.len(), seen.len(), "{seen:x?}");
+        assert_eq!(content_hash(&base), content_hash(&base.clone()));
     }
 
     #[test]

@@ -46,9 +46,32 @@ impl std::ops::Deref for Storage {
     }
 }
 
-/// f16 values are converted per block through a small buffer, so that the slice conversion (F16C,
-/// 8 at a time, when the CPU has it) needs no copy of the whole tensor.
+/// f16 values not aligned in memory are converted per block through a small buffer, so that the
+/// slice conversion (F16C, 8 at a time, when the CPU has it) needs no copy of the whole tensor.
 const F16_BLOCK: usize = 1024;
+
+/// Little-endian f16 bytes as f32: read in place where they are aligned (a safetensors file's data
+/// is, on a little-endian CPU), else block by block through a buffer.
+fn f16_to_f32(raw: &[u8]) -> Vec<f32> {
+    use half::slice::HalfFloatSliceExt;
+    let mut out = vec![0.0f32; raw.len() / 2];
+    // SAFETY: every 16-bit pattern is a valid f16; `align_to` only yields a middle part that is
+    // aligned and inside `raw`.
+    let (prefix, halves, suffix) = unsafe { raw.align_to::<half::f16>() };
+    if cfg!(target_endian = "little") && prefix.is_empty() && suffix.is_empty() {
+        halves.convert_to_f32_slice(&mut out);
+        return out;
+    }
+    let mut block = [half::f16::ZERO; F16_BLOCK];
+    for (bytes, dst) in raw.chunks(2 * F16_BLOCK).zip(out.chunks_mut(F16_BLOCK)) {
+        let block = &mut block[..dst.len()];
+        for (h, b) in block.iter_mut().zip(bytes.chunks_exact(2)) {
+            *h = half::f16::from_le_bytes([b[0], b[1]]);
+        }
+        block.convert_to_f32_slice(dst);
+    }
+    out
+}
 
 impl Weights {
     pub fn open(path: impl AsRef<Path>) -> Result<Self> {
@@ -143,18 +166,7 @@ impl Weights {
                 .chunks_exact(4)
                 .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
                 .collect(),
-            Dtype::F16 => {
-                let mut out = vec![0.0f32; raw.len() / 2];
-                let mut halves = [half::f16::ZERO; F16_BLOCK];
-                for (bytes, dst) in raw.chunks(2 * F16_BLOCK).zip(out.chunks_mut(F16_BLOCK)) {
-                    let block = &mut halves[..dst.len()];
-                    for (h, b) in block.iter_mut().zip(bytes.chunks_exact(2)) {
-                        *h = half::f16::from_le_bytes([b[0], b[1]]);
-                    }
-                    half::slice::HalfFloatSliceExt::convert_to_f32_slice(&*block, dst);
-                }
-                out
-            }
+            Dtype::F16 => f16_to_f32(raw),
             Dtype::BF16 => raw
                 .chunks_exact(2)
                 .map(|b| half::bf16::from_le_bytes([b[0], b[1]]).to_f32())
@@ -199,5 +211,26 @@ impl Weights {
             .tensor(name, &dims)?
             .into_dimensionality()
             .expect("shape was checked"))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn f16_bytes_convert_the_same_aligned_or_not() {
+        let values: Vec<f32> = (0..2500).map(|i| (i as f32 - 1250.0) / 64.0).collect();
+        let mut bytes = vec![0u8];
+        for v in &values {
+            bytes.extend(half::f16::from_f32(*v).to_le_bytes());
+        }
+        // One of the two starts is 2-byte aligned and reads in place, the other goes by blocks.
+        assert_eq!(f16_to_f32(&bytes[1..]), values);
+        let shifted = bytes[1..].to_vec();
+        assert_eq!(f16_to_f32(&shifted), values);
+        let mut odd = vec![0u8; 1];
+        odd.extend(&shifted);
+        assert_eq!(f16_to_f32(&odd[1..]), values);
     }
 }

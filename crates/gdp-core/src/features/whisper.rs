@@ -253,7 +253,7 @@ impl WhisperEncoder {
             )
             .with_bf16_tiles())
         };
-        // The layers' weights are converted (f16 → f32, transposed) in parallel.
+        // The layers' weights are converted (f16 → f32) in parallel.
         let blocks = (0..config.n_layers)
             .into_par_iter()
             .map(|l| {

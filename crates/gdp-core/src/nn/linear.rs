@@ -3,13 +3,14 @@
 use ndarray::{Array1, Array2, ArrayView2, ArrayViewMut2};
 
 use super::activation::Activation;
-use super::matmul::transposed;
 use super::weight::Weight;
 
-/// A dense layer `y = x · Wᵀ + b`, weight stored transposed (`[in, out]`) for row-major products.
+/// A dense layer `y = x · Wᵀ + b`, its weight seen as `[in, out]`: PyTorch's `[out, in]` memory
+/// with its axes swapped, not copied (the products take any strides; copying Whisper base's
+/// weights into row-major order was a quarter of a 5 s clip's process).
 #[derive(Debug, Clone)]
 pub struct Linear {
-    /// `[in, out]` (PyTorch's `Linear.weight` is `[out, in]`; transposed on load).
+    /// `[in, out]`, column-major (PyTorch's `Linear.weight` `[out, in]` as it was loaded).
     pub weight: Weight,
     /// `[out]`, absent for bias-free layers.
     pub bias: Option<Array1<f32>>,
@@ -19,7 +20,7 @@ impl Linear {
     /// From PyTorch's layout: `weight` `[out, in]`, `bias` `[out]`.
     pub fn from_torch(weight: Array2<f32>, bias: Option<Array1<f32>>) -> Self {
         Self {
-            weight: Weight::new(transposed(weight.view())),
+            weight: Weight::new(weight.reversed_axes()),
             bias,
         }
     }

@@ -1,7 +1,7 @@
 //! The rayon-parallel matrix product everything else is built on (the `gemm` crate's kernel), its
-//! fused bias and activation, and a cache-friendly transpose.
+//! fused bias and activation.
 
-use ndarray::{Array1, Array2, ArrayView2, ArrayViewMut2, Axis};
+use ndarray::{Array1, ArrayView2, ArrayViewMut2, Axis};
 use rayon::prelude::*;
 
 use super::activation::Activation;
@@ -114,40 +114,4 @@ pub(super) fn add_bias_and_activate(
             }
             act.apply_rows(block);
         });
-}
-
-/// `a` transposed into a fresh row-major array, tile by tile so that both the reads and the writes
-/// stay in cache (an element-by-element transposed copy of Whisper's 7.6 M weights was a tenth of a
-/// 5 s clip's whole `gdp animate`).
-pub fn transposed(a: ArrayView2<f32>) -> Array2<f32> {
-    const TILE: usize = 32;
-    let (rows, cols) = a.dim();
-    let a = a.as_standard_layout();
-    let src = a.as_slice().expect("standard layout");
-    let mut dst = vec![0.0f32; rows * cols];
-    for r0 in (0..rows).step_by(TILE) {
-        for c0 in (0..cols).step_by(TILE) {
-            for r in r0..(r0 + TILE).min(rows) {
-                for c in c0..(c0 + TILE).min(cols) {
-                    dst[c * rows + r] = src[r * cols + c];
-                }
-            }
-        }
-    }
-    Array2::from_shape_vec((cols, rows), dst).expect("rows × cols elements")
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use ndarray::Array;
-
-    #[test]
-    fn tiled_transpose_is_the_transpose() {
-        for (r, c) in [(33, 70), (1, 5), (0, 3), (64, 64), (97, 31)] {
-            let a = Array::from_shape_fn((r, c), |(i, j)| (i * 1000 + j) as f32);
-            assert_eq!(transposed(a.view()), a.t(), "{r}×{c}");
-            assert_eq!(transposed(a.t()), a, "{c}×{r} from a transposed view");
-        }
-    }
 }

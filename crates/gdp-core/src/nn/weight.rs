@@ -9,7 +9,8 @@ use super::amx::PackedBf16;
 use super::matmul::{add_bias_and_activate, matmul_into};
 use super::panels::{self, Panels};
 
-/// `[in, out]`, row-major, multiplied from the left by `[B, in]` rows.
+/// `[in, out]` in any memory order (a [`super::linear::Linear`]'s is column-major), multiplied
+/// from the left by `[B, in]` rows.
 ///
 /// Which kernel a product takes ([`super::kernel_path`] says which exist for the process): bf16 AMX
 /// tiles if the layer opted in ([`Weight::with_bf16_tiles`]) and the path is `amx`; else, up to the
@@ -92,14 +93,16 @@ mod tests {
                 ((i * 7 + o * 3) % 17) as f32 / 17.0 - 0.5
             });
             let bias = Array::from_shape_fn(90, |o| (o % 5) as f32 * 0.1);
-            let weight = Weight::new(w.clone());
-            for rows in [1, 4, 32, 33, 100, 128, 129, 300] {
-                let x = Array::from_shape_fn((rows, 70), |(r, i)| ((r + 2 * i) % 9) as f32 / 9.0 - 0.4);
-                let mut got = Array2::zeros((rows, 90));
-                weight.matmul_into(x.view(), Some(&bias), Activation::Tanh, got.view_mut());
-                let want = (x.dot(&w) + &bias).mapv(f32::tanh);
-                let err = (&got - &want).mapv(f32::abs).fold(0.0f32, |a, &v| a.max(v));
-                assert!(err < 1e-5, "{rows} rows: max error {err}");
+            let column_major = w.t().as_standard_layout().into_owned().reversed_axes();
+            for (layout, weight) in [("row-major", Weight::new(w.clone())), ("column-major", Weight::new(column_major))] {
+                for rows in [1, 4, 32, 33, 100, 128, 129, 300] {
+                    let x = Array::from_shape_fn((rows, 70), |(r, i)| ((r + 2 * i) % 9) as f32 / 9.0 - 0.4);
+                    let mut got = Array2::zeros((rows, 90));
+                    weight.matmul_into(x.view(), Some(&bias), Activation::Tanh, got.view_mut());
+                    let want = (x.dot(&w) + &bias).mapv(f32::tanh);
+                    let err = (&got - &want).mapv(f32::abs).fold(0.0f32, |a, &v| a.max(v));
+                    assert!(err < 1e-5, "{layout}, {rows} rows: max error {err}");
+                }
             }
         }
     }

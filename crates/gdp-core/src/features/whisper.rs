@@ -188,13 +188,13 @@ fn split_linear(
     at: usize,
 ) -> Result<(Linear, Linear)> {
     let (weight, bias) = linear_tensors(w, prefix, out, inp)?;
-    let part = |rows: std::ops::Range<usize>| {
-        dense(
-            weight.slice(s![rows.clone(), ..]).to_owned(),
-            bias.slice(s![rows]).to_owned(),
-        )
-    };
-    Ok((part(0..at), part(at..out)))
+    let first = dense(
+        weight.slice(s![..at, ..]).to_owned(),
+        bias.slice(s![..at]).to_owned(),
+    );
+    // The second part keeps the tensor's memory (no copy).
+    let second = dense(weight.slice_move(s![at.., ..]), bias.slice_move(s![at..]));
+    Ok((first, second))
 }
 
 /// PyTorch's `weight` `[out, in]` and `bias` `[out]` of the layer at `prefix`.

@@ -25,14 +25,13 @@ impl Conv1d {
         padding: usize,
     ) -> Self {
         let (c_out, c_in, kernel) = weight.dim();
-        let mut weight_cols = Array2::zeros((kernel * c_in, c_out));
-        for o in 0..c_out {
-            for c in 0..c_in {
-                for k in 0..kernel {
-                    weight_cols[[k * c_in + c, o]] = weight[[o, c, k]];
-                }
-            }
-        }
+        // `[K, C_in, C_out]` in row-major order is `[K · C_in, C_out]` with the rows above.
+        let weight_cols = weight
+            .permuted_axes([2, 1, 0])
+            .as_standard_layout()
+            .into_owned()
+            .into_shape_with_order((kernel * c_in, c_out))
+            .expect("a standard-layout array reshapes");
         Self {
             weight_cols: Weight::new(weight_cols),
             bias,
@@ -94,12 +93,13 @@ mod tests {
 
     #[test]
     fn strided_padded_conv_matches_direct_sum() {
-        let w = Array::from_shape_fn((4, 3, 3), |(o, c, k)| {
+        // C_out 4, C_in 5, K 3: every axis its own length, so a swapped one shows.
+        let w = Array::from_shape_fn((4, 5, 3), |(o, c, k)| {
             (o as f32 - 1.5) * 0.1 + c as f32 * 0.2 - k as f32 * 0.05
         });
         let b = Array::from_shape_fn(4, |o| o as f32 * 0.01);
         let conv = Conv1d::from_torch(w.view(), b.clone(), 2, 1);
-        let x = Array::from_shape_fn((2, 8, 3), |(bb, t, c)| (bb * 5 + t * 3 + c) as f32 * 0.1);
+        let x = Array::from_shape_fn((2, 8, 5), |(bb, t, c)| (bb * 5 + t * 3 + c) as f32 * 0.1);
         let y = conv.forward(x.view(), Activation::Identity);
         assert_eq!(y.dim(), (2, 4, 4));
         for bb in 0..2 {
@@ -109,7 +109,7 @@ mod tests {
                     for k in 0..3 {
                         let pos = (t * 2 + k) as isize - 1;
                         if (0..8).contains(&pos) {
-                            for c in 0..3 {
+                            for c in 0..5 {
                                 acc += w[[o, c, k]] * x[[bb, pos as usize, c]];
                             }
                         }

@@ -18,7 +18,7 @@ def read_wav_mono(path: Path) -> tuple[np.ndarray, int]:
     with wave.open(str(path)) as w:
         if w.getsampwidth() != 2:
             raise ValueError(f"{path}: expected 16-bit PCM, got {8 * w.getsampwidth()}-bit")
-        x = np.frombuffer(w.readframes(w.getnframes()), dtype="<i2").astype(np.float32) / 32768.0
+        x = from_pcm16(w.readframes(w.getnframes()))
         rate, channels = w.getframerate(), w.getnchannels()
     return x.reshape(-1, channels).mean(axis=1), rate
 
@@ -54,7 +54,7 @@ def read_audio_mono(path: Path) -> tuple[np.ndarray, int]:
     )
     if pcm.returncode != 0:
         raise ValueError(f"{path}: ffmpeg could not decode it ({pcm.stderr.decode(errors='replace').strip()})")
-    return np.frombuffer(pcm.stdout, dtype="<i2").astype(np.float32) / 32768.0, rate
+    return from_pcm16(pcm.stdout), rate
 
 
 def read_audio_16k(path: Path) -> np.ndarray:
@@ -63,15 +63,29 @@ def read_audio_16k(path: Path) -> np.ndarray:
     return resample_fft(x, rate, 16000)
 
 
+def from_pcm16(raw) -> np.ndarray:
+    """16-bit little-endian PCM (bytes or an int16 array) as float32 samples: value / 32768."""
+    pcm = np.frombuffer(raw, dtype="<i2") if isinstance(raw, (bytes, bytearray, memoryview)) else np.asarray(raw)
+    return pcm.astype(np.float32) / 32768.0
+
+
+def pcm16(samples: np.ndarray) -> np.ndarray:
+    """Float samples in [-1, 1] as 16-bit PCM ("<i2"), clipped: round(x * 32768), so that samples read
+    from 16-bit PCM (`from_pcm16`) come back to the same integers."""
+    scaled = np.round(np.asarray(samples, dtype=np.float64) * 32768.0)
+    return np.clip(scaled, -32768, 32767).astype("<i2")
+
+
 def write_wav(path: Path, audio: np.ndarray, rate: int = 16000) -> None:
-    """Mono 16-bit PCM; integer samples are taken as 16-bit PCM, floats as [-1, 1] (clipped)."""
+    """Mono 16-bit PCM; integer samples are taken as 16-bit PCM (clipped to its range), floats as
+    [-1, 1] (`pcm16`)."""
     a = np.asarray(audio)
-    scaled = a.astype(np.float64) / 32768.0 if np.issubdtype(a.dtype, np.integer) else a.astype(np.float64)
+    pcm = np.clip(a, -32768, 32767).astype("<i2") if np.issubdtype(a.dtype, np.integer) else pcm16(a)
     with wave.open(str(path), "wb") as w:
         w.setnchannels(1)
         w.setsampwidth(2)
         w.setframerate(int(rate))
-        w.writeframes((np.clip(scaled, -1, 1) * 32767).astype("<i2").tobytes())
+        w.writeframes(pcm.tobytes())
 
 
 def resample_fft(x: np.ndarray, src_hz: int, dst_hz: int) -> np.ndarray:

@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from . import lipsync
-from .audio_io import read_audio_16k
+from .audio_io import pcm16, read_audio_16k
 from .corpus import teacher
 from .corpus.rig import load_mediapipe
 from .corpus.timing_check import as_teacher_phone
@@ -42,7 +42,7 @@ def recognize_phones(audio_16k: np.ndarray) -> list[tuple[str, float, float]]:
     d = Decoder(
         allphone=phone_lm, lw=2.0, pip=0.3, beam=1e-20, pbeam=1e-20, samprate=RATE, bestpath=False, loglevel="FATAL"
     )
-    raw = (np.clip(audio_16k, -1, 1) * 32767).astype("<i2").tobytes()
+    raw = pcm16(audio_16k).tobytes()
     d.start_utt()
     d.process_raw(raw, full_utt=True)
     d.end_utt()

@@ -7,53 +7,31 @@ issue's ≤ 0.1 mm is met on none of the three; docs/results.md, "Streaming"); a
 more jerkily than 1.75 times offline (the lip gap's mean frame-to-frame second difference; measured
 1.52 times with the passes blended, 1.97 without)."""
 
-import re
-import subprocess
-
 import numpy as np
 import pytest
 
 from gdp_train import lipsync
 from gdp_train.corpus.real_speech import aligned_clips
 from gdp_train.features import ROOT, gdp_binary
+from gdp_train.stream_route import Recorder
 
 REAL = ROOT.parent / "shared/data/real_speech"
 needs_shared = pytest.mark.skipif(not REAL.exists(), reason=f"{REAL} is absent (../shared is not beside the checkout)")
-CENTRE = (13, 14)  # MediaPipe inner-lip centre pair
 
 
 @needs_shared
-def test_stream_matches_offline_on_real_speech(tmp_path, kernel_path):
+def test_stream_matches_offline_on_real_speech(kernel_path):
+    rec = Recorder(gdp_binary(), env=kernel_path)
     scores = {"offline": lipsync.EMPTY, "stream": lipsync.EMPTY}
-    distances, jerk = [], {"offline": [], "stream": []}
+    jerk = {"offline": [], "stream": []}
     for audio, phones in aligned_clips(REAL):
-        offline, streamed = (tmp_path / f"{audio.stem}_{k}.npy" for k in ("offline", "stream"))
-        subprocess.run(
-            [str(gdp_binary()), "animate", str(audio), "--out", str(offline)],
-            check=True,
-            capture_output=True,
-            env=kernel_path,
-        )
-        # The recordings are 16 kHz mono 16-bit: ffmpeg hands over their samples as they are.
-        pcm = subprocess.run(
-            ["ffmpeg", "-loglevel", "error", "-i", str(audio), "-f", "s16le", "-"], check=True, capture_output=True
-        ).stdout
-        done = subprocess.run(
-            [str(gdp_binary()), "stream", "--out", str(streamed)],
-            input=pcm,
-            capture_output=True,
-            check=True,
-            env=kernel_path,
-        )
-        lookahead = re.search(rb"look-ahead (\d+) ms", done.stderr)
-        assert lookahead and int(lookahead.group(1)) <= 200, done.stderr  # issue 29: at most 200 ms
-        a, b = np.load(offline), np.load(streamed)
-        assert a.shape == b.shape, (a.shape, b.shape)
-        distances.append(float(np.linalg.norm(a - b, axis=2).mean()))
-        for name, anim in (("offline", a), ("stream", b)):
-            gap = lipsync.centre_gap_mm(anim, *CENTRE)
+        for name, gap in (("offline", rec.offline(audio)), ("stream", rec.stream(audio))):
             scores[name] += lipsync.score(gap, phones, 60.0)
             jerk[name].append(np.abs(np.diff(gap, 2)))
+        a, b = rec.recordings["offline"][audio], rec.recordings["stream"][audio]
+        assert a.shape == b.shape, (a.shape, b.shape)
+    assert max(rec.lookahead_ms) <= 200, rec.lookahead_ms  # issue 29: at most 200 ms
+    distances = [float(d.mean()) for d in rec.distances_mm().values()]
     rows = {k: v.row() for k, v in scores.items()}
     jerk_ratio = float(np.concatenate(jerk["stream"]).mean() / np.concatenate(jerk["offline"]).mean())
     print({"mean_vertex_distance_mm": distances, "lip_gap_jerk_vs_offline": jerk_ratio, **rows})

@@ -64,7 +64,7 @@ def export(data: Path, out: Path) -> list[str]:
         if pcm.size == 0:
             raise ValueError(f"{data / raw}: empty")
         name = f"commands_{Path(raw).stem}"
-        write_wav(out / f"{name}.wav", pcm.astype(np.float32) / 32768.0, RAW_RATE)
+        write_wav(out / f"{name}.wav", pcm, RAW_RATE)
         (out / f"{name}.lab").write_text(words + "\n")
         written.append(name)
     return written

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..audio_io import read_wav_mono
+from ..audio_io import pcm16, read_wav_mono
 from .alignments import read_phones_tsv
 from .layout import read_subjects
 
@@ -35,7 +35,7 @@ def pocketsphinx_align(audio: Path, text: str, spell_unknown: bool = False) -> l
     x, rate = read_wav_mono(audio)
     if rate != 16000:
         raise ValueError(f"{audio}: pocketsphinx's model wants 16 kHz")
-    raw = np.round(x * 32768.0).clip(-32768, 32767).astype("<i2").tobytes()
+    raw = pcm16(x).tobytes()
     if re.search(r"[0-9]", text):
         # The character filter below would drop them and leave their speech aligned as a pause.
         raise ValueError(

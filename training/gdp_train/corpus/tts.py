@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..audio_io import resample_fft, write_wav
+from ..audio_io import from_pcm16, resample_fft, write_wav
 
 FLITE_VOICES = ["slt", "rms", "awb", "kal16"]
 FESTIVAL_VOICES = {"us-slt-hts": "voice_cmu_us_slt_arctic_hts", "kallpc16k": "voice_kal_diphone"}
@@ -249,7 +249,7 @@ def espeak_events(
     if lib.espeak_Synth(data, len(data) + 1, 0, 1, 0, 0, None, None) != 0:
         raise RuntimeError(f"espeak_Synth failed on {text!r}")
     lib.espeak_Synchronize()
-    audio = np.concatenate(samples).astype(np.float32) / 32768.0 if samples else np.zeros(1, np.float32)
+    audio = from_pcm16(np.concatenate(samples)) if samples else np.zeros(1, np.float32)
     total = len(audio) / rate
     events = [(ph, start, starts[k + 1][1] if k + 1 < len(starts) else total) for k, (ph, start) in enumerate(starts)]
     return resample_fft(audio, rate, RATE), [e for e in events if e[2] > e[1]], total

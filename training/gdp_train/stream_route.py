@@ -5,7 +5,7 @@ and scored by gdp_train.route_scores against the clip's reference phones, pooled
 with the mean vertex distance of the stream from offline.
 
     python -m gdp_train.stream_route --corpus ../data/real-val --gdp ../target/release/gdp \\
-        [--model M --whisper W --stream-whisper S] [--json out.json]
+        [--model M --whisper W --stream-whisper S --stream-context-s SECS] [--json out.json]
 
 Shapes: a recording [T, N, 3] (the template's units, mm for the shipped face) -> gap [T] (mm).
 """
@@ -46,12 +46,13 @@ class Recorder:
         whisper: Path | None = None,
         stream_whisper: Path | None = None,
         env: dict | None = None,
+        stream_window: list[str] = (),
     ):
         self.gdp = gdp
         self.env = env
         self.common = ["--model", str(model)] if model else []
         self.offline_whisper = ["--whisper", str(whisper)] if whisper else []
-        self.stream_whisper = ["--whisper", str(stream_whisper)] if stream_whisper else []
+        self.stream_args = (["--whisper", str(stream_whisper)] if stream_whisper else []) + list(stream_window)
         self.recordings: dict[str, dict[Path, np.ndarray]] = {"offline": {}, "stream": {}}
         self.lookahead_ms: list[int] = []
         self.upper, self.lower = load_mediapipe().centre_pair
@@ -75,7 +76,7 @@ class Recorder:
         samples, rate = read_audio_mono(audio)
         with tempfile.TemporaryDirectory() as tmp:
             out = Path(tmp) / "stream.npy"
-            args = ["stream", "--rate", str(rate), "--out", str(out), *self.stream_whisper]
+            args = ["stream", "--rate", str(rate), "--out", str(out), *self.stream_args]
             rec, log = self._run(args, out, stdin=pcm16(samples).tobytes())
         lookahead = re.search(r"look-ahead (\d+) ms", log)
         if not lookahead:
@@ -108,9 +109,14 @@ def main() -> None:
     ap.add_argument("--model", type=Path, help="model weights (default: the shipped model)")
     ap.add_argument("--whisper", type=Path, help="the offline encoder (default: the shipped one)")
     ap.add_argument("--stream-whisper", type=Path, help="the streaming encoder (default: the shipped one)")
+    for flag in ("--stream-context-s", "--stream-hop-s", "--stream-right-s"):
+        ap.add_argument(flag, help=f"gdp stream's {flag} (default: its own)")
     ap.add_argument("--json", type=Path, help="both routes' rows, pooled and per speaker, and the distance")
     args = ap.parse_args()
-    rec = Recorder(args.gdp, args.model, args.whisper, args.stream_whisper)
+    window = [
+        f"--stream-{k}-s={v}" for k in ("context", "hop", "right") if (v := getattr(args, f"stream_{k}_s")) is not None
+    ]
+    rec = Recorder(args.gdp, args.model, args.whisper, args.stream_whisper, stream_window=window)
     offline = score_route(args.corpus, rec.offline)
     stream = score_route(args.corpus, rec.stream)
     print_route("offline (`gdp animate`)", offline)

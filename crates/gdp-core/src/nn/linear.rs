@@ -7,7 +7,7 @@ use super::weight::Weight;
 
 /// A dense layer `y = x · Wᵀ + b`, its weight seen as `[in, out]`: PyTorch's `[out, in]` memory
 /// with its axes swapped, not copied (the products take any strides; copying Whisper base's
-/// weights into row-major order was a quarter of a 5 s clip's process).
+/// weights into row-major order was a fifth of a 5 s clip's process on one thread).
 #[derive(Debug, Clone)]
 pub struct Linear {
     /// `[in, out]`, column-major (PyTorch's `Linear.weight` `[out, in]` as it was loaded).

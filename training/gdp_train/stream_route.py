@@ -91,15 +91,13 @@ class Recorder:
         return lipsync.centre_gap_mm(recording, self.upper, self.lower)
 
     def distances_mm(self) -> dict[Path, np.ndarray]:
-        """Per clip both ways recorded, [T] the stream's mean vertex distance from offline per frame
-        (over the frames both have)."""
-        out = {}
-        for audio, off in self.recordings["offline"].items():
-            if audio in self.recordings["stream"]:
-                st = self.recordings["stream"][audio]
-                n = min(len(st), len(off))
-                out[audio] = np.linalg.norm(st[:n] - off[:n], axis=-1).mean(axis=-1)
-        return out
+        """Per clip recorded both ways (same frame count), [T] the stream's mean vertex distance from
+        offline per frame."""
+        stream = self.recordings["stream"]
+        return {
+            audio: np.linalg.norm(stream[audio] - off, axis=-1).mean(axis=-1)
+            for audio, off in self.recordings["offline"].items()
+        }
 
 
 def main() -> None:

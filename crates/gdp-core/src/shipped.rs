@@ -189,8 +189,8 @@ fn cache_dir() -> PathBuf {
 
 /// The cache folder's name, so that other contents never reuse it: 64-bit FNV-1a over 8-byte
 /// little-endian words (then the last bytes one by one, then the length). Byte by byte, hashing the
-/// built-in model and encoder was a tenth of a 5 s clip's whole `gdp animate`; by words it is an
-/// eighth of that.
+/// built-in model and encoder was a tenth of a 5 s clip's whole `gdp animate`; by words it takes an
+/// eighth of the multiplications.
 fn content_hash(bytes: &[u8]) -> u64 {
     const PRIME: u64 = 0x0100_0000_01b3;
     let words = bytes.chunks_exact(8);

@@ -74,14 +74,13 @@ def ipa_segment_phones(segment: str) -> list[str]:
     """Teacher phones of one espeak-ng IPA segment (a phone, a diphthong or an affricate like [ts], [pf]):
     the whole segment when it is known, else its longest known pieces from the left."""
     s = unicodedata.normalize("NFC", "".join(c for c in unicodedata.normalize("NFD", segment) if c not in DIACRITICS))
-    table = SEGMENT_PHONES
     out, k = [], 0
     while k < len(s):
         for n in (3, 2, 1):
             piece = s[k : k + n]
-            if len(piece) == n and piece in table:
-                if table[piece] != "pau":
-                    out.append(table[piece])
+            if len(piece) == n and piece in SEGMENT_PHONES:
+                if SEGMENT_PHONES[piece] != "pau":
+                    out.append(SEGMENT_PHONES[piece])
                 k += n
                 break
         else:

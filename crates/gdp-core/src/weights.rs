@@ -2,6 +2,7 @@
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use ndarray::{Array1, Array2, Array3, ArrayD, IxDyn};
 use safetensors::tensor::{Dtype, Metadata};
@@ -15,7 +16,8 @@ use crate::error::{GdpError, Result};
 /// the same file is loaded by `torch` and by this crate.
 pub struct Weights {
     path: PathBuf,
-    bytes: Storage,
+    /// Shared with the [`F16Values`] handed out, which keep the file's memory alive.
+    bytes: Arc<Storage>,
     data_start: usize,
     header: Metadata,
 }
@@ -43,6 +45,56 @@ impl std::ops::Deref for Storage {
             Storage::Mapped(m) => m,
             Storage::Owned(v) => v,
         }
+    }
+}
+
+/// A tensor's f16 values where the file holds them (no copy), sharing its memory: see
+/// [`Weights::f16_values`].
+#[derive(Clone)]
+pub struct F16Values {
+    bytes: Arc<Storage>,
+    /// Byte offset of the first value in `bytes`, 2-byte aligned in memory.
+    start: usize,
+    len: usize,
+}
+
+impl F16Values {
+    pub fn as_slice(&self) -> &[half::f16] {
+        let raw = &self.bytes[self.start..self.start + 2 * self.len];
+        // SAFETY: every 16-bit pattern is a valid f16, and `Weights::f16_values` only makes values
+        // whose bytes are aligned for it (so the middle part is all of `raw`).
+        let (prefix, halves, _) = unsafe { raw.align_to::<half::f16>() };
+        debug_assert!(prefix.is_empty() && halves.len() == self.len);
+        halves
+    }
+
+    /// Values `range` of these (e.g. some rows of a row-major matrix), sharing the same memory.
+    /// Panics if `range` is not inside them.
+    pub fn sub(&self, range: std::ops::Range<usize>) -> Self {
+        assert!(
+            range.start <= range.end && range.end <= self.len,
+            "{range:?} of {} values",
+            self.len
+        );
+        Self {
+            bytes: Arc::clone(&self.bytes),
+            start: self.start + 2 * range.start,
+            len: range.len(),
+        }
+    }
+
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+}
+
+impl std::fmt::Debug for F16Values {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "F16Values({} values in place)", self.len)
     }
 }
 
@@ -112,7 +164,7 @@ impl Weights {
             })?;
         Ok(Self {
             path,
-            bytes,
+            bytes: Arc::new(bytes),
             data_start: 8 + header_len,
             header,
         })
@@ -141,6 +193,22 @@ impl Weights {
             .ok_or_else(|| self.missing(name))
     }
 
+    fn shape_mismatch(&self, name: &str, expected: &[usize], got: &[usize]) -> GdpError {
+        GdpError::ShapeMismatch {
+            path: self.path.clone(),
+            name: name.to_string(),
+            expected: expected.to_vec(),
+            got: got.to_vec(),
+        }
+    }
+
+    fn non_finite(&self, name: &str, index: usize) -> GdpError {
+        GdpError::Weights {
+            path: self.path.clone(),
+            msg: format!("tensor `{name}` holds a non-finite value at flat index {index}"),
+        }
+    }
+
     fn missing(&self, name: &str) -> GdpError {
         GdpError::Weights {
             path: self.path.clone(),
@@ -152,12 +220,7 @@ impl Weights {
     pub fn tensor(&self, name: &str, expected: &[usize]) -> Result<ArrayD<f32>> {
         let info = self.header.info(name).ok_or_else(|| self.missing(name))?;
         if info.shape != expected {
-            return Err(GdpError::ShapeMismatch {
-                path: self.path.clone(),
-                name: name.to_string(),
-                expected: expected.to_vec(),
-                got: info.shape.clone(),
-            });
+            return Err(self.shape_mismatch(name, expected, &info.shape));
         }
         let (start, end) = info.data_offsets;
         let raw = &self.bytes[self.data_start + start..self.data_start + end];
@@ -181,15 +244,47 @@ impl Weights {
             }
         };
         if let Some(bad) = values.iter().position(|v| !v.is_finite()) {
-            return Err(GdpError::Weights {
-                path: self.path.clone(),
-                msg: format!("tensor `{name}` holds a non-finite value at flat index {bad}"),
-            });
+            return Err(self.non_finite(name, bad));
         }
         ArrayD::from_shape_vec(IxDyn(expected), values).map_err(|e| GdpError::Weights {
             path: self.path.clone(),
             msg: format!("tensor `{name}`: {e}"),
         })
+    }
+
+    /// Tensor `name`'s values in the file's memory, checked against `expected` shape and for
+    /// finite values, where the file stores it as f16 that a little-endian CPU can read in place;
+    /// `None` where it does not (other dtypes, unaligned data: [`Weights::tensor`] converts those).
+    pub fn f16_values(&self, name: &str, expected: &[usize]) -> Result<Option<F16Values>> {
+        let info = self.header.info(name).ok_or_else(|| self.missing(name))?;
+        if info.shape != expected {
+            return Err(self.shape_mismatch(name, expected, &info.shape));
+        }
+        let (start, end) = info.data_offsets;
+        let start = self.data_start + start;
+        let raw = &self.bytes[start..self.data_start + end];
+        if info.dtype != Dtype::F16
+            || cfg!(target_endian = "big")
+            || raw.as_ptr().align_offset(2) != 0
+        {
+            return Ok(None);
+        }
+        let values = F16Values {
+            bytes: Arc::clone(&self.bytes),
+            start,
+            len: raw.len() / 2,
+        };
+        // Exponent bits all set: an infinity or a NaN (looked for by blocks, which vectorises).
+        let non_finite = |h: &half::f16| h.to_bits() & 0x7c00 == 0x7c00;
+        let halves = values.as_slice();
+        if halves
+            .chunks(F16_BLOCK)
+            .any(|block| block.iter().fold(false, |bad, h| bad | non_finite(h)))
+        {
+            let bad = halves.iter().position(non_finite).expect("found above");
+            return Err(self.non_finite(name, bad));
+        }
+        Ok(Some(values))
     }
 
     pub fn vector(&self, name: &str, len: usize) -> Result<Array1<f32>> {
@@ -214,9 +309,56 @@ impl Weights {
     }
 }
 
+/// A safetensors file of one f16 tensor `w` of `shape` holding `values`, read back in place (for
+/// tests of the layers that multiply such weights).
+#[cfg(test)]
+pub(crate) fn f16_values_for_test(values: &[half::f16], shape: &[usize]) -> F16Values {
+    let bytes: Vec<u8> = values.iter().flat_map(|h| h.to_le_bytes()).collect();
+    let view = safetensors::tensor::TensorView::new(Dtype::F16, shape.to_vec(), &bytes).unwrap();
+    let file = safetensors::serialize([("w", view)], None).unwrap();
+    Weights::from_bytes("test.safetensors", file)
+        .unwrap()
+        .f16_values("w", shape)
+        .unwrap()
+        .expect("f16 data, aligned")
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn f16_tensors_are_read_in_place_and_checked() {
+        let values: Vec<half::f16> = (0..12)
+            .map(|i| half::f16::from_f32(i as f32 - 5.5))
+            .collect();
+        let read = f16_values_for_test(&values, &[3, 4]);
+        assert_eq!(read.as_slice(), &values[..]);
+        assert_eq!(read.sub(4..8).as_slice(), &values[4..8]);
+        // An f32 tensor is not f16 data: converted by `tensor` instead.
+        let f32_bytes: Vec<u8> = (0..4).flat_map(|i| (i as f32).to_le_bytes()).collect();
+        let view = safetensors::tensor::TensorView::new(Dtype::F32, vec![4], &f32_bytes).unwrap();
+        let file = safetensors::serialize([("v", view)], None).unwrap();
+        let w = Weights::from_bytes("f32.safetensors", file).unwrap();
+        assert!(w.f16_values("v", &[4]).unwrap().is_none());
+        // A wrong shape, and a non-finite value, are errors naming the file and the tensor.
+        let mut bad = values.clone();
+        bad[9] = half::f16::INFINITY;
+        let bytes: Vec<u8> = bad.iter().flat_map(|h| h.to_le_bytes()).collect();
+        let view = safetensors::tensor::TensorView::new(Dtype::F16, vec![3, 4], &bytes).unwrap();
+        let file = safetensors::serialize([("w", view)], None).unwrap();
+        let w = Weights::from_bytes("bad.safetensors", file).unwrap();
+        let shape = w.f16_values("w", &[4, 3]).unwrap_err().to_string();
+        assert!(
+            shape.contains("bad.safetensors") && shape.contains('w'),
+            "{shape}"
+        );
+        let inf = w.f16_values("w", &[3, 4]).unwrap_err().to_string();
+        assert!(
+            inf.contains("bad.safetensors") && inf.contains("non-finite value at flat index 9"),
+            "{inf}"
+        );
+    }
 
     #[test]
     fn f16_bytes_convert_the_same_aligned_or_not() {

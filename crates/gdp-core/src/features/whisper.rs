@@ -175,7 +175,7 @@ fn layer_norm(w: &Weights, prefix: &str, d: usize) -> Result<LayerNorm> {
 /// `nn::amx`: 5× the f32 throughput there, the features within ~1e-2 of f32).
 fn linear(w: &Weights, prefix: &str, out: usize, inp: usize) -> Result<Linear> {
     let (weight, bias) = linear_tensors(w, prefix, out, inp)?;
-    Ok(dense(weight, bias))
+    Ok(weight.into_dense(bias))
 }
 
 /// [`linear`]'s layer as two, its outputs `..at` and `at..` (rows of PyTorch's `[out, in]`
@@ -188,13 +188,57 @@ fn split_linear(
     at: usize,
 ) -> Result<(Linear, Linear)> {
     let (weight, bias) = linear_tensors(w, prefix, out, inp)?;
-    let first = dense(
-        weight.slice(s![..at, ..]).to_owned(),
-        bias.slice(s![..at]).to_owned(),
-    );
-    // The second part keeps the tensor's memory (no copy).
-    let second = dense(weight.slice_move(s![at.., ..]), bias.slice_move(s![at..]));
-    Ok((first, second))
+    let (first, second) = weight.split_rows(at);
+    Ok((
+        first.into_dense(bias.slice(s![..at]).to_owned()),
+        second.into_dense(bias.slice_move(s![at..])),
+    ))
+}
+
+/// PyTorch's `weight` `[out, in]` of a dense layer: its f16 rows where the file holds them
+/// (Whisper's weights ship as f16; on the `avx2-f16` kernel path they are multiplied there, never
+/// copied), else converted to f32.
+enum TorchWeight {
+    F16 {
+        rows: crate::weights::F16Values,
+        out: usize,
+        inp: usize,
+    },
+    F32(Array2<f32>),
+}
+
+impl TorchWeight {
+    /// Rows `..at` and `at..`; the f16 rows and the f32 second part keep the loaded memory.
+    fn split_rows(self, at: usize) -> (Self, Self) {
+        match self {
+            TorchWeight::F16 { rows, out, inp } => (
+                TorchWeight::F16 {
+                    rows: rows.sub(0..at * inp),
+                    out: at,
+                    inp,
+                },
+                TorchWeight::F16 {
+                    rows: rows.sub(at * inp..out * inp),
+                    out: out - at,
+                    inp,
+                },
+            ),
+            TorchWeight::F32(m) => (
+                TorchWeight::F32(m.slice(s![..at, ..]).to_owned()),
+                TorchWeight::F32(m.slice_move(s![at.., ..])),
+            ),
+        }
+    }
+
+    fn into_dense(self, bias: Array1<f32>) -> Linear {
+        match self {
+            TorchWeight::F16 { rows, out, inp } => {
+                Linear::from_torch_f16(rows, out, inp, Some(bias))
+            }
+            TorchWeight::F32(weight) => Linear::from_torch(weight, Some(bias)),
+        }
+        .with_bf16_tiles()
+    }
 }
 
 /// PyTorch's `weight` `[out, in]` and `bias` `[out]` of the layer at `prefix`.
@@ -203,15 +247,13 @@ fn linear_tensors(
     prefix: &str,
     out: usize,
     inp: usize,
-) -> Result<(Array2<f32>, Array1<f32>)> {
-    Ok((
-        w.matrix(&format!("{prefix}.weight"), out, inp)?,
-        w.vector(&format!("{prefix}.bias"), out)?,
-    ))
-}
-
-fn dense(weight: Array2<f32>, bias: Array1<f32>) -> Linear {
-    Linear::from_torch(weight, Some(bias)).with_bf16_tiles()
+) -> Result<(TorchWeight, Array1<f32>)> {
+    let name = format!("{prefix}.weight");
+    let weight = match w.f16_values(&name, &[out, inp])? {
+        Some(rows) => TorchWeight::F16 { rows, out, inp },
+        None => TorchWeight::F32(w.matrix(&name, out, inp)?),
+    };
+    Ok((weight, w.vector(&format!("{prefix}.bias"), out)?))
 }
 
 impl WhisperEncoder {
@@ -253,7 +295,7 @@ impl WhisperEncoder {
             )
             .with_bf16_tiles())
         };
-        // The layers' weights are converted (f16 → f32) in parallel.
+        // The layers are loaded in parallel (weights not held as f16 in place are converted).
         let blocks = (0..config.n_layers)
             .into_par_iter()
             .map(|l| {

@@ -145,7 +145,7 @@ impl Encoder {
         stride: usize,
         style: &[f32],
     ) -> Array2<f32> {
-        let mut products = Array2::zeros((rows.nrows(), self.frame_weights.matrix().ncols()));
+        let mut products = Array2::zeros((rows.nrows(), self.frame_weights.dims().1));
         self.frame_weights
             .matmul_into(rows, None, Activation::Identity, products.view_mut());
         let style_row = ndarray::ArrayView1::from(style);

@@ -54,7 +54,7 @@ impl Conv1d {
     }
 
     pub fn out_channels(&self) -> usize {
-        self.weight_cols.matrix().ncols()
+        self.weight_cols.dims().1
     }
 
     pub fn out_len(&self, len: usize) -> usize {

@@ -6,7 +6,8 @@
 //! bit with each other; the `gemm` crate blocks its sums otherwise (and picks AVX-512 or AVX2 inside
 //! itself, which no switch here changes), and AMX rounds inputs to bf16. Products of more rows than
 //! a panel kernel takes, and products of activations by activations (attention), go to the `gemm`
-//! crate on every path.
+//! crate on every path, but for weights read as f16 from their file on `avx2-f16`, which
+//! [`super::f16_rows`] multiplies where they lie.
 //!
 //! By default (`GDP_KERNELS` unset or `auto`) the widest path the CPU has is taken: AMX, else
 //! AVX-512 panels, else AVX2 panels with f16 weights where they are exact, else `gemm` alone.
@@ -20,7 +21,8 @@ pub enum KernelPath {
     Gemm,
     /// AVX2 + FMA panels of 16 columns, weights in f32.
     Avx2F32,
-    /// AVX2 + FMA panels, weights held as f16 where every value is exactly one (Whisper's).
+    /// AVX2 + FMA panels, weights held as f16 where every value is exactly one (Whisper's), and
+    /// weights stored as f16 in their file multiplied there when products have more rows.
     Avx2F16,
     /// AVX-512 panels of 64 columns (`few_rows`), weights in f32.
     Avx512,
@@ -113,6 +115,12 @@ impl KernelPath {
     /// Whether panels hold f16 weights where they are exact.
     pub(super) fn allows_f16_panels(self) -> bool {
         self != KernelPath::Avx2F32
+    }
+
+    /// Whether products of more rows than the panels take multiply f16 weights where their file
+    /// holds them ([`super::f16_rows`]) instead of by `gemm` on an f32 copy.
+    pub(super) fn multiplies_f16_rows(self) -> bool {
+        self == KernelPath::Avx2F16
     }
 }
 

@@ -4,6 +4,7 @@ use ndarray::{Array1, Array2, ArrayView2, ArrayViewMut2};
 
 use super::activation::Activation;
 use super::weight::Weight;
+use crate::weights::F16Values;
 
 /// A dense layer `y = x · Wᵀ + b`, its weight seen as `[in, out]`: PyTorch's `[out, in]` memory
 /// with its axes swapped, not copied (the products take any strides; copying Whisper base's
@@ -25,6 +26,20 @@ impl Linear {
         }
     }
 
+    /// From PyTorch's layout with the weight's `[out, in]` rows as f16 where the weight file holds
+    /// them (read in place: see [`Weight::from_f16_rows`]).
+    pub fn from_torch_f16(
+        weight: F16Values,
+        out: usize,
+        inp: usize,
+        bias: Option<Array1<f32>>,
+    ) -> Self {
+        Self {
+            weight: Weight::from_f16_rows(weight, out, inp),
+            bias,
+        }
+    }
+
     /// The same layer computing its products in bf16 on AMX tiles where the CPU has them (see
     /// [`Weight::with_bf16_tiles`]).
     pub fn with_bf16_tiles(mut self) -> Self {
@@ -42,7 +57,7 @@ impl Linear {
     }
 
     pub fn out_dim(&self) -> usize {
-        self.weight.matrix().ncols()
+        self.weight.dims().1
     }
 
     /// `[B, in]` → `[B, out]`, with the activation fused into the same pass.

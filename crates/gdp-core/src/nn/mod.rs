@@ -1,7 +1,7 @@
 //! Neural-network building blocks on ndarray. Every layer's matrix product goes through
 //! `matmul::matmul_into` (the `gemm` crate's kernel, rows split over the rayon pool), or for a
 //! layer's constant weights `weight::Weight`, which adds packed kernels (`panels`: `few_rows` with
-//! AVX-512, `avx2_panels`; `amx`), chosen for the whole process by `kernel_path`. Outside nn,
+//! AVX-512, `avx2_panels`; `amx`; `f16_rows` for f16 weights read in place), chosen for the whole process by `kernel_path`. Outside nn,
 //! the model's encoder (per-window assembly), the resampler and the mel spectrogram split their own
 //! loops over rayon too.
 
@@ -10,6 +10,7 @@ pub(crate) mod amx;
 pub(crate) mod attention;
 pub(crate) mod avx2_panels;
 pub(crate) mod conv1d;
+pub(crate) mod f16_rows;
 pub(crate) mod few_rows;
 pub(crate) mod hot_workers;
 pub mod kernel_path;

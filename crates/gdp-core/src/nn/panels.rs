@@ -84,10 +84,10 @@ fn exactly_f16(w: ArrayView2<f32>) -> bool {
 }
 
 /// `w`'s values converted by `convert` and laid out in panels of `cols` columns.
-fn pack_panels<W: Copy + Default>(
-    w: ArrayView2<f32>,
+fn pack_panels<V: Copy, W: Copy + Default>(
+    w: ArrayView2<V>,
     cols: usize,
-    convert: impl Fn(f32) -> W,
+    convert: impl Fn(V) -> W,
 ) -> Vec<W> {
     let (k, n) = w.dim();
     let panels = n.div_ceil(cols);
@@ -130,6 +130,22 @@ impl Panels {
             _ => PanelData::F32(pack_panels(w, kernel.cols, |v| v)),
         };
         Self { k, n, kernel, data }
+    }
+
+    /// For the kernel path's panel kernel, from f16 values: kept in f16 where the path allows and
+    /// the kernel reads f16, else widened to f32; `None` where the path has no panel kernel.
+    pub fn pack_f16(w: ArrayView2<f16>) -> Option<Self> {
+        let allow_f16 = kernel_path::selected().allows_f16_panels();
+        PanelKernel::for_selected_path().map(|kernel| {
+            let (k, n) = w.dim();
+            let data = match kernel.product_f16 {
+                Some(product) if allow_f16 => {
+                    PanelData::F16(pack_panels(w, kernel.cols, |v| v), product)
+                }
+                _ => PanelData::F32(pack_panels(w, kernel.cols, f16::to_f32)),
+            };
+            Self { k, n, kernel, data }
+        })
     }
 
     pub fn dims(&self) -> (usize, usize) {

@@ -2,12 +2,14 @@
 
 use std::sync::OnceLock;
 
+use half::f16;
 use ndarray::{Array1, Array2, ArrayView2, ArrayViewMut2};
 
 use super::activation::Activation;
 use super::amx::PackedBf16;
 use super::matmul::{add_bias_and_activate, matmul_into};
 use super::panels::{self, Panels};
+use crate::weights::F16Values;
 
 /// `[in, out]` in any memory order (a [`super::linear::Linear`]'s is column-major), multiplied
 /// from the left by `[B, in]` rows.
@@ -16,26 +18,85 @@ use super::panels::{self, Panels};
 /// tiles if the layer opted in ([`Weight::with_bf16_tiles`]) and the path is `amx`; else, up to the
 /// panel kernel's row limit (32 rows with AVX-512, 128 with AVX2), the panels of [`panels`] (packed on the first such product, so layers that only
 /// ever see many rows never pay for them; in f16 where every weight is exactly an f16 and the
-/// kernel reads f16); else the `gemm` crate.
+/// kernel reads f16); else, for a weight read in place as f16 from its file on the `avx2-f16` path,
+/// [`super::f16_rows`]; else the `gemm` crate.
 #[derive(Debug, Clone)]
 pub struct Weight {
-    matrix: Array2<f32>,
+    values: Values,
     panels: OnceLock<Option<Panels>>,
     tiles: Option<PackedBf16>,
 }
 
+/// Where a weight's values are.
+#[derive(Debug, Clone)]
+enum Values {
+    /// `[in, out]`, any memory order.
+    F32(Array2<f32>),
+    /// PyTorch's `[out, in]` rows in f16 where the weight file holds them, and the f32 `[in, out]`
+    /// matrix made from them only if a product needs it (`gemm`, AMX tiles).
+    F16Rows {
+        rows: F16Values,
+        dims: (usize, usize),
+        matrix: OnceLock<Array2<f32>>,
+    },
+}
+
 impl Weight {
     pub fn new(matrix: Array2<f32>) -> Self {
+        Self::from_values(Values::F32(matrix))
+    }
+
+    /// From PyTorch's `[out, in]` rows in f16, read where they lie (`rows.len() == out · in`).
+    pub fn from_f16_rows(rows: F16Values, out: usize, inp: usize) -> Self {
+        assert_eq!(rows.len(), out * inp, "[{out}, {inp}] f16 rows");
+        Self::from_values(Values::F16Rows {
+            rows,
+            dims: (inp, out),
+            matrix: OnceLock::new(),
+        })
+    }
+
+    fn from_values(values: Values) -> Self {
         Self {
-            matrix,
+            values,
             panels: OnceLock::new(),
             tiles: None,
         }
     }
 
-    /// `[in, out]` in f32.
+    /// `(in, out)`.
+    pub fn dims(&self) -> (usize, usize) {
+        match &self.values {
+            Values::F32(m) => m.dim(),
+            Values::F16Rows { dims, .. } => *dims,
+        }
+    }
+
+    /// `[in, out]` in f32 (for f16 rows, made on the first call).
     pub fn matrix(&self) -> &Array2<f32> {
-        &self.matrix
+        match &self.values {
+            Values::F32(m) => m,
+            Values::F16Rows { rows, dims, matrix } => matrix.get_or_init(|| {
+                let (inp, out) = *dims;
+                let mut values = vec![0.0f32; rows.len()];
+                half::slice::HalfFloatSliceExt::convert_to_f32_slice(rows.as_slice(), &mut values);
+                Array2::from_shape_vec((out, inp), values)
+                    .expect("checked length")
+                    .reversed_axes()
+            }),
+        }
+    }
+
+    /// `[in, out]` as f16, for f16 rows.
+    fn f16_matrix(&self) -> Option<ArrayView2<'_, f16>> {
+        match &self.values {
+            Values::F32(_) => None,
+            Values::F16Rows { rows, dims, .. } => Some(
+                ArrayView2::from_shape((dims.1, dims.0), rows.as_slice())
+                    .expect("checked length")
+                    .reversed_axes(),
+            ),
+        }
     }
 
     /// The same weight with its products in bf16 on AMX tiles on the `amx` kernel path where the
@@ -43,7 +104,7 @@ impl Weight {
     pub fn with_bf16_tiles(mut self) -> Self {
         // Layers that opt in take the tiles when the `amx` kernel path is the process's.
         if super::kernel_path::selected() == super::kernel_path::KernelPath::Amx {
-            self.tiles = PackedBf16::pack(self.matrix.view());
+            self.tiles = PackedBf16::pack(self.matrix().view());
         }
         self
     }
@@ -71,14 +132,23 @@ impl Weight {
         }
         let fits = x.nrows() <= panels::max_rows();
         if fits {
-            let panels = self.panels.get_or_init(|| Panels::pack(self.matrix.view()));
+            let panels = self.panels.get_or_init(|| match self.f16_matrix() {
+                Some(w) => Panels::pack_f16(w),
+                None => Panels::pack(self.matrix().view()),
+            });
             if let Some(panels) = panels {
                 if panels::matmul(x, panels, out.view_mut()) {
                     return add_bias_and_activate(out, bias, act);
                 }
             }
         }
-        matmul_into(x, self.matrix.view(), bias, act, out);
+        if let Values::F16Rows { rows, .. } = &self.values {
+            if super::kernel_path::selected().multiplies_f16_rows() && out.strides()[1] == 1 {
+                super::f16_rows::matmul(x, rows.as_slice(), out.view_mut());
+                return add_bias_and_activate(out, bias, act);
+            }
+        }
+        matmul_into(x, self.matrix().view(), bias, act, out);
     }
 }
 
@@ -104,6 +174,34 @@ mod tests {
                     assert!(err < 1e-5, "{layout}, {rows} rows: max error {err}");
                 }
             }
+        }
+    }
+
+    crate::kernel_path_test! {
+        fn f16_rows_read_in_place_give_the_same_layer_on_every_kernel() {
+            // PyTorch's `[out, in]` rows, exactly f16 values.
+            let rows = Array::from_shape_fn((90, 70), |(o, i)| {
+                f16::from_f32(((i * 7 + o * 3) % 17) as f32 / 16.0 - 0.5)
+            });
+            let weight = Weight::from_f16_rows(
+                crate::weights::f16_values_for_test(rows.as_slice().unwrap(), &[90, 70]),
+                90,
+                70,
+            );
+            let w = rows.mapv(f16::to_f32).reversed_axes();
+            assert_eq!(weight.dims(), (70, 90));
+            let bias = Array::from_shape_fn(90, |o| (o % 5) as f32 * 0.1);
+            // Few rows take the panels, many the f16 row kernel (`avx2-f16`) or `gemm` on the f32
+            // matrix made from the rows.
+            for rows in [1, 4, 32, 33, 100, 128, 129, 300] {
+                let x = Array::from_shape_fn((rows, 70), |(r, i)| ((r + 2 * i) % 9) as f32 / 9.0 - 0.4);
+                let mut got = Array2::zeros((rows, 90));
+                weight.matmul_into(x.view(), Some(&bias), Activation::Tanh, got.view_mut());
+                let want = (x.dot(&w) + &bias).mapv(f32::tanh);
+                let err = (&got - &want).mapv(f32::abs).fold(0.0f32, |a, &v| a.max(v));
+                assert!(err < 1e-5, "{rows} rows: max error {err}");
+            }
+            assert_eq!(weight.matrix(), &w);
         }
     }
 }

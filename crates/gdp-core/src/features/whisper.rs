@@ -286,14 +286,14 @@ impl WhisperEncoder {
             )));
         }
         let conv = |name: &str, c_in: usize, stride: usize| -> Result<Conv1d> {
-            let weight = w.tensor3(&format!("encoder.{name}.weight"), [d, c_in, 3])?;
-            Ok(Conv1d::from_torch(
-                weight.view(),
-                w.vector(&format!("encoder.{name}.bias"), d)?,
-                stride,
-                1,
-            )
-            .with_bf16_tiles())
+            let (name, dims) = (format!("encoder.{name}"), [d, c_in, 3]);
+            let bias = w.vector(&format!("{name}.bias"), d)?;
+            let weight = format!("{name}.weight");
+            let conv = match w.f16_values(&weight, &dims)? {
+                Some(values) => Conv1d::from_torch_f16(values, dims, bias, stride, 1),
+                None => Conv1d::from_torch(w.tensor3(&weight, dims)?.view(), bias, stride, 1),
+            };
+            Ok(conv.with_bf16_tiles())
         };
         // The layers are loaded in parallel (weights not held as f16 in place are converted).
         let blocks = (0..config.n_layers)

@@ -3,11 +3,13 @@
 use ndarray::{s, Array1, Array2, Array3, ArrayView3};
 
 use super::{activation::Activation, weight::Weight};
+use crate::weights::F16Values;
 
 /// A 1-D convolution on time-major, channel-last maps (`[B, L, C]`), zero padding on both sides.
 #[derive(Debug, Clone)]
 pub struct Conv1d {
-    /// `[K · C_in, C_out]`, row `k · C_in + c` holds tap `k` of input channel `c`.
+    /// `[C_in · K, C_out]`, row `c · K + k` holds tap `k` of input channel `c`: PyTorch's
+    /// `[C_out, C_in, K]` memory as it lies, seen as `[C_out, C_in · K]` with its axes swapped.
     pub weight_cols: Weight,
     /// `[C_out]`
     pub bias: Array1<f32>,
@@ -19,21 +21,48 @@ pub struct Conv1d {
 impl Conv1d {
     /// From PyTorch's `Conv1d.weight` `[C_out, C_in, K]` and `bias` `[C_out]`.
     pub fn from_torch(
-        weight: ndarray::ArrayView3<f32>,
+        weight: ArrayView3<f32>,
         bias: Array1<f32>,
         stride: usize,
         padding: usize,
     ) -> Self {
         let (c_out, c_in, kernel) = weight.dim();
-        // `[K, C_in, C_out]` in row-major order is `[K · C_in, C_out]` with the rows above.
-        let weight_cols = weight
-            .permuted_axes([2, 1, 0])
+        let rows = weight
             .as_standard_layout()
             .into_owned()
-            .into_shape_with_order((kernel * c_in, c_out))
+            .into_shape_with_order((c_out, c_in * kernel))
             .expect("a standard-layout array reshapes");
+        Self::new(
+            Weight::new(rows.reversed_axes()),
+            bias,
+            kernel,
+            stride,
+            padding,
+        )
+    }
+
+    /// From PyTorch's `Conv1d.weight` `[C_out, C_in, K]` as f16 where the weight file holds it
+    /// (read in place: see [`Weight::from_f16_rows`]), and `bias` `[C_out]`.
+    pub fn from_torch_f16(
+        weight: F16Values,
+        [c_out, c_in, kernel]: [usize; 3],
+        bias: Array1<f32>,
+        stride: usize,
+        padding: usize,
+    ) -> Self {
+        let rows = Weight::from_f16_rows(weight, c_out, c_in * kernel);
+        Self::new(rows, bias, kernel, stride, padding)
+    }
+
+    fn new(
+        weight_cols: Weight,
+        bias: Array1<f32>,
+        kernel: usize,
+        stride: usize,
+        padding: usize,
+    ) -> Self {
         Self {
-            weight_cols: Weight::new(weight_cols),
+            weight_cols,
             bias,
             kernel,
             stride,
@@ -72,8 +101,12 @@ impl Conv1d {
                 for k in 0..self.kernel {
                     let pos = (t * self.stride + k) as isize - self.padding as isize;
                     if pos >= 0 && (pos as usize) < len {
-                        row.slice_mut(s![k * c_in..(k + 1) * c_in])
-                            .assign(&x.slice(s![b, pos as usize, ..]));
+                        // Columns c · K + k for every channel c.
+                        row.slice_mut(s![k..; self.kernel]).assign(&x.slice(s![
+                            b,
+                            pos as usize,
+                            ..
+                        ]));
                     }
                 }
             }
@@ -117,6 +150,27 @@ mod tests {
                     assert!((y[[bb, t, o]] - acc).abs() < 1e-5);
                 }
             }
+        }
+    }
+
+    #[test]
+    fn f16_weights_read_in_place_convolve_as_their_f32_values() {
+        let w = Array::from_shape_fn((6, 5, 3), |(o, c, k)| {
+            half::f16::from_f32((o * 7 + c * 3 + k) as f32 / 32.0 - 0.5)
+        });
+        let values = crate::weights::f16_values_for_test(w.as_slice().unwrap(), &[6, 5, 3]);
+        let b = Array::from_shape_fn(6, |o| o as f32 * 0.01);
+        let from_f16 = Conv1d::from_torch_f16(values, [6, 5, 3], b.clone(), 1, 1);
+        let from_f32 = Conv1d::from_torch(w.mapv(half::f16::to_f32).view(), b, 1, 1);
+        // 1 row takes the panels, 300 the f16 row kernel on the `avx2-f16` path.
+        for len in [1, 300] {
+            let x = Array::from_shape_fn((1, len, 5), |(_, t, c)| ((t * 3 + c) % 7) as f32 * 0.1);
+            let (a, b) = (
+                from_f16.forward(x.view(), Activation::Gelu),
+                from_f32.forward(x.view(), Activation::Gelu),
+            );
+            let err = (&a - &b).mapv(f32::abs).fold(0.0f32, |m, &v| m.max(v));
+            assert!(err < 1e-5, "{len} steps: max difference {err}");
         }
     }
 }

@@ -122,30 +122,35 @@ impl Panels {
         kernel: &'static PanelKernel,
         allow_f16: bool,
     ) -> Self {
-        let (k, n) = w.dim();
-        let data = match kernel.product_f16 {
-            Some(product) if allow_f16 && exactly_f16(w) => {
-                PanelData::F16(pack_panels(w, kernel.cols, f16::from_f32), product)
-            }
-            _ => PanelData::F32(pack_panels(w, kernel.cols, |v| v)),
-        };
-        Self { k, n, kernel, data }
+        let exact = || allow_f16 && exactly_f16(w);
+        Self::pack_values(w, kernel, exact, f16::from_f32, |v| v)
     }
 
     /// For the kernel path's panel kernel, from f16 values: kept in f16 where the path allows and
     /// the kernel reads f16, else widened to f32; `None` where the path has no panel kernel.
     pub fn pack_f16(w: ArrayView2<f16>) -> Option<Self> {
         let allow_f16 = kernel_path::selected().allows_f16_panels();
-        PanelKernel::for_selected_path().map(|kernel| {
-            let (k, n) = w.dim();
-            let data = match kernel.product_f16 {
-                Some(product) if allow_f16 => {
-                    PanelData::F16(pack_panels(w, kernel.cols, |v| v), product)
-                }
-                _ => PanelData::F32(pack_panels(w, kernel.cols, f16::to_f32)),
-            };
-            Self { k, n, kernel, data }
-        })
+        PanelKernel::for_selected_path()
+            .map(|kernel| Self::pack_values(w, kernel, || allow_f16, |v| v, f16::to_f32))
+    }
+
+    /// `w` in f16 panels (`to_f16`) where the kernel reads f16 and `as_f16` says so (asked only
+    /// then), else in f32 panels (`to_f32`).
+    fn pack_values<V: Copy>(
+        w: ArrayView2<V>,
+        kernel: &'static PanelKernel,
+        as_f16: impl FnOnce() -> bool,
+        to_f16: impl Fn(V) -> f16,
+        to_f32: impl Fn(V) -> f32,
+    ) -> Self {
+        let (k, n) = w.dim();
+        let data = match kernel.product_f16 {
+            Some(product) if as_f16() => {
+                PanelData::F16(pack_panels(w, kernel.cols, to_f16), product)
+            }
+            _ => PanelData::F32(pack_panels(w, kernel.cols, to_f32)),
+        };
+        Self { k, n, kernel, data }
     }
 
     pub fn dims(&self) -> (usize, usize) {

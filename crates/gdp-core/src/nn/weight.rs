@@ -158,13 +158,27 @@ mod tests {
     use ndarray::Array;
 
     crate::kernel_path_test! {
-        fn every_kernel_gives_the_same_layer() {
+        fn every_kernel_gives_the_same_layer_from_every_layout() {
+            // Exactly f16 values, so that the f16 rows hold the same weight.
             let w = Array::from_shape_fn((70, 90), |(i, o)| {
-                ((i * 7 + o * 3) % 17) as f32 / 17.0 - 0.5
+                ((i * 7 + o * 3) % 17) as f32 / 16.0 - 0.5
             });
             let bias = Array::from_shape_fn(90, |o| (o % 5) as f32 * 0.1);
             let column_major = w.t().as_standard_layout().into_owned().reversed_axes();
-            for (layout, weight) in [("row-major", Weight::new(w.clone())), ("column-major", Weight::new(column_major))] {
+            let torch_rows = w.t().mapv(f16::from_f32);
+            let torch_rows = crate::weights::f16_values_for_test(
+                torch_rows.as_standard_layout().as_slice().unwrap(),
+                &[90, 70],
+            );
+            let layouts = [
+                ("row-major", Weight::new(w.clone())),
+                ("column-major", Weight::new(column_major)),
+                ("f16 rows in place", Weight::from_f16_rows(torch_rows, 90, 70)),
+            ];
+            // Few rows take the panels, many `gemm` (or, for the f16 rows on `avx2-f16`, the f16
+            // row kernel).
+            for (layout, weight) in layouts {
+                assert_eq!(weight.dims(), (70, 90), "{layout}");
                 for rows in [1, 4, 32, 33, 100, 128, 129, 300] {
                     let x = Array::from_shape_fn((rows, 70), |(r, i)| ((r + 2 * i) % 9) as f32 / 9.0 - 0.4);
                     let mut got = Array2::zeros((rows, 90));
@@ -173,35 +187,8 @@ mod tests {
                     let err = (&got - &want).mapv(f32::abs).fold(0.0f32, |a, &v| a.max(v));
                     assert!(err < 1e-5, "{layout}, {rows} rows: max error {err}");
                 }
+                assert_eq!(weight.matrix(), &w, "{layout}");
             }
-        }
-    }
-
-    crate::kernel_path_test! {
-        fn f16_rows_read_in_place_give_the_same_layer_on_every_kernel() {
-            // PyTorch's `[out, in]` rows, exactly f16 values.
-            let rows = Array::from_shape_fn((90, 70), |(o, i)| {
-                f16::from_f32(((i * 7 + o * 3) % 17) as f32 / 16.0 - 0.5)
-            });
-            let weight = Weight::from_f16_rows(
-                crate::weights::f16_values_for_test(rows.as_slice().unwrap(), &[90, 70]),
-                90,
-                70,
-            );
-            let w = rows.mapv(f16::to_f32).reversed_axes();
-            assert_eq!(weight.dims(), (70, 90));
-            let bias = Array::from_shape_fn(90, |o| (o % 5) as f32 * 0.1);
-            // Few rows take the panels, many the f16 row kernel (`avx2-f16`) or `gemm` on the f32
-            // matrix made from the rows.
-            for rows in [1, 4, 32, 33, 100, 128, 129, 300] {
-                let x = Array::from_shape_fn((rows, 70), |(r, i)| ((r + 2 * i) % 9) as f32 / 9.0 - 0.4);
-                let mut got = Array2::zeros((rows, 90));
-                weight.matmul_into(x.view(), Some(&bias), Activation::Tanh, got.view_mut());
-                let want = (x.dot(&w) + &bias).mapv(f32::tanh);
-                let err = (&got - &want).mapv(f32::abs).fold(0.0f32, |a, &v| a.max(v));
-                assert!(err < 1e-5, "{rows} rows: max error {err}");
-            }
-            assert_eq!(weight.matrix(), &w);
         }
     }
 }

@@ -49,11 +49,17 @@ impl Weight {
     /// From PyTorch's `[out, in]` rows in f16, read where they lie (`rows.len() == out · in`).
     pub fn from_f16_rows(rows: F16Values, out: usize, inp: usize) -> Self {
         assert_eq!(rows.len(), out * inp, "[{out}, {inp}] f16 rows");
-        Self::from_values(Values::F16Rows {
+        let weight = Self::from_values(Values::F16Rows {
             rows,
             dims: (inp, out),
             matrix: OnceLock::new(),
-        })
+        });
+        // On the paths whose long products need the f32 matrix it is made here, where a loader
+        // converts its layers in parallel, rather than on one thread at the first product.
+        if !super::kernel_path::selected().multiplies_f16_rows() {
+            weight.matrix();
+        }
+        weight
     }
 
     fn from_values(values: Values) -> Self {

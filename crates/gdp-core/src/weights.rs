@@ -140,7 +140,9 @@ impl Weights {
             });
         }
         // SAFETY: the map is only read. As with every memory-mapped model loader, a file truncated
-        // by another process while it is mapped would fault; weight files are not written in place.
+        // by another process while it is mapped (for as long as a layer reads its f16 weights in
+        // place) would fault; weight files are not written in place (the trainer writes a new
+        // file and renames it over the old).
         let map = unsafe { memmap2::Mmap::map(&file) }.map_err(|e| GdpError::io(path, e))?;
         Self::from_storage(path, Storage::Mapped(map))
     }

@@ -103,7 +103,9 @@ class WhisperEncoder(nn.Module):
         return model
 
     def save(self, path: Path, metadata: dict[str, str]) -> None:
-        """Writes the converted layout (f16, as the original), `whisper_config` and `metadata` beside it."""
+        """Writes the converted layout (f16, as the original), `whisper_config` and `metadata` beside it,
+        as a new file renamed over `path`: a `gdp` process reading the old one (it maps the file and
+        multiplies its f16 weights in place) keeps reading it whole."""
         from safetensors.torch import save_file
 
         state = self.state_dict()
@@ -112,4 +114,6 @@ class WhisperEncoder(nn.Module):
             for ours, theirs in self._names(self.config["n_layers"])
         }
         out["encoder.position_encodings.encodings"] = self.positions.to(torch.float16).contiguous()
-        save_file(out, str(path), metadata={"whisper_config": json.dumps(self.config), **metadata})
+        tmp = Path(path).with_suffix(".tmp")
+        save_file(out, str(tmp), metadata={"whisper_config": json.dumps(self.config), **metadata})
+        tmp.replace(path)

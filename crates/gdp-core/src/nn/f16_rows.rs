@@ -111,7 +111,9 @@ fn serial(x: ArrayView2<f32>, w: &[f16], mut out: ArrayViewMut2<f32>) {
     }
 }
 
-/// `to[i] = from[i]` in f32 (exact), for `from.len() == to.len()`.
+/// `to[i] = from[i]` in f32 (exact), for `from.len() == to.len()`. Not `half`'s
+/// `convert_to_f32_slice`, which `weights` uses once per tensor: here it runs on every 512-value
+/// block, and its per-call feature dispatch, not inlined, was 8 % of a base encoder's process.
 ///
 /// SAFETY: the CPU has F16C.
 unsafe fn widen(from: &[f16], to: &mut [f32]) {

@@ -1,4 +1,5 @@
-"""Real training voices by speaker (corpus.speakers) and FLAC input (audio_io.read_audio_mono)."""
+"""Real training voices by speaker (corpus.speakers), the stream encoder's share of them
+(stream_encoder.audio_set.training_voices) and FLAC input (audio_io.read_audio_mono)."""
 
 import subprocess
 from pathlib import Path
@@ -8,6 +9,7 @@ import pytest
 
 from gdp_train.audio_io import read_audio_mono, read_wav_mono
 from gdp_train.corpus.speakers import held_out_speakers, list_clips
+from gdp_train.stream_encoder.audio_set import training_voices
 
 ROOT = Path(__file__).resolve().parents[2]
 TRAIN = ROOT.parent / "shared/data/real_speech_train"
@@ -65,6 +67,20 @@ def test_speakers_are_named_per_folder_and_held_out_by_rule(tmp_path):
         == 3
     )
     assert held_out_speakers(list(reversed(clips))) == held  # the rule, not the listing order
+
+
+def test_the_stream_encoder_takes_training_speakers_one_clip_each_in_turn(tmp_path):
+    touch(tmp_path / "vctk", ["p227_001.flac", "p227_002.flac", "p225_001.flac", "p225_002.flac", "p226_001.flac"])
+    touch(tmp_path / "cmu_arctic", ["cmu_arctic_us_axb_a0004.flac", "cmu_arctic_us_aew_a0001.flac"])
+    every = training_voices(tmp_path, 100, seed=0)
+    names = [p.name for p in every]
+    # Never a held-out speaker (p227, axb); every training speaker's first clip before any second one.
+    assert sorted(names) == ["cmu_arctic_us_aew_a0001.flac", "p225_001.flac", "p225_002.flac", "p226_001.flac"]
+    assert names[-1] == "p225_002.flac"
+    assert [p.name for p in training_voices(tmp_path, 2, seed=0)] == names[:2]
+    assert training_voices(tmp_path, 100, seed=0) == every  # the same order for the same seed
+    with pytest.raises(SystemExit, match="no recordings of training speakers"):
+        training_voices(tmp_path / "vctk", 10, seed=0)
 
 
 def test_the_shared_training_voices_hold_out_enough_speakers():

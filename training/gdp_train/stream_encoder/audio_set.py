@@ -7,7 +7,11 @@ the offline model reads), the teacher the stream's windows are trained to match.
 
 Real recordings (public domain LJ Speech, pocketsphinx-testdata) are written as they are and in
 `--copies` perturbed copies (speed 0.9-1.1, gain, faint noise); TTS sentences (flite, espeak-ng,
-festival voices, random speaking rates) add phonetic variety. `--val-real` real clips (the first
+festival voices, random speaking rates) add phonetic variety. `--many-voices DATA` adds up to
+`--many-voices-clips` recordings of real_speech_train's *training* speakers (never a held-out one,
+`corpus.speakers`), one speaker at a time in turn (speakers in a fixed shuffled order) so that
+every voice comes before any voice's second clip, each as it is and in one perturbed copy: a model trained on many voices is streamed
+on many voices. `--val-real` real clips (the first
 ones, unperturbed) and every 20th sentence are held out. Writes train.txt / val.txt (one WAV per
 line, relative to `--out`) and, beside each validation WAV, its phones (`phones.tsv`: the TTS
 engine's own timing, or pocketsphinx's forced alignment of a real clip's `.lab` transcript where
@@ -23,10 +27,11 @@ from pathlib import Path
 
 import numpy as np
 
-from ..audio_io import read_wav_mono, resample_fft, write_wav
+from ..audio_io import read_audio_16k, read_wav_mono, resample_fft, write_wav
 from ..corpus.alignments import write_phones_tsv
 from ..corpus.real_voices import align
 from ..corpus.sentences import make_sentences
+from ..corpus.speakers import held_out_speakers, list_clips
 from ..corpus.tts import VOICE_SETS, synthesize
 from ..features import ensure_features
 
@@ -60,8 +65,33 @@ def real_clips(folders: list[Path]) -> list[Path]:
     return clips
 
 
+def training_voices(data: Path, count: int, seed: int) -> list[Path]:
+    """Up to `count` recordings of `data`'s (real_speech_train's) training speakers, taking each
+    speaker's clips in turn (first clips of every speaker, then second clips, ...), the speakers in an
+    order shuffled by `seed` (sorted by name, a cut would drop whole folders)."""
+    clips = list_clips(data)
+    held = held_out_speakers(clips)
+    by_speaker: dict[str, list[Path]] = {}
+    for c in clips:
+        if c.speaker not in held:
+            by_speaker.setdefault(c.speaker, []).append(c.audio)
+    if not by_speaker:
+        raise SystemExit(f"{data}: no recordings of training speakers")
+    speakers = sorted(by_speaker)
+    random.Random(seed).shuffle(speakers)
+    rounds = max(len(v) for v in by_speaker.values())
+    turns = [by_speaker[s][r] for r in range(rounds) for s in speakers if r < len(by_speaker[s])]
+    return turns[:count]
+
+
 def build(
-    out: Path, real: list[Path], copies: int, val_real: int, tts_sentences: int, seed: int
+    out: Path,
+    real: list[Path],
+    copies: int,
+    val_real: int,
+    tts_sentences: int,
+    seed: int,
+    many_voices: list[Path] = (),
 ) -> tuple[list[Path], list[Path]]:
     rng = np.random.default_rng(seed)
     out.mkdir(parents=True, exist_ok=True)
@@ -78,6 +108,10 @@ def build(
                 print(f"{src}: no phones (pocketsphinx: {e}); its lip sync is not validated")
         if i >= val_real:
             train += [write_clip(out / f"{name}_p{c}", perturb(audio, rng)) for c in range(copies)]
+    for src in many_voices:
+        audio = read_audio_16k(src)
+        name = f"voices_{src.parent.name}_{src.stem}"
+        train += [write_clip(out / name, audio), write_clip(out / f"{name}_p0", perturb(audio, rng))]
     voices = [v for vs in VOICE_SETS.values() for v in vs]
     pick = random.Random(seed)
     for i, text in enumerate(make_sentences(tts_sentences, seed)):
@@ -103,8 +137,11 @@ def main() -> None:
     ap.add_argument("--val-real", type=int, default=4, help="real recordings held out for validation")
     ap.add_argument("--tts-sentences", type=int, default=400)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--many-voices", type=Path, help="real_speech_train: add its training speakers' recordings")
+    ap.add_argument("--many-voices-clips", type=int, default=400)
     a = ap.parse_args()
-    train, val = build(a.out, a.real, a.copies, a.val_real, a.tts_sentences, a.seed)
+    voices = training_voices(a.many_voices, a.many_voices_clips, a.seed) if a.many_voices else []
+    train, val = build(a.out, a.real, a.copies, a.val_real, a.tts_sentences, a.seed, voices)
     print(f"{len(train)} training and {len(val)} validation clips in {a.out}")
 
 

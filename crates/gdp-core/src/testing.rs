@@ -24,6 +24,14 @@ pub fn not_run(what: &str, why: &str) {
     say(&format!("not run: {what}: {why}"));
 }
 
+/// A pool of `threads` workers for a test that compares one thread's result with several threads'.
+pub fn pool(threads: usize) -> rayon::ThreadPool {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .expect("a test's thread pool")
+}
+
 /// A client the tests need is missing (ffmpeg, the glTF validator, Blender, a graphics adapter):
 /// on a developer's machine a check [`not_run`], said so; where `GDP_REQUIRE_CLIENTS=1`
 /// (`scripts/test.sh`, so CI, which installs them all) a failure.

@@ -278,10 +278,7 @@ mod tests {
                     .sum::<f64>()
             });
             for threads in [1, 2] {
-                let pool = rayon::ThreadPoolBuilder::new()
-                    .num_threads(threads)
-                    .build()
-                    .unwrap();
+                let pool = crate::testing::pool(threads);
                 let mut out = Array2::from_elem((m, n), f32::NAN);
                 pool.install(|| matmul(x.view(), &packed, out.view_mut()));
                 let err = out

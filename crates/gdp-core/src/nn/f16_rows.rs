@@ -307,14 +307,7 @@ mod tests {
         if !available() {
             return crate::testing::not_run("f16 row kernel", "this CPU lacks AVX2, FMA or F16C");
         }
-        let one = rayon::ThreadPoolBuilder::new()
-            .num_threads(1)
-            .build()
-            .expect("pool");
-        let two = rayon::ThreadPoolBuilder::new()
-            .num_threads(2)
-            .build()
-            .expect("pool");
+        let (one, two) = (crate::testing::pool(1), crate::testing::pool(2));
         for (m, n, k) in [
             (1, 1, 1),
             (2, 3, 7),

@@ -50,10 +50,7 @@ mod tests {
     #[test]
     fn splits_inside_are_run_and_the_call_returns() {
         for threads in [1, 2, 4] {
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .unwrap();
+            let pool = crate::testing::pool(threads);
             let sums: Vec<u64> = pool.install(|| {
                 with_hot_workers(|| {
                     (0..200u64)

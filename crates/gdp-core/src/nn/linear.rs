@@ -94,10 +94,7 @@ mod tests {
 
     #[test]
     fn parallel_row_and_column_splits_match_naive_product() {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(2)
-            .build()
-            .expect("pool");
+        let pool = crate::testing::pool(2);
         for (rows, cols) in [(1, 5000), (3, 7), (200, 33)] {
             let w = Array::from_shape_fn((cols, 11), |(o, i)| {
                 ((o * 7 + i * 3) % 13) as f32 / 13.0 - 0.5

@@ -309,16 +309,9 @@ mod tests {
         std::iter::once(Panels::pack_for(w, kernel, false)).chain(f16)
     }
 
-    fn pool() -> rayon::ThreadPool {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(2)
-            .build()
-            .expect("pool")
-    }
-
     #[test]
     fn matches_the_product_for_every_row_count_and_column_tail() {
-        let pool = pool();
+        let pool = crate::testing::pool(2);
         for kernel in kernels() {
             for (m, k, n) in [
                 (1, 50, 15069),
@@ -372,7 +365,7 @@ mod tests {
         let w = Array::from_shape_fn((k, n), |(i, c)| {
             ((i * 13 + c * 7) % 89) as f32 / 64.0 - 0.75
         });
-        let pool = pool();
+        let pool = crate::testing::pool(2);
         let mut first: Option<Array2<f32>> = None;
         for (kernel, panels) in kernels()
             .into_iter()

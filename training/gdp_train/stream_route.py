@@ -99,6 +99,14 @@ class Recorder:
             for audio, off in self.recordings["offline"].items()
         }
 
+    def offline_motion_mm(self) -> dict[Path, float]:
+        """Per clip recorded offline, how much its face moves: the mean distance (mm) of its frames'
+        vertices from the clip's mean face (what a distance from offline is measured against)."""
+        return {
+            audio: float(np.linalg.norm(off - off.mean(axis=0), axis=-1).mean())
+            for audio, off in self.recordings["offline"].items()
+        }
+
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -120,14 +128,17 @@ def main() -> None:
     print_route("offline (`gdp animate`)", offline)
     print_route("stream (`gdp stream`)", stream)
     distance = float(np.concatenate(list(rec.distances_mm().values())).mean())
+    frames = [len(off) for off in rec.recordings["offline"].values()]
+    motion = float(np.average(list(rec.offline_motion_mm().values()), weights=frames))
     print(
-        f"\nmean vertex distance of the stream from offline: {distance:.3f} mm; look-ahead up to {max(rec.lookahead_ms)} ms"
+        f"\nmean vertex distance of the stream from offline: {distance:.3f} mm ({distance / motion:.2f} of the offline "
+        f"face's own motion, {motion:.3f} mm); look-ahead up to {max(rec.lookahead_ms)} ms"
     )
     if args.json:
         rows = {
             how: {k: v.row() for k, v in pools.items()} for how, pools in (("offline", offline), ("stream", stream))
         }
-        extra = {"mean_distance_mm": distance, "lookahead_ms": max(rec.lookahead_ms)}
+        extra = {"mean_distance_mm": distance, "offline_motion_mm": motion, "lookahead_ms": max(rec.lookahead_ms)}
         args.json.write_text(json.dumps({**rows, **extra}, indent=1))
 
 

@@ -4,8 +4,10 @@ Measured on the inner-lip centre pair of the rig (MediaPipe landmarks 13/14; ICT
 as the vertical gap upper minus lower, y up, in mm, against the clip's phone timeline:
 
 - closure rate: the share of p/b/m phones whose smallest gap within the phone's span ±1 frame is below
-  25 % of the median of the open-vowel maxima (AA AE AH AO AW AY EH) of the same animation;
-- median gap at p/b/m (mm): the median of those smallest gaps;
+  25 % of the median of the open-vowel maxima (AA AE AH AO AW AY EH) of the same animation; a clip
+  with no open vowel has no such threshold, so its p/b/m are not judged (left out of the count, not
+  counted as open);
+- median gap at p/b/m (mm): the median of those smallest gaps (every p/b/m's);
 - openness correlation: Pearson's r between the gap and a curve that is 1 on open vowels, 0 on p/b/m
   and silence and 0.4 elsewhere, smoothed by a 7-frame moving average;
 - rest gap (mm): in every pause of 0.3 s or more, the median gap over the pause less 0.1 s at each end
@@ -67,7 +69,7 @@ def _summary(statistic, values: list[float]) -> float:
 class LipSync:
     """One clip's (or a pool of clips') lip-sync scores."""
 
-    bilabials: int  # p/b/m phones scored
+    bilabials: int  # p/b/m phones judged (those of clips with an open vowel to measure closure against)
     closed: int  # of those, how many closed the lips
     bilabial_gaps_mm: list[float]  # the smallest gap at each p/b/m
     correlations: list[float]  # openness correlation per clip
@@ -144,12 +146,13 @@ def score(gap_mm: np.ndarray, phones: list[tuple[str, float, float]], fps: float
     open_maxima = [float(gap_mm[sl].max()) for p, sl in spans if p in OPEN_VOWELS]
     threshold = CLOSED_FRACTION * float(np.median(open_maxima)) if open_maxima else float("nan")
     minima = [float(gap_mm[sl].min()) for p, sl in spans if p in BILABIALS]
+    judged = len(minima) if open_maxima else 0
     closed = int(sum(m < threshold for m in minima))
     target = openness_target(phones, n, fps)
     corr = []
     if n > 2 and np.std(gap_mm) > 1e-9 and np.std(target) > 1e-9:
         corr = [float(np.corrcoef(gap_mm, target)[0, 1])]
-    return LipSync(len(minima), closed, minima, corr, open_maxima, rest_gaps(gap_mm, phones, fps))
+    return LipSync(judged, closed, minima, corr, open_maxima, rest_gaps(gap_mm, phones, fps))
 
 
 def worst_speaker(correlations: dict[str, float]) -> tuple[str, float] | None:

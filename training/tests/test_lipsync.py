@@ -51,6 +51,19 @@ def test_closure_counts_only_bilabials_that_close():
     assert (pooled.bilabials, pooled.closed) == (6, 5) and len(pooled.correlations) == 2
 
 
+def test_a_clip_without_open_vowels_leaves_its_bilabials_unjudged():
+    # "him, me": no open vowel, so no opening to measure closure against; the lips meet on the m's,
+    # which must not count as open p/b/m (nor as closed ones).
+    phones = [("pau", 0.0, 0.3), ("hh", 0.3, 0.4), ("ih", 0.4, 0.5), ("m", 0.5, 0.6), ("m", 0.6, 0.7), ("iy", 0.7, 0.9)]
+    gap = np.full(int(0.9 * FPS), 3.0)
+    gap[int(0.5 * FPS) : int(0.7 * FPS)] = 0.1
+    alone = lipsync.score(gap, phones, FPS)
+    assert (alone.bilabials, alone.closed) == (0, 0) and np.isnan(alone.closure_rate)
+    assert alone.bilabial_gaps_mm == [0.1, 0.1]  # their gaps still tell how far the lips are apart
+    pooled = alone + lipsync.score(gap_curve({"m", "p", "b"}), PHONES, FPS)
+    assert (pooled.bilabials, pooled.closed) == (3, 3) and pooled.closure_rate == 1.0
+
+
 def test_openness_correlation_rewards_following_the_vowels():
     follows = lipsync.score(gap_curve({"m", "p", "b"}), PHONES, FPS).openness_correlation
     flat = lipsync.score(

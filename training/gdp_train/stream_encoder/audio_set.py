@@ -10,9 +10,9 @@ Real recordings (public domain LJ Speech, pocketsphinx-testdata) are written as 
 festival voices, random speaking rates) add phonetic variety. `--many-voices DATA` adds up to
 `--many-voices-clips` recordings of real_speech_train's *training* speakers (never a held-out one,
 `corpus.speakers`), one speaker at a time in turn (speakers in a fixed shuffled order) so that
-every voice comes before any voice's second clip, each as it is and in one perturbed copy: a model trained on many voices is streamed
-on many voices. `--val-real` real clips (the first
-ones, unperturbed) and every 20th sentence are held out. Writes train.txt / val.txt (one WAV per
+every voice comes before any voice's second clip, each as it is and in one perturbed copy: a model
+trained on many voices is streamed on many voices. `--val-real` real clips (the first ones,
+unperturbed) and every 20th sentence are held out. Writes train.txt / val.txt (one WAV per
 line, relative to `--out`) and, beside each validation WAV, its phones (`phones.tsv`: the TTS
 engine's own timing, or pocketsphinx's forced alignment of a real clip's `.lab` transcript where
 its dictionary has every word), so that

@@ -196,8 +196,8 @@ fn split_linear(
 }
 
 /// PyTorch's `weight` `[out, in]` of a dense layer: its f16 rows where the file holds them
-/// (Whisper's weights ship as f16; on the `avx2-f16` kernel path they are multiplied there, never
-/// copied), else converted to f32.
+/// (Whisper's weights ship as f16; on the `avx2-f16` and `avx512` kernel paths they are multiplied
+/// there, never copied), else converted to f32.
 enum TorchWeight {
     F16 {
         rows: crate::weights::F16Values,

@@ -162,7 +162,7 @@ mod tests {
         let b = Array::from_shape_fn(6, |o| o as f32 * 0.01);
         let from_f16 = Conv1d::from_torch_f16(values, [6, 5, 3], b.clone(), 1, 1);
         let from_f32 = Conv1d::from_torch(w.mapv(half::f16::to_f32).view(), b, 1, 1);
-        // 1 row takes the panels, 300 the f16 row kernel on the `avx2-f16` path.
+        // 1 row takes the panels, 300 the f16 row kernel on the `avx2-f16` and `avx512` paths.
         for len in [1, 300] {
             let x = Array::from_shape_fn((1, len, 5), |(_, t, c)| ((t * 3 + c) % 7) as f32 * 0.1);
             let (a, b) = (

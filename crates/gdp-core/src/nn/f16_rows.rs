@@ -3,17 +3,18 @@
 //! Whisper's weights ship as f16. To multiply them, the `gemm` crate needs them in f32: for the base
 //! encoder 80 MB of fresh memory (its page faults and the conversion were a quarter of a 5 s clip's
 //! process on an AVX2 CPU), which `gemm` then packs again on every product. Here each output is the
-//! dot product of an input row and a weight row, both contiguous along K: each call takes two
-//! input rows and six weight rows, twelve 8-lane accumulators of the 16 registers. Rows are taken
+//! dot product of an input row and a weight row, both contiguous along K: each call takes a few
+//! input rows and six weight rows ([`Lanes`]: with AVX2 two rows, twelve 8-lane accumulators of
+//! the 16 registers; with AVX-512 four rows, 24 16-lane accumulators of the 32). Rows are taken
 //! in blocks that stay in L2 while the weights stream past them once per block, K in blocks whose
 //! six weight rows, widened to f32 once per row block (F16C, exact), stay in L1 for every call.
 //! (Three rows by four weights, widened in the loop, needed all 16 registers: the compiler spilled
 //! and shuffled them, and the product ran at half the `gemm` crate's rate.)
 //!
-//! Each output is summed in one fixed order (eight lanes over a K block, the lanes added pairwise,
-//! the K remainder after them, block after block), so the result depends neither on the row count
-//! nor on how outputs are split between threads; it differs from `gemm`'s and the panels' sums in
-//! rounding only.
+//! Each output is summed in one fixed order for each [`Lanes`] (the lanes over a K block, the lanes
+//! added pairwise, the K remainder after them, block after block), so the result depends neither on
+//! the row count nor on how outputs are split between threads; it differs from `gemm`'s, the panels'
+//! and the other lane width's sums in rounding only.
 
 use half::f16;
 use ndarray::{ArrayView2, ArrayViewMut2, Axis};
@@ -25,22 +26,53 @@ const ROW_BLOCK: usize = 128;
 /// Weight columns per block: six rows of 512, widened to f32 (12 KB), stay in L1 while a row block
 /// walks them.
 const K_BLOCK: usize = 512;
-/// Input rows and weight rows per kernel call.
-const ROWS: usize = 2;
+/// Weight rows per kernel call (input rows: [`Lanes::rows`]).
 const OUTS: usize = 6;
 /// A product is split over the pool's threads, by outputs, from this many multiply-adds on.
 const PARALLEL_MIN_MACS: usize = 1 << 21;
 
-/// Whether this CPU runs the kernel (AVX2, FMA and F16C: the AVX2 panels' requirement).
-pub fn available() -> bool {
-    super::avx2_panels::available()
+/// The vector width the kernel multiplies with.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Lanes {
+    /// Eight lanes: AVX2, FMA and F16C (the AVX2 panels' requirement).
+    Avx2,
+    /// Sixteen lanes: AVX-512F and AVX-512VL beside those.
+    Avx512,
+}
+
+impl Lanes {
+    /// Whether this CPU runs the kernel at this width.
+    pub fn available(self) -> bool {
+        let avx2 = super::avx2_panels::available();
+        match self {
+            Lanes::Avx2 => avx2,
+            Lanes::Avx512 => avx2 && super::few_rows::available() && avx512vl(),
+        }
+    }
+
+    /// Input rows per kernel call: as many as leave room, beside their `OUTS` accumulators each,
+    /// for the input rows' vectors and one weight vector in the registers.
+    fn rows(self) -> usize {
+        match self {
+            Lanes::Avx2 => 2,
+            Lanes::Avx512 => 4,
+        }
+    }
+}
+
+/// Whether the CPU has AVX-512VL (std caches the detection).
+fn avx512vl() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    return std::arch::is_x86_feature_detected!("avx512vl");
+    #[cfg(not(target_arch = "x86_64"))]
+    false
 }
 
 /// `out = x · wᵀ`: `x` `[M, K]` (any strides), `w` the `[N, K]` rows of a weight in row-major
-/// order, `out` `[M, N]` with unit column stride. Panics if the shapes disagree or the CPU lacks
-/// [`available`]'s features (callers check both: a kernel path that selects this kernel requires
-/// them).
-pub fn matmul(x: ArrayView2<f32>, w: &[f16], mut out: ArrayViewMut2<f32>) {
+/// order, `out` `[M, N]` with unit column stride, multiplied `lanes` wide. Panics if the shapes
+/// disagree or the CPU lacks the `lanes` (callers check both: a kernel path that selects this
+/// kernel requires them).
+pub fn matmul(lanes: Lanes, x: ArrayView2<f32>, w: &[f16], mut out: ArrayViewMut2<f32>) {
     let (m, k) = x.dim();
     let n = out.ncols();
     assert!(
@@ -49,7 +81,10 @@ pub fn matmul(x: ArrayView2<f32>, w: &[f16], mut out: ArrayViewMut2<f32>) {
         w.len(),
         out.dim()
     );
-    assert!(available(), "f16_rows::matmul needs AVX2, FMA and F16C");
+    assert!(
+        lanes.available(),
+        "f16_rows::matmul: this CPU lacks {lanes:?}"
+    );
     if m == 0 || n == 0 {
         return;
     }
@@ -60,14 +95,14 @@ pub fn matmul(x: ArrayView2<f32>, w: &[f16], mut out: ArrayViewMut2<f32>) {
         out.axis_chunks_iter_mut(Axis(1), split)
             .into_par_iter()
             .enumerate()
-            .for_each(|(i, o)| serial(x.view(), &w[i * split * k..], o));
+            .for_each(|(i, o)| serial(lanes, x.view(), &w[i * split * k..], o));
     } else {
-        serial(x.view(), w, out);
+        serial(lanes, x.view(), w, out);
     }
 }
 
 /// [`matmul`] on this thread, for as many outputs as `out` has columns (the first rows of `w`).
-fn serial(x: ArrayView2<f32>, w: &[f16], mut out: ArrayViewMut2<f32>) {
+fn serial(lanes: Lanes, x: ArrayView2<f32>, w: &[f16], mut out: ArrayViewMut2<f32>) {
     let (m, k) = x.dim();
     let n = out.ncols();
     let x = x.as_slice().expect("standard layout");
@@ -87,9 +122,9 @@ fn serial(x: ArrayView2<f32>, w: &[f16], mut out: ArrayViewMut2<f32>) {
                     // SAFETY: `matmul` checked the CPU.
                     unsafe { widen(&w[from..from + k_len], &mut row[..k_len]) };
                 }
-                for r0 in (m0..m1).step_by(ROWS) {
+                for r0 in (m0..m1).step_by(lanes.rows()) {
                     let call = Call {
-                        rows: (m1 - r0).min(ROWS),
+                        rows: (m1 - r0).min(lanes.rows()),
                         outs,
                         k_len,
                         x: &x[r0 * k + k0..],
@@ -104,7 +139,7 @@ fn serial(x: ArrayView2<f32>, w: &[f16], mut out: ArrayViewMut2<f32>) {
                     // SAFETY: `matmul` checked the CPU; `call.x` holds `rows` rows of stride K from
                     // (r0, k0) with `k_len` values each, `call.w` `outs` rows of `k_len`, and `outs`
                     // columns of `rows` rows of `out` from (r0, n0) lie inside the view.
-                    unsafe { product(&call) };
+                    unsafe { product(lanes, &call) };
                 }
             }
         }
@@ -144,33 +179,32 @@ struct Call<'a> {
 
 /// The kernel compiled for `call`'s row and output counts, so its accumulators stay in registers.
 ///
-/// SAFETY: the CPU has AVX2 and FMA, and `call`'s slices and `out` hold what [`Call`] says.
-unsafe fn product(call: &Call) {
+/// SAFETY: the CPU has the `lanes`, and `call`'s slices and `out` hold what [`Call`] says.
+unsafe fn product(lanes: Lanes, call: &Call) {
     #[cfg(target_arch = "x86_64")]
     // SAFETY: passed on from the caller.
     unsafe {
         macro_rules! by_shape {
-            ($(($r:literal, $c:literal)),*) => {
-                match (call.rows, call.outs) {
-                    $(($r, $c) => avx2::dot_block::<$r, $c>(call),)*
-                    (r, c) => unreachable!("a call of {r} rows and {c} outputs"),
+            ($lanes:ident, [$($r:literal),*]) => {
+                by_shape!(@rows $lanes, [$($r),*], [6, 5, 4, 3, 2, 1])
+            };
+            (@rows $lanes:ident, [$($r:literal),*], $cs:tt) => {
+                match call.rows {
+                    $($r => by_shape!(@outs $lanes, $r, $cs),)*
+                    r => unreachable!("a call of {r} rows"),
+                }
+            };
+            (@outs $lanes:ident, $r:literal, [$($c:literal),*]) => {
+                match call.outs {
+                    $($c => $lanes::dot_block::<$r, $c>(call),)*
+                    c => unreachable!("a call of {c} outputs"),
                 }
             };
         }
-        by_shape!(
-            (2, 6),
-            (2, 5),
-            (2, 4),
-            (2, 3),
-            (2, 2),
-            (2, 1),
-            (1, 6),
-            (1, 5),
-            (1, 4),
-            (1, 3),
-            (1, 2),
-            (1, 1)
-        )
+        match lanes {
+            Lanes::Avx2 => by_shape!(avx2, [2, 1]),
+            Lanes::Avx512 => by_shape!(avx512, [4, 3, 2, 1]),
+        }
     }
     #[cfg(not(target_arch = "x86_64"))]
     unreachable!("no f16 row kernel off x86-64 ({} rows)", call.rows);
@@ -213,7 +247,7 @@ mod avx2 {
     /// The sums of `C` ≤ 8 accumulators, in the first `C` of eight.
     #[inline]
     #[target_feature(enable = "avx2")]
-    unsafe fn sums<const C: usize>(a: [__m256; C]) -> [f32; 8] {
+    pub(super) unsafe fn sums<const C: usize>(a: [__m256; C]) -> [f32; 8] {
         let mut all = [_mm256_setzero_ps(); 8];
         all[..C].copy_from_slice(&a);
         let mut s = [0.0f32; 8];
@@ -279,6 +313,106 @@ mod avx2 {
     }
 }
 
+#[cfg(target_arch = "x86_64")]
+mod avx512 {
+    use std::arch::x86_64::*;
+
+    use super::Call;
+
+    const LANES: usize = 16;
+
+    /// The eight sums of a 16-lane accumulator's lane pairs (i, i + 8).
+    ///
+    /// SAFETY: the CPU has AVX-512F and AVX-512VL.
+    #[inline]
+    #[target_feature(enable = "avx512f,avx512vl")]
+    unsafe fn halves(a: __m512) -> __m256 {
+        let high = _mm512_extractf64x4_pd::<1>(_mm512_castps_pd(a));
+        _mm256_add_ps(_mm512_castps512_ps256(a), _mm256_castpd_ps(high))
+    }
+
+    /// `$body` for each index `$i` below `$n`, written out, so that every accumulator has a constant
+    /// index and stays in a register (loops over 4 × 6 were left rolled).
+    macro_rules! each {
+        ($i:ident < $n:expr, [$($k:literal),*], $body:block) => {
+            $(if $k < $n {
+                let $i = $k;
+                $body
+            })*
+        };
+    }
+
+    /// As [`super::avx2::dot_block`], sixteen lanes wide, for R ≤ 4 rows and C ≤ 6 outputs; the K
+    /// remainder is one masked step (its missing lanes load as zeros, which add nothing).
+    ///
+    /// AVX-512VL lets the 256-bit additions that fold the accumulators at the end read registers
+    /// 16–31: without it those additions are VEX-encoded, which reaches only registers 0–15, so
+    /// the allocator kept every accumulator there and spilled in the loop (at the AVX2 kernel's
+    /// rate, no faster).
+    #[target_feature(enable = "avx512f,avx512vl,avx2,fma")]
+    pub(super) unsafe fn dot_block<const R: usize, const C: usize>(b: &Call) {
+        let Call {
+            k_len,
+            x,
+            x_rs,
+            w,
+            w_rs,
+            out,
+            o_rs,
+            accumulate,
+            ..
+        } = *b;
+        debug_assert!(R == b.rows && C == b.outs && R <= 4 && C <= 6);
+        debug_assert!(x.len() >= (R - 1) * x_rs + k_len && w.len() >= (C - 1) * w_rs + k_len);
+        let whole = k_len / LANES * LANES;
+        let tail: __mmask16 = ((1u32 << (k_len - whole)) - 1) as __mmask16;
+        // SAFETY: the caller guarantees AVX-512F, AVX-512VL, AVX2 and FMA, that `x` holds R rows
+        // of `k_len` at stride `x_rs` and `w` C rows of `k_len` at stride `w_rs` (checked above in
+        // debug builds), so every full load below `whole` is inside them and the masked loads read
+        // only lanes below `k_len`, and that `out` has R rows of C columns from here.
+        unsafe {
+            let (xp, wp) = (x.as_ptr(), w.as_ptr());
+            let mut acc = [[_mm512_setzero_ps(); C]; R];
+            let mut xv = [_mm512_setzero_ps(); R];
+            let mut kk = 0;
+            while kk < whole {
+                each!(r < R, [0, 1, 2, 3], {
+                    xv[r] = _mm512_loadu_ps(xp.add(r * x_rs + kk));
+                });
+                each!(c < C, [0, 1, 2, 3, 4, 5], {
+                    let wv = _mm512_loadu_ps(wp.add(c * w_rs + kk));
+                    each!(r < R, [0, 1, 2, 3], {
+                        acc[r][c] = _mm512_fmadd_ps(xv[r], wv, acc[r][c]);
+                    });
+                });
+                kk += LANES;
+            }
+            if whole < k_len {
+                each!(r < R, [0, 1, 2, 3], {
+                    xv[r] = _mm512_maskz_loadu_ps(tail, xp.add(r * x_rs + kk));
+                });
+                each!(c < C, [0, 1, 2, 3, 4, 5], {
+                    let wv = _mm512_maskz_loadu_ps(tail, wp.add(c * w_rs + kk));
+                    each!(r < R, [0, 1, 2, 3], {
+                        acc[r][c] = _mm512_fmadd_ps(xv[r], wv, acc[r][c]);
+                    });
+                });
+            }
+            for (r, acc_r) in acc.into_iter().enumerate() {
+                let mut folded = [_mm256_setzero_ps(); C];
+                each!(c < C, [0, 1, 2, 3, 4, 5], {
+                    folded[c] = halves(acc_r[c]);
+                });
+                let sums = super::avx2::sums::<C>(folded);
+                for (c, sum) in sums.into_iter().enumerate().take(C) {
+                    let o = out.offset(r as isize * o_rs).add(c);
+                    *o = if accumulate { *o + sum } else { sum };
+                }
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -302,18 +436,39 @@ mod tests {
         })
     }
 
+    /// The lane widths this CPU runs; each one it lacks is reported as not run.
+    fn lanes_here(test: &str) -> Vec<Lanes> {
+        [Lanes::Avx2, Lanes::Avx512]
+            .into_iter()
+            .filter(|&lanes| {
+                lanes.available() || {
+                    crate::testing::not_run(
+                        &format!("{test} ({lanes:?})"),
+                        "this CPU lacks the lanes' instructions",
+                    );
+                    false
+                }
+            })
+            .collect()
+    }
+
     #[test]
     fn matches_a_sum_in_f64_for_every_remainder_of_rows_outputs_and_k() {
-        if !available() {
-            return crate::testing::not_run("f16 row kernel", "this CPU lacks AVX2, FMA or F16C");
-        }
         let (one, two) = (crate::testing::pool(1), crate::testing::pool(2));
+        for lanes in lanes_here("f16 row kernel") {
+            sums_match_f64(lanes, &one, &two);
+        }
+    }
+
+    fn sums_match_f64(lanes: Lanes, one: &rayon::ThreadPool, two: &rayon::ThreadPool) {
         for (m, n, k) in [
             (1, 1, 1),
             (2, 3, 7),
             (3, 4, 8),
             (4, 5, 9),
+            (5, 7, 17),
             (7, 9, 0),
+            (6, 6, 31),
             (100, 13, 513),
             (97, 64, 1100),
             (200, 40, 300),
@@ -321,40 +476,47 @@ mod tests {
             let (x, w) = inputs(m, n, k);
             let want = naive(&x, &w, n);
             let mut got = Array2::from_elem((m, n), f32::NAN);
-            one.install(|| matmul(x.view(), &w, got.view_mut()));
+            one.install(|| matmul(lanes, x.view(), &w, got.view_mut()));
             let err = (&got.mapv(f64::from) - &want)
                 .mapv(f64::abs)
                 .fold(0.0f64, |a, &v| a.max(v));
             assert!(
                 err < 1e-4 * (k as f64).max(1.0).sqrt(),
-                "[{m}, {k}] · [{n}, {k}]: max error {err}"
+                "{lanes:?}: [{m}, {k}] · [{n}, {k}]: max error {err}"
             );
             // The same bits split over two threads, and for a column-major input.
             let mut split = Array2::zeros((m, n));
-            two.install(|| matmul(x.view(), &w, split.view_mut()));
-            assert_eq!(split, got, "[{m}, {k}] · [{n}, {k}] on two threads");
+            two.install(|| matmul(lanes, x.view(), &w, split.view_mut()));
+            assert_eq!(
+                split, got,
+                "{lanes:?}: [{m}, {k}] · [{n}, {k}] on two threads"
+            );
             let column_major = x.t().as_standard_layout().into_owned().reversed_axes();
             let mut from_columns = Array2::zeros((m, n));
-            one.install(|| matmul(column_major.view(), &w, from_columns.view_mut()));
+            one.install(|| matmul(lanes, column_major.view(), &w, from_columns.view_mut()));
             assert_eq!(
                 from_columns, got,
-                "[{m}, {k}] · [{n}, {k}] from a column-major input"
+                "{lanes:?}: [{m}, {k}] · [{n}, {k}] from a column-major input"
             );
         }
     }
 
     #[test]
     fn a_row_gets_the_same_bits_whatever_rows_are_beside_it() {
-        if !available() {
-            return crate::testing::not_run("f16 row kernel", "this CPU lacks AVX2, FMA or F16C");
-        }
         let (x, w) = inputs(250, 11, 600);
-        let mut all = Array2::zeros((250, 11));
-        matmul(x.view(), &w, all.view_mut());
-        for r in [0, 1, 127, 128, 129, 249] {
-            let mut one = Array2::zeros((1, 11));
-            matmul(x.slice(ndarray::s![r..r + 1, ..]), &w, one.view_mut());
-            assert_eq!(one.row(0), all.row(r), "row {r}");
+        for lanes in lanes_here("f16 row kernel, a row alone") {
+            let mut all = Array2::zeros((250, 11));
+            matmul(lanes, x.view(), &w, all.view_mut());
+            for r in [0, 1, 2, 3, 127, 128, 129, 249] {
+                let mut one = Array2::zeros((1, 11));
+                matmul(
+                    lanes,
+                    x.slice(ndarray::s![r..r + 1, ..]),
+                    &w,
+                    one.view_mut(),
+                );
+                assert_eq!(one.row(0), all.row(r), "{lanes:?}: row {r}");
+            }
         }
     }
 }

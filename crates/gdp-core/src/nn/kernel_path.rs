@@ -6,8 +6,8 @@
 //! bit with each other; the `gemm` crate blocks its sums otherwise (and picks AVX-512 or AVX2 inside
 //! itself, which no switch here changes), and AMX rounds inputs to bf16. Products of more rows than
 //! a panel kernel takes, and products of activations by activations (attention), go to the `gemm`
-//! crate on every path, but for weights read as f16 from their file on `avx2-f16`, which
-//! [`super::f16_rows`] multiplies where they lie.
+//! crate on every path, but for weights read as f16 from their file on `avx2-f16` and `avx512`,
+//! which [`super::f16_rows`] multiplies where they lie.
 //!
 //! By default (`GDP_KERNELS` unset or `auto`) the widest path the CPU has is taken: AMX, else
 //! AVX-512 panels, else AVX2 panels with f16 weights where they are exact, else `gemm` alone.
@@ -24,7 +24,8 @@ pub enum KernelPath {
     /// AVX2 + FMA panels, weights held as f16 where every value is exactly one (Whisper's), and
     /// weights stored as f16 in their file multiplied there when products have more rows.
     Avx2F16,
-    /// AVX-512 panels of 64 columns (`few_rows`), weights in f32.
+    /// AVX-512 panels of 64 columns (`few_rows`), weights in f32, and weights stored as f16 in
+    /// their file multiplied there, sixteen lanes wide, when products have more rows.
     Avx512,
     /// AVX-512 panels, and bf16 AMX tiles for the layers that opt in (Whisper's dense layers).
     Amx,
@@ -117,10 +118,16 @@ impl KernelPath {
         self != KernelPath::Avx2F32
     }
 
-    /// Whether products of more rows than the panels take multiply f16 weights where their file
-    /// holds them ([`super::f16_rows`]) instead of by `gemm` on an f32 copy.
-    pub(super) fn multiplies_f16_rows(self) -> bool {
-        self == KernelPath::Avx2F16
+    /// The lanes with which products of more rows than the panels take multiply f16 weights where
+    /// their file holds them ([`super::f16_rows`]); `None` where `gemm` multiplies an f32 copy.
+    /// (Not on `amx`, whose tiles need the f32 copy and which no CPU here has had since the f16
+    /// row kernel exists to measure it.)
+    pub(super) fn f16_row_lanes(self) -> Option<super::f16_rows::Lanes> {
+        match self {
+            KernelPath::Avx2F16 => Some(super::f16_rows::Lanes::Avx2),
+            KernelPath::Avx512 => Some(super::f16_rows::Lanes::Avx512),
+            KernelPath::Gemm | KernelPath::Avx2F32 | KernelPath::Amx => None,
+        }
     }
 }
 

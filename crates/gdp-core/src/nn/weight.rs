@@ -18,8 +18,8 @@ use crate::weights::F16Values;
 /// tiles if the layer opted in ([`Weight::with_bf16_tiles`]) and the path is `amx`; else, up to the
 /// panel kernel's row limit (32 rows with AVX-512, 128 with AVX2), the panels of [`panels`] (packed on the first such product, so layers that only
 /// ever see many rows never pay for them; in f16 where every weight is exactly an f16 and the
-/// kernel reads f16); else, for a weight read in place as f16 from its file on the `avx2-f16` path,
-/// [`super::f16_rows`]; else the `gemm` crate.
+/// kernel reads f16); else, for a weight read in place as f16 from its file on the `avx2-f16` and
+/// `avx512` paths, [`super::f16_rows`]; else the `gemm` crate.
 #[derive(Debug, Clone)]
 pub struct Weight {
     values: Values,
@@ -56,7 +56,7 @@ impl Weight {
         });
         // On the paths whose long products need the f32 matrix it is made here, where a loader
         // converts its layers in parallel, rather than on one thread at the first product.
-        if !super::kernel_path::selected().multiplies_f16_rows() {
+        if super::kernel_path::selected().f16_row_lanes().is_none() {
             weight.matrix();
         }
         weight
@@ -149,9 +149,11 @@ impl Weight {
             }
         }
         if let Values::F16Rows { rows, .. } = &self.values {
-            if super::kernel_path::selected().multiplies_f16_rows() && out.strides()[1] == 1 {
-                super::f16_rows::matmul(x, rows.as_slice(), out.view_mut());
-                return add_bias_and_activate(out, bias, act);
+            if let Some(lanes) = super::kernel_path::selected().f16_row_lanes() {
+                if out.strides()[1] == 1 {
+                    super::f16_rows::matmul(lanes, x, rows.as_slice(), out.view_mut());
+                    return add_bias_and_activate(out, bias, act);
+                }
             }
         }
         matmul_into(x, self.matrix().view(), bias, act, out);
@@ -181,8 +183,8 @@ mod tests {
                 ("column-major", Weight::new(column_major)),
                 ("f16 rows in place", Weight::from_f16_rows(torch_rows, 90, 70)),
             ];
-            // Few rows take the panels, many `gemm` (or, for the f16 rows on `avx2-f16`, the f16
-            // row kernel).
+            // Few rows take the panels, many `gemm` (or, for the f16 rows on `avx2-f16` and
+            // `avx512`, the f16 row kernel).
             for (layout, weight) in layouts {
                 assert_eq!(weight.dims(), (70, 90), "{layout}");
                 for rows in [1, 4, 32, 33, 100, 128, 129, 300] {

@@ -177,6 +177,18 @@ struct Call<'a> {
     accumulate: bool,
 }
 
+impl Call<'_> {
+    /// In debug builds, that a kernel compiled for `rows × outs` (at most `max`) gets such a call
+    /// and that its slices hold what it reads.
+    fn debug_check(&self, rows: usize, outs: usize, max: (usize, usize)) {
+        debug_assert!(rows == self.rows && outs == self.outs && rows <= max.0 && outs <= max.1);
+        debug_assert!(
+            self.x.len() >= (rows - 1) * self.x_rs + self.k_len
+                && self.w.len() >= (outs - 1) * self.w_rs + self.k_len
+        );
+    }
+}
+
 /// The kernel compiled for `call`'s row and output counts, so its accumulators stay in registers.
 ///
 /// SAFETY: the CPU has the `lanes`, and `call`'s slices and `out` hold what [`Call`] says.
@@ -276,8 +288,7 @@ mod avx2 {
             accumulate,
             ..
         } = *b;
-        debug_assert!(R == b.rows && C == b.outs && C <= 8);
-        debug_assert!(x.len() >= (R - 1) * x_rs + k_len && w.len() >= (C - 1) * w_rs + k_len);
+        b.debug_check(R, C, (R, 8));
         let whole = k_len / 8 * 8;
         // SAFETY: the caller guarantees AVX2 and FMA, that `x` holds R rows of `k_len` at stride
         // `x_rs` and `w` C rows of `k_len` at stride `w_rs` (checked above in debug builds), so
@@ -351,27 +362,16 @@ mod avx512 {
     /// rate, no faster).
     #[target_feature(enable = "avx512f,avx512vl,avx2,fma")]
     pub(super) unsafe fn dot_block<const R: usize, const C: usize>(b: &Call) {
-        let Call {
-            k_len,
-            x,
-            x_rs,
-            w,
-            w_rs,
-            out,
-            o_rs,
-            accumulate,
-            ..
-        } = *b;
-        debug_assert!(R == b.rows && C == b.outs && R <= 4 && C <= 6);
-        debug_assert!(x.len() >= (R - 1) * x_rs + k_len && w.len() >= (C - 1) * w_rs + k_len);
+        b.debug_check(R, C, (4, 6));
+        let (k_len, x_rs, w_rs) = (b.k_len, b.x_rs, b.w_rs);
         let whole = k_len / LANES * LANES;
         let tail: __mmask16 = ((1u32 << (k_len - whole)) - 1) as __mmask16;
-        // SAFETY: the caller guarantees AVX-512F, AVX-512VL, AVX2 and FMA, that `x` holds R rows
-        // of `k_len` at stride `x_rs` and `w` C rows of `k_len` at stride `w_rs` (checked above in
-        // debug builds), so every full load below `whole` is inside them and the masked loads read
-        // only lanes below `k_len`, and that `out` has R rows of C columns from here.
+        // SAFETY: the caller guarantees AVX-512F, AVX-512VL, AVX2 and FMA, that `b.x` holds R
+        // rows of `k_len` at stride `x_rs` and `b.w` C rows of `k_len` at stride `w_rs` (checked
+        // above in debug builds), so every full load below `whole` is inside them and the masked
+        // loads read only lanes below `k_len`, and that `b.out` has R rows of C columns from here.
         unsafe {
-            let (xp, wp) = (x.as_ptr(), w.as_ptr());
+            let (xp, wp) = (b.x.as_ptr(), b.w.as_ptr());
             let mut acc = [[_mm512_setzero_ps(); C]; R];
             let mut xv = [_mm512_setzero_ps(); R];
             let mut kk = 0;
@@ -405,8 +405,8 @@ mod avx512 {
                 });
                 let sums = super::avx2::sums::<C>(folded);
                 for (c, sum) in sums.into_iter().enumerate().take(C) {
-                    let o = out.offset(r as isize * o_rs).add(c);
-                    *o = if accumulate { *o + sum } else { sum };
+                    let o = b.out.offset(r as isize * b.o_rs).add(c);
+                    *o = if b.accumulate { *o + sum } else { sum };
                 }
             }
         }

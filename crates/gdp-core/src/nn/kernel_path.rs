@@ -119,13 +119,15 @@ impl KernelPath {
     }
 
     /// The lanes with which products of more rows than the panels take multiply f16 weights where
-    /// their file holds them ([`super::f16_rows`]); `None` where `gemm` multiplies an f32 copy.
-    /// (Not on `amx`, whose tiles need the f32 copy and which no CPU here has had since the f16
-    /// row kernel exists to measure it.)
+    /// their file holds them ([`super::f16_rows`]); `None` where `gemm` multiplies an f32 copy:
+    /// on `amx`, whose tiles need the f32 copy (and which no CPU here has had since the f16 row
+    /// kernel exists to measure it), and on `avx512` where the CPU lacks AVX-512VL (the first
+    /// Xeon Phi), which the sixteen-lane kernel needs beside AVX-512F.
     pub(super) fn f16_row_lanes(self) -> Option<super::f16_rows::Lanes> {
+        use super::f16_rows::Lanes;
         match self {
-            KernelPath::Avx2F16 => Some(super::f16_rows::Lanes::Avx2),
-            KernelPath::Avx512 => Some(super::f16_rows::Lanes::Avx512),
+            KernelPath::Avx2F16 => Some(Lanes::Avx2),
+            KernelPath::Avx512 => Some(Lanes::Avx512).filter(|lanes| lanes.available()),
             KernelPath::Gemm | KernelPath::Avx2F32 | KernelPath::Amx => None,
         }
     }
@@ -224,6 +226,12 @@ mod tests {
             KernelPath::Avx2F16.available(),
             KernelPath::Avx2F32.available()
         );
+        // A path that multiplies f16 rows does so with lanes this CPU runs.
+        for p in KernelPath::ALL.into_iter().filter(|p| p.available()) {
+            if let Some(lanes) = p.f16_row_lanes() {
+                assert!(lanes.available(), "{p} multiplies f16 rows with {lanes:?}");
+            }
+        }
     }
 
     #[test]

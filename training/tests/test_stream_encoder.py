@@ -47,7 +47,8 @@ def test_the_torch_encoder_is_the_rust_one(tmp_path, f32_kernel_path):
 
 
 def twin_frames(net, window: StreamWindow) -> np.ndarray:
-    """[T, N, 3] displacements of the twin of the stream, in style S00."""
+    """[T, N, 3] displacements of the twin of the stream, in the model's default style (as `gdp stream`
+    animates when no style is asked for)."""
     cfg = net.cfg
     windows = stream_windows(
         WhisperEncoder.load(WHISPER),
@@ -55,7 +56,8 @@ def twin_frames(net, window: StreamWindow) -> np.ndarray:
         window,
         GdpNetWindowing(cfg.window_frames, cfg.past_frames, cfg.fps, cfg.feature_fps),
     )
-    style = torch.nn.functional.one_hot(torch.zeros(len(windows), dtype=torch.long), cfg.num_subjects).float()
+    subject = torch.full((len(windows),), cfg.default_style_index, dtype=torch.long)
+    style = torch.nn.functional.one_hot(subject, cfg.num_subjects).float()
     with torch.no_grad():
         return net(windows, style).numpy().reshape(len(windows), -1, 3)
 
@@ -95,10 +97,11 @@ def test_the_twin_streams_what_gdp_stream_does(tmp_path, hop_s, right_s, f32_ker
     )
     assert rust.shape == twin.shape
     # The twin normalises each pass's log-mel to the whole clip's running peak, the stream to the
-    # peak of the passes so far. Measured (Zen 3, gemm / avx2-f32 / avx2-f16): mean 0.0004 mm, max
-    # 0.0084-0.0088 mm; bounds 0.002 / 0.03 mm. Without the blend the twin is 0.013-0.016 mm off on
-    # average (max 0.72-0.98 mm): the bounds sit below PASS_BLEND's effect, so the twin's copy of
-    # the constant is tested, and the unblended twin must be at least 3x further off.
+    # peak of the passes so far. Measured (Zen 5, every path, the default style S07): mean 0.0009 mm,
+    # max 0.024 mm (Zen 3 in S00, the default before: 0.0004 / 0.0088 mm); bounds 0.002 / 0.03 mm.
+    # Without the blend the twin is 0.029-0.033 mm off on average (max 1.8-2.4 mm): the bounds sit
+    # below PASS_BLEND's effect, so the twin's copy of the constant is tested, and the unblended
+    # twin must be at least 3x further off.
     gap = np.linalg.norm(rust - (rest + twin), axis=-1)
     gap_unblended = np.linalg.norm(rust - (rest + twin_unblended), axis=-1)
     print(

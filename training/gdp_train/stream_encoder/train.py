@@ -97,6 +97,7 @@ class AnimationLoss:
         cfg = self.model.cfg
         self.net = GdpNetWindowing(cfg.window_frames, cfg.past_frames, cfg.fps, cfg.feature_fps)
         self.subjects = cfg.num_subjects
+        self.default_style = cfg.default_style_index
         self.window = window
         from ..corpus.rig import load_mediapipe
 
@@ -172,9 +173,10 @@ class AnimationLoss:
         return anim, lips, 0.5 * (scaled_mse(got_lo, want_lo, scale) + scaled_mse(got_hi, want_hi, scale))
 
     def animate(self, windows: torch.Tensor) -> torch.Tensor:
-        """GdpNet windows [T, W, D] -> the offline model's displacements [T, N, 3] in style 0 (what
-        `gdp stream` shows by default)."""
-        style = torch.nn.functional.one_hot(torch.zeros(len(windows), dtype=torch.long), self.subjects).float()
+        """GdpNet windows [T, W, D] -> the offline model's displacements [T, N, 3] in its default
+        style (what `gdp stream` shows when no style is asked for)."""
+        subject = torch.full((len(windows),), self.default_style, dtype=torch.long)
+        style = torch.nn.functional.one_hot(subject, self.subjects).float()
         return self.model(windows, style).reshape(len(windows), -1, 3)
 
     def lip_sync(self, clips: list[Clip], displacements: list[torch.Tensor]) -> lipsync.LipSync:

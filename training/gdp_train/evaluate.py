@@ -17,16 +17,15 @@ import torch
 from . import lipsync
 from .metrics import lip_vertex_error_mm, vertex_distances
 from .data import Corpus, window_index
-from .model import load_gdpnet
+from .model import load_gdpnet, one_style
 
 
 def predict(model, seq, style: int) -> np.ndarray:
     """[T, N, 3] displacements the model makes for one sequence conditioned on training subject `style`."""
     n = len(seq.features)
     windows = torch.from_numpy(seq.features[window_index(n, model.cfg.window_frames, model.cfg.past_frames)])
-    one_hot = torch.nn.functional.one_hot(torch.full((n,), style), model.cfg.num_subjects).float()
     with torch.inference_mode():
-        return model(windows, one_hot).numpy().reshape(n, -1, 3)
+        return model(windows, one_style(style, n, model.cfg.num_subjects)).numpy().reshape(n, -1, 3)
 
 
 def errors(model, seqs, style: int, lips: np.ndarray) -> tuple[float, float, int]:

@@ -166,6 +166,11 @@ class GdpNet(nn.Module):
         return self.forward_with_latent(windows, style)[0]
 
 
+def one_style(style: int, n: int, num_subjects: int) -> torch.Tensor:
+    """[n, S]: n one-hot rows of training subject `style` (every frame conditioned on one subject)."""
+    return F.one_hot(torch.full((n,), style, dtype=torch.long), num_subjects).float()
+
+
 def save_gdpnet(model: GdpNet, path: str) -> None:
     """Writes the weights with the config in the metadata, exactly as gdp-core loads them."""
     from safetensors.torch import save_file

@@ -30,7 +30,7 @@ from . import distributed, losses
 from .device import pick_device
 from .metrics import vertex_distances
 from .data import Corpus, FrameData
-from .model import GdpNet, GdpNetConfig, save_gdpnet
+from .model import GdpNet, GdpNetConfig, one_style, save_gdpnet
 
 
 def pca_init(model: GdpNet, targets: torch.Tensor, k: int, max_frames: int = 20000, seed: int = 0) -> None:
@@ -55,11 +55,7 @@ def vertex_errors_mm(model: GdpNet, data: FrameData, style: int | None = None, b
     with torch.inference_mode():
         for i in range(0, len(data), batch):
             idx = torch.arange(i, min(i + batch, len(data)))
-            one_hot = (
-                data.one_hot(idx)
-                if style is None
-                else torch.nn.functional.one_hot(torch.full((len(idx),), style), data.num_subjects).float()
-            )
+            one_hot = data.one_hot(idx) if style is None else one_style(style, len(idx), data.num_subjects)
             pred = model(data.windows(idx).to(device), one_hot.to(device))
             out.append(vertex_distances(pred, data.targets[idx].to(device)).mean(dim=1).cpu())
     model.train()

@@ -11,7 +11,7 @@ import torch
 
 from gdp_train.audio_io import read_wav_mono, write_wav
 from gdp_train.features import ROOT, gdp_binary
-from gdp_train.model import load_gdpnet
+from gdp_train.model import load_gdpnet, one_style
 from gdp_train.stream_encoder import audio_set
 from gdp_train.stream_encoder import windows as stream_windows_module
 from gdp_train.stream_encoder.whisper_encoder import WhisperEncoder
@@ -56,8 +56,7 @@ def twin_frames(net, window: StreamWindow) -> np.ndarray:
         window,
         GdpNetWindowing(cfg.window_frames, cfg.past_frames, cfg.fps, cfg.feature_fps),
     )
-    subject = torch.full((len(windows),), cfg.default_style_index, dtype=torch.long)
-    style = torch.nn.functional.one_hot(subject, cfg.num_subjects).float()
+    style = one_style(cfg.default_style_index, len(windows), cfg.num_subjects)
     with torch.no_grad():
         return net(windows, style).numpy().reshape(len(windows), -1, 3)
 

@@ -36,8 +36,9 @@ def test_stream_matches_offline_on_real_speech(kernel_path):
         a, b = rec.recordings["offline"][audio], rec.recordings["stream"][audio]
         assert a.shape == b.shape, (a.shape, b.shape)
     assert max(rec.lookahead_ms) <= 200, rec.lookahead_ms  # issue 29: at most 200 ms
-    distances = [float(d.mean()) for d in rec.distances_mm().values()]
-    motion = list(rec.offline_motion_mm().values())
+    by_clip = {audio: float(d.mean()) for audio, d in rec.distances_mm().items()}
+    motion_by_clip = rec.offline_motion_mm()
+    distances, motion = list(by_clip.values()), [motion_by_clip[audio] for audio in by_clip]
     relative = [d / m for d, m in zip(distances, motion)]
     rows = {k: v.row() for k, v in scores.items()}
     jerk_ratio = float(np.concatenate(jerk["stream"]).mean() / np.concatenate(jerk["offline"]).mean())

@@ -45,6 +45,7 @@ from .. import lipsync
 from ..audio_io import read_wav_mono
 from ..corpus.alignments import read_phones_tsv
 from ..features import cache_path
+from ..model import load_gdpnet, one_style
 from .audio_set import OFFLINE_FRONT_END, PHONES
 from .whisper_encoder import WhisperEncoder
 from .windows import (
@@ -89,15 +90,12 @@ class AnimationLoss:
     builds them from the offline features."""
 
     def __init__(self, model_path: Path, window: StreamWindow):
-        from ..model import load_gdpnet
-
         self.model = load_gdpnet(str(model_path))
         for p in self.model.parameters():
             p.requires_grad_(False)
         cfg = self.model.cfg
         self.net = GdpNetWindowing(cfg.window_frames, cfg.past_frames, cfg.fps, cfg.feature_fps)
         self.subjects = cfg.num_subjects
-        self.default_style = cfg.default_style_index
         self.window = window
         from ..corpus.rig import load_mediapipe
 
@@ -175,8 +173,7 @@ class AnimationLoss:
     def animate(self, windows: torch.Tensor) -> torch.Tensor:
         """GdpNet windows [T, W, D] -> the offline model's displacements [T, N, 3] in its default
         style (what `gdp stream` shows when no style is asked for)."""
-        subject = torch.full((len(windows),), self.default_style, dtype=torch.long)
-        style = torch.nn.functional.one_hot(subject, self.subjects).float()
+        style = one_style(self.model.cfg.default_style_index, len(windows), self.subjects)
         return self.model(windows, style).reshape(len(windows), -1, 3)
 
     def lip_sync(self, clips: list[Clip], displacements: list[torch.Tensor]) -> lipsync.LipSync:

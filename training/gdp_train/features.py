@@ -48,8 +48,6 @@ def ensure_features(
     # A cache older than its clip is stale (the clip was re-generated).
     todo = [(a, o) for a, o in zip(audios, outs) if not o.exists() or o.stat().st_mtime < a.stat().st_mtime]
     if todo:
-        with tempfile.NamedTemporaryFile("w", suffix=".tsv", delete=False) as f:
-            f.writelines(f"{a}\t{o}\n" for a, o in todo)
         window = (
             []
             if encoder_window is None
@@ -57,21 +55,24 @@ def ensure_features(
         )
         weights = encoder_weights(front_end) if front_end.startswith("whisper") else None
         whisper = [] if weights is None else ["--whisper", str(weights)]
-        subprocess.run(
-            [
-                str(gdp_binary()),
-                "features",
-                "--front-end",
-                front_end,
-                *whisper,
-                "--noise",
-                noise,
-                *window,
-                "--list",
-                f.name,
-            ],
-            check=True,
-        )
+        with tempfile.TemporaryDirectory(prefix="gdp-features-") as scratch:
+            listing = Path(scratch) / "todo.tsv"
+            listing.write_text("".join(f"{a}\t{o}\n" for a, o in todo))
+            subprocess.run(
+                [
+                    str(gdp_binary()),
+                    "features",
+                    "--front-end",
+                    front_end,
+                    *whisper,
+                    "--noise",
+                    noise,
+                    *window,
+                    "--list",
+                    str(listing),
+                ],
+                check=True,
+            )
     return outs
 
 

@@ -102,8 +102,7 @@ mod tests {
 
     #[test]
     fn only_the_same_recipe_clip_and_bytes_count_as_done() {
-        let dir = std::env::temp_dir().join(format!("gdp-record-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap_or_else(|e| panic!("{e}"));
+        let dir = gdp_core::testing::Scratch::new("record");
         let out = dir.join("a.npy");
         std::fs::write(&out, b"made").unwrap_or_else(|e| panic!("{e}"));
         let r = recipe(&[("style", "0".into())]);
@@ -118,6 +117,5 @@ mod tests {
         assert!(!is_done(&out, &r, "clip"), "same size, other bytes");
         forget(&out).unwrap_or_else(|e| panic!("{e}"));
         assert!(!is_done(&out, &r, "clip"));
-        let _ = std::fs::remove_dir_all(&dir);
     }
 }

@@ -6,21 +6,20 @@
 
 mod clients;
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 
 use clients::{assert_valid_gltf, blender_import, checkout};
 use gdp_core::export::glb_builder::{GlbBuilder, ARRAY_BUFFER};
+use gdp_core::testing::Scratch;
 use gdp_core::Rig;
 use serde_json::{json, Value};
 
 /// The fox clip is 5.1 s: 306 frames at 60 fps.
 const FRAMES: usize = 306;
 
-fn temp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("gdp-export-{}-{name}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+fn temp(name: &str) -> Scratch {
+    Scratch::new(&format!("export-{name}"))
 }
 
 fn animate(args: &[&str], out: &Path) -> String {

@@ -50,10 +50,7 @@ fn animate(exe: &Path, cwd: &Path, assets_env: Option<&Path>) -> std::process::O
 
 #[test]
 fn installed_binary_uses_its_built_in_assets_the_installed_ones_then_gdp_assets() {
-    let root = std::env::temp_dir().join(format!("gdp-installed-{}", std::process::id()));
-    if root.exists() {
-        std::fs::remove_dir_all(&root).unwrap();
-    }
+    let root = gdp_core::testing::Scratch::new("installed");
     let prefix = root.join("prefix");
     let exe = install(&prefix);
     let work = root.join("work");
@@ -116,5 +113,4 @@ fn installed_binary_uses_its_built_in_assets_the_installed_ones_then_gdp_assets(
             && err.contains("GDP_ASSETS"),
         "{err}"
     );
-    std::fs::remove_dir_all(&root).unwrap();
 }

@@ -9,12 +9,10 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 use clients::checkout;
+use gdp_core::testing::Scratch;
 
-fn temp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("gdp-many-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+fn temp(name: &str) -> Scratch {
+    Scratch::new(&format!("many-{name}"))
 }
 
 /// `n` copies of the fox clip in `dir`, named clip0.wav, clip1.wav, …

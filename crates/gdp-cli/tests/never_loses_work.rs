@@ -12,13 +12,11 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 
 use clients::checkout;
+use gdp_core::testing::Scratch;
 use stream_support::{fox, fox_pcm, stream};
 
-fn temp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("gdp-nlw-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+fn temp(name: &str) -> Scratch {
+    Scratch::new(&format!("nlw-{name}"))
 }
 
 fn gdp(args: &[&str]) -> Output {
@@ -311,7 +309,7 @@ fn case_12_gdp_assets_is_the_only_folder_searched_when_set() {
     let empty = temp("c12");
     let o = Command::new(env!("CARGO_BIN_EXE_gdp"))
         .args(["animate", s(&fox()), "--out", s(&empty.join("x.npy"))])
-        .env("GDP_ASSETS", &empty)
+        .env("GDP_ASSETS", empty.as_os_str())
         .output()
         .unwrap();
     fails_saying(&o, &[s(&empty), "only it is searched"]);

@@ -14,8 +14,7 @@ use stream_support::{fox, fox_pcm, stream};
 fn stdin_pcm_becomes_json_lines_and_an_animation() {
     let clip = AudioClip::load(fox()).unwrap();
     let s16 = fox_pcm();
-    let dir = std::env::temp_dir().join(format!("gdp-stream-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = gdp_core::testing::Scratch::new("stream-cli");
     let out = dir.join("stream.npy");
     let done = stream(&["--out", out.to_str().unwrap()], s16.clone());
     let stderr = String::from_utf8_lossy(&done.stderr);
@@ -89,8 +88,7 @@ fn the_live_face_moves_as_the_offline_one_and_causally() {
     // The offline path reads the file whose samples the stream gets.
     let wav = fox();
     let s16 = fox_pcm();
-    let dir = std::env::temp_dir().join(format!("gdp-stream-motion-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = gdp_core::testing::Scratch::new("stream-motion");
     let json = dir.join("offline.json");
     let offline = Command::new(env!("CARGO_BIN_EXE_gdp"))
         .args([

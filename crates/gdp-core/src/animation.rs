@@ -119,7 +119,8 @@ mod tests {
         let a = Animation::from_displacements(&tri(), d, 60.0).unwrap();
         assert_eq!(a.frames[[1, 1, 0]], 1.0 + 13.0);
         assert_eq!(a.frame_at(1.0 / 60.0 + 1e-6)[[2, 1]], 1.0 + 17.0);
-        let dir = std::env::temp_dir().join(format!("gdp-anim-{}", std::process::id()));
+        let scratch = crate::testing::Scratch::new("anim");
+        let dir = scratch.join("frames"); // write_obj_sequence makes the folder
         assert_eq!(a.write_obj_sequence(&dir).unwrap(), 2);
         let back = Template::load(dir.join("frame_00001.obj")).unwrap();
         assert_eq!(back.vertices[1], [14.0, 14.0, 15.0]);

@@ -79,8 +79,7 @@ mod tests {
 
     #[test]
     fn only_our_frames_past_the_new_end_are_removed() {
-        let dir = std::env::temp_dir().join(format!("gdp-stale-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap_or_else(|e| panic!("{e}"));
+        let dir = crate::testing::Scratch::new("stale");
         for name in [
             "frame_00000.obj",
             "frame_00002.obj",
@@ -110,6 +109,5 @@ mod tests {
                 "notes.txt"
             ]
         );
-        let _ = std::fs::remove_dir_all(&dir);
     }
 }

@@ -103,7 +103,8 @@ mod tests {
 
     #[test]
     fn every_prefix_is_a_valid_array_of_the_frames_so_far() {
-        let path = std::env::temp_dir().join(format!("gdp-rec-{}.npy", std::process::id()));
+        let dir = crate::testing::Scratch::new("rec");
+        let path = dir.join("rec.npy");
         let mut rec = NpyRecorder::create(&path, 2).unwrap_or_else(|e| panic!("{e}"));
         let read = |p: &Path| {
             ndarray::Array3::<f32>::read_npy(File::open(p).unwrap_or_else(|e| panic!("{e}")))
@@ -122,6 +123,5 @@ mod tests {
         assert!(rec.push(&[[0.0; 3]]).is_err(), "a frame of another size");
         assert_eq!(rec.finish().ok(), Some(3));
         assert_eq!(header(usize::MAX, usize::MAX).len(), HEADER_BYTES);
-        let _ = std::fs::remove_file(&path);
     }
 }

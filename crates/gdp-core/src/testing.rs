@@ -1,11 +1,14 @@
 //! Helpers for this workspace's tests (not part of the library's API): running a test on every
-//! kernel path the CPU has, and saying out loud what did not run.
+//! kernel path the CPU has, saying out loud what did not run, and folders that do not outlive a
+//! test.
 //!
 //! Both write to the process's stderr directly rather than through `eprintln!`, which the test
 //! harness captures for passing tests: a path not run must show in the log of a green run.
 //! `scripts/test.sh` counts the `not run:` lines at the end.
 
 use std::io::Write;
+use std::ops::Deref;
+use std::path::Path;
 use std::process::Command;
 
 use crate::nn::kernel_path::{self, KernelPath};
@@ -22,6 +25,34 @@ fn say(line: &str) {
 /// reported, never passed in silence.
 pub fn not_run(what: &str, why: &str) {
     say(&format!("not run: {what}: {why}"));
+}
+
+/// A fresh folder for one test's files (`gdp-NAME-` and a random suffix, in the system's temporary
+/// folder), removed with everything in it when dropped: when the test returns or its assertion
+/// unwinds. Derefs to its path.
+pub struct Scratch(tempfile::TempDir);
+
+impl Scratch {
+    pub fn new(name: &str) -> Scratch {
+        let dir = tempfile::Builder::new()
+            .prefix(&format!("gdp-{name}-"))
+            .tempdir()
+            .unwrap_or_else(|e| panic!("a temporary folder for {name}: {e}"));
+        Scratch(dir)
+    }
+}
+
+impl Deref for Scratch {
+    type Target = Path;
+    fn deref(&self) -> &Path {
+        self.0.path()
+    }
+}
+
+impl AsRef<Path> for Scratch {
+    fn as_ref(&self) -> &Path {
+        self.0.path()
+    }
 }
 
 /// A pool of `threads` workers for a test that compares one thread's result with several threads'.

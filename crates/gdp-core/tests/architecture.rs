@@ -329,8 +329,7 @@ fn no_file_reaches_itself_through_its_imports() {
 
 #[test]
 fn the_graph_reader_resolves_crate_super_and_child_paths() {
-    let dir = std::env::temp_dir().join(format!("gdp-architecture-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let dir = gdp_core::testing::Scratch::new("architecture");
     std::fs::create_dir_all(dir.join("a")).unwrap();
     std::fs::write(dir.join("lib.rs"), "pub mod a;\npub mod b;\n").unwrap();
     std::fs::write(
@@ -369,5 +368,4 @@ fn the_graph_reader_resolves_crate_super_and_child_paths() {
     assert!(
         found[0].contains("a/x.rs") && found[0].contains("a/y.rs") && found[0].contains("b.rs")
     );
-    std::fs::remove_dir_all(&dir).unwrap();
 }

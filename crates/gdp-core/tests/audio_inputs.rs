@@ -3,15 +3,10 @@
 
 #![allow(clippy::unwrap_used)]
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
+use gdp_core::testing::Scratch;
 use gdp_core::AudioClip;
-
-fn tmp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("gdp-audio-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
-}
 
 /// A 440 Hz tone, 0.5 amplitude, 0.5 s.
 fn tone(rate: u32) -> Vec<f64> {
@@ -20,8 +15,8 @@ fn tone(rate: u32) -> Vec<f64> {
         .collect()
 }
 
-fn write_wav(name: &str, rate: u32, channels: u16, bits: u16, float: bool) -> PathBuf {
-    let path = tmp(name);
+fn write_wav(dir: &Path, name: &str, rate: u32, channels: u16, bits: u16, float: bool) -> PathBuf {
+    let path = dir.join(name);
     let spec = hound::WavSpec {
         channels,
         sample_rate: rate,
@@ -58,6 +53,7 @@ fn peak(clip: &AudioClip) -> f32 {
 
 #[test]
 fn every_pcm_flavour_decodes_to_the_same_16_khz_tone() {
+    let scratch = Scratch::new("audio");
     for (bits, float) in [
         (8, false),
         (16, false),
@@ -67,6 +63,7 @@ fn every_pcm_flavour_decodes_to_the_same_16_khz_tone() {
     ] {
         for rate in [8_000, 16_000, 44_100, 96_000] {
             let clip = AudioClip::load(write_wav(
+                &scratch,
                 &format!("t{bits}{float}{rate}.wav"),
                 rate,
                 1,
@@ -86,18 +83,19 @@ fn every_pcm_flavour_decodes_to_the_same_16_khz_tone() {
 
 #[test]
 fn channels_are_averaged() {
-    let clip = AudioClip::load(write_wav("stereo.wav", 16_000, 2, 16, false)).unwrap();
+    let scratch = Scratch::new("audio");
+    let clip = AudioClip::load(write_wav(&scratch, "stereo.wav", 16_000, 2, 16, false)).unwrap();
     assert!(
         (peak(&clip) - 0.375).abs() < 0.01,
         "(0.5 + 0.25) / 2, got {}",
         peak(&clip)
     );
-    let clip = AudioClip::load(write_wav("six.wav", 48_000, 6, 16, false)).unwrap();
+    let clip = AudioClip::load(write_wav(&scratch, "six.wav", 48_000, 6, 16, false)).unwrap();
     assert!((peak(&clip) - (0.5 + 5.0 * 0.25) / 6.0).abs() < 0.01);
 }
 
-fn error_for(name: &str, bytes: &[u8]) -> String {
-    let p = tmp(name);
+fn error_for(dir: &Path, name: &str, bytes: &[u8]) -> String {
+    let p = dir.join(name);
     std::fs::write(&p, bytes).unwrap();
     let e = AudioClip::load(&p).unwrap_err().to_string();
     assert!(
@@ -109,12 +107,13 @@ fn error_for(name: &str, bytes: &[u8]) -> String {
 
 #[test]
 fn bad_files_give_clear_errors() {
-    assert!(error_for("empty.wav", b"").contains("the file is empty"));
-    assert!(error_for("text.wav", b"hello, I am not audio")
+    let scratch = Scratch::new("audio");
+    assert!(error_for(&scratch, "empty.wav", b"").contains("the file is empty"));
+    assert!(error_for(&scratch, "text.wav", b"hello, I am not audio")
         .contains("not a WAV, FLAC, MP3, M4A/AAC or Ogg Vorbis file"));
-    let good = std::fs::read(write_wav("good.wav", 16_000, 1, 16, false)).unwrap();
-    assert!(error_for("truncated.wav", &good[..good.len() / 2]).contains("truncated"));
-    assert!(error_for("header.wav", &good[..30]).contains("bad WAV header"));
+    let good = std::fs::read(write_wav(&scratch, "good.wav", 16_000, 1, 16, false)).unwrap();
+    assert!(error_for(&scratch, "truncated.wav", &good[..good.len() / 2]).contains("truncated"));
+    assert!(error_for(&scratch, "header.wav", &good[..30]).contains("bad WAV header"));
     let e = AudioClip::load("/nonexistent/clip.wav")
         .unwrap_err()
         .to_string();
@@ -126,7 +125,8 @@ fn bad_files_give_clear_errors() {
 
 #[test]
 fn nan_short_and_out_of_range_inputs_are_rejected() {
-    let path = tmp("nan.wav");
+    let scratch = Scratch::new("audio");
+    let path = scratch.join("nan.wav");
     let spec = hound::WavSpec {
         channels: 1,
         sample_rate: 16_000,
@@ -147,7 +147,7 @@ fn nan_short_and_out_of_range_inputs_are_rejected() {
         .to_string();
     assert!(e.contains("6.2 ms long; at least 25 ms"), "{e}");
 
-    let path = tmp("slow.wav");
+    let path = scratch.join("slow.wav");
     let spec = hound::WavSpec {
         channels: 1,
         sample_rate: 4_000,
@@ -167,6 +167,7 @@ fn nan_short_and_out_of_range_inputs_are_rejected() {
 
 #[test]
 fn flac_fixture_decodes_to_the_same_samples_as_its_wav() {
+    let scratch = Scratch::new("audio");
     // tests/data/speech/espeak_fox_16k.flac is the WAV beside it through `ffmpeg -c:a flac` (lossless).
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/data/speech");
     let flac = AudioClip::load(dir.join("espeak_fox_16k.flac")).unwrap();
@@ -181,11 +182,12 @@ fn flac_fixture_decodes_to_the_same_samples_as_its_wav() {
     assert!(err < 1e-6, "FLAC and WAV differ by {err}");
     let mut bad = std::fs::read(dir.join("espeak_fox_16k.flac")).unwrap();
     bad.truncate(bad.len() / 2);
-    assert!(error_for("half.flac", &bad).contains("FLAC"));
+    assert!(error_for(&scratch, "half.flac", &bad).contains("FLAC"));
 }
 
 #[test]
 fn flac_decodes_when_the_shared_recording_is_present() {
+    let scratch = Scratch::new("audio");
     let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .join("../../../shared/data/real_speech/mfa_michael.flac");
     if !p.exists() {
@@ -204,7 +206,7 @@ fn flac_decodes_when_the_shared_recording_is_present() {
     assert!(rms > 1e-3, "real speech has energy, got rms {rms}");
     let mut bad = std::fs::read(&p).unwrap();
     bad.truncate(bad.len() / 2);
-    assert!(error_for("half.flac", &bad).contains("FLAC"));
+    assert!(error_for(&scratch, "half.flac", &bad).contains("FLAC"));
 }
 
 /// `ffmpeg -i WAV ARGS OUT`, or `None` (reported as not run) where ffmpeg is absent and the clients
@@ -231,6 +233,7 @@ fn ffmpeg_encode(wav: &std::path::Path, out: &std::path::Path, args: &[&str]) ->
 
 #[test]
 fn mp3_m4a_and_ogg_vorbis_decode_to_the_speech_of_the_wav() {
+    let scratch = Scratch::new("audio");
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/data/speech");
     let wav_path = dir.join("espeak_fox_16k.wav");
     let wav = AudioClip::load(&wav_path).unwrap();
@@ -244,7 +247,7 @@ fn mp3_m4a_and_ogg_vorbis_decode_to_the_speech_of_the_wav() {
             &["-ac", "2", "-ar", "44100", "-c:a", "libmp3lame"][..],
         ),
     ] {
-        let path = tmp(name);
+        let path = scratch.join(name);
         if ffmpeg_encode(&wav_path, &path, args).is_none() {
             return;
         }
@@ -262,15 +265,15 @@ fn mp3_m4a_and_ogg_vorbis_decode_to_the_speech_of_the_wav() {
         assert!(best > 0.95, "{name}: correlation with the WAV {best:.3}");
     }
     // Ogg Opus is named, not mistaken for garbage.
-    let opus = tmp("fox.opus");
+    let opus = scratch.join("fox.opus");
     if ffmpeg_encode(&wav_path, &opus, &["-c:a", "libopus"]).is_some() {
         let e = AudioClip::load(&opus).unwrap_err().to_string();
         assert!(e.contains("Opus") && e.contains("fox.opus"), "{e}");
     }
     // A truncated MP3 still decodes what it holds or names the file; never a panic.
-    let mut half = std::fs::read(tmp("fox.mp3")).unwrap();
+    let mut half = std::fs::read(scratch.join("fox.mp3")).unwrap();
     half.truncate(half.len() / 2);
-    let path = tmp("half.mp3");
+    let path = scratch.join("half.mp3");
     std::fs::write(&path, half).unwrap();
     match AudioClip::load(&path) {
         Ok(clip) => assert!(clip.duration_secs() < wav.duration_secs() * 0.6),

@@ -6,6 +6,7 @@
 use std::collections::HashMap;
 use std::path::PathBuf;
 
+use gdp_core::testing::Scratch;
 use gdp_core::{GdpNet, Style, Weights};
 use ndarray::{Array2, Array3};
 
@@ -52,8 +53,9 @@ fn variant_switches_change_the_architecture() {
     assert!(full.config().dense && full.config().attention);
 }
 
-/// Rewrites a golden model with one tensor replaced (or the metadata dropped).
+/// Rewrites a golden model with one tensor replaced (or the metadata dropped), into `out`.
 fn rewrite(
+    out: PathBuf,
     variant: &str,
     edit: impl Fn(&mut HashMap<String, (Vec<usize>, Vec<f32>)>),
     keep_metadata: bool,
@@ -89,24 +91,15 @@ fn rewrite(
         })
         .collect();
     let metadata = keep_metadata.then(|| src.metadata());
-    let out = std::env::temp_dir().join(format!(
-        "gdp-bad-{variant}-{}-{}.safetensors",
-        std::process::id(),
-        rand_suffix()
-    ));
     std::fs::write(&out, safetensors::serialize(views, metadata).unwrap()).unwrap();
     out
 }
 
-fn rand_suffix() -> u64 {
-    use std::sync::atomic::{AtomicU64, Ordering};
-    static N: AtomicU64 = AtomicU64::new(0);
-    N.fetch_add(1, Ordering::Relaxed)
-}
-
 #[test]
 fn wrong_shapes_name_the_tensor() {
+    let dir = Scratch::new("bad-weights");
     let p = rewrite(
+        dir.join("wrong-shape.safetensors"),
         "gdpnet",
         |t| {
             t.insert(
@@ -125,6 +118,7 @@ fn wrong_shapes_name_the_tensor() {
     );
 
     let p = rewrite(
+        dir.join("missing.safetensors"),
         "voca",
         |t| {
             t.remove("output.bias");
@@ -136,7 +130,7 @@ fn wrong_shapes_name_the_tensor() {
         .to_string()
         .contains("tensor `output.bias` is missing"));
 
-    let p = rewrite("voca", |_| {}, false);
+    let p = rewrite(dir.join("no-metadata.safetensors"), "voca", |_| {}, false);
     assert!(GdpNet::load(&p)
         .unwrap_err()
         .to_string()
@@ -146,14 +140,14 @@ fn wrong_shapes_name_the_tensor() {
 #[test]
 fn truncated_and_corrupt_files_are_errors_not_panics() {
     let good = std::fs::read(data_dir().join("voca.safetensors")).unwrap();
-    let dir = std::env::temp_dir();
+    let dir = Scratch::new("bad-weights");
     for (name, bytes) in [
         ("truncated", good[..good.len() / 2].to_vec()),
         ("header-only", good[..16].to_vec()),
         ("empty", Vec::new()),
         ("garbage", b"this is not a safetensors file at all".to_vec()),
     ] {
-        let p = dir.join(format!("gdp-{name}-{}.safetensors", std::process::id()));
+        let p = dir.join(format!("{name}.safetensors"));
         std::fs::write(&p, bytes).unwrap();
         let e = GdpNet::load(&p).unwrap_err().to_string();
         assert!(
@@ -161,7 +155,7 @@ fn truncated_and_corrupt_files_are_errors_not_panics() {
             "{name}: {e}"
         );
     }
-    let folder = dir.join(format!("gdp-folder-{}.safetensors", std::process::id()));
+    let folder = dir.join("folder.safetensors");
     std::fs::create_dir_all(&folder).unwrap();
     let e = GdpNet::load(&folder).unwrap_err().to_string();
     assert!(
@@ -171,7 +165,7 @@ fn truncated_and_corrupt_files_are_errors_not_panics() {
     let mut nan = good.clone();
     let n = nan.len();
     nan[n - 4..].copy_from_slice(&f32::NAN.to_le_bytes());
-    let p = dir.join(format!("gdp-nan-{}.safetensors", std::process::id()));
+    let p = dir.join("nan.safetensors");
     std::fs::write(&p, nan).unwrap();
     assert!(GdpNet::load(&p)
         .unwrap_err()

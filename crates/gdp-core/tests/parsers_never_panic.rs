@@ -12,6 +12,7 @@ use gdp_core::export::glb_builder::GlbBuilder;
 use gdp_core::export::{write_rig_glb, RetargetPlan};
 use gdp_core::features::npy::{read_matrix_npy, write_matrix_npy};
 use gdp_core::rig::{Character, MorphTarget};
+use gdp_core::testing::Scratch;
 use gdp_core::{AudioClip, Rig, Template, Weights};
 use proptest::prelude::*;
 
@@ -19,14 +20,9 @@ fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("gdp-parsers-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
-}
-
 fn small_wav() -> Vec<u8> {
-    let path = scratch("seed.wav");
+    let scratch = Scratch::new("parsers");
+    let path = scratch.join("seed.wav");
     let spec = hound::WavSpec {
         channels: 2,
         sample_rate: 22_050,
@@ -42,7 +38,8 @@ fn small_wav() -> Vec<u8> {
 }
 
 fn small_npy() -> Vec<u8> {
-    let path = scratch("seed.npy");
+    let scratch = Scratch::new("parsers");
+    let path = scratch.join("seed.npy");
     write_matrix_npy(
         &path,
         &ndarray::Array2::from_shape_fn((6, 4), |(i, j)| (i * 4 + j) as f32),
@@ -53,7 +50,8 @@ fn small_npy() -> Vec<u8> {
 
 /// A two-target rig with an animation, as `gdp animate` writes one.
 fn small_glb(name: &str) -> Vec<u8> {
-    let path = scratch(name);
+    let scratch = Scratch::new("parsers");
+    let path = scratch.join(name);
     let target = |name: &str, dy: f32| MorphTarget {
         name: name.into(),
         deltas: vec![[0.0, dy, 0.0]; 4],
@@ -111,8 +109,9 @@ fn compressed_seeds() -> Option<&'static Seeds> {
     SEEDS
         .get_or_init(|| {
             let wav = root().join("tests/data/speech/espeak_fox_16k.wav");
+            let scratch = Scratch::new("parsers");
             let make = |ext: &str, codec: &str| -> Option<(String, Vec<u8>)> {
-                let out = scratch(&format!("seed.{ext}"));
+                let out = scratch.join(format!("seed.{ext}"));
                 let status = std::process::Command::new("ffmpeg")
                     .args(["-loglevel", "error", "-y", "-t", "0.5", "-i"])
                     .arg(&wav)
@@ -161,7 +160,8 @@ fn mutate(seed: &[u8], ms: &[Mutation]) -> Vec<u8> {
 
 /// Writes the mutated bytes and runs `load`; a panic fails the property.
 fn loads_or_errs(name: &str, bytes: &[u8], load: impl Fn(&Path) -> bool) {
-    let path = scratch(name);
+    let scratch = Scratch::new("parsers");
+    let path = scratch.join(name);
     std::fs::write(&path, bytes).unwrap();
     // Loading or refusing are both fine; only a panic (or an abort on a huge allocation) fails.
     std::hint::black_box(load(&path));
@@ -234,9 +234,10 @@ proptest! {
 
 #[test]
 fn headers_claiming_huge_sizes_are_errors_not_allocations() {
+    let scratch = Scratch::new("parsers");
     // PLY: four billion vertices in a file of a few bytes.
     let ply = b"ply\nformat binary_little_endian 1.0\nelement vertex 4000000000\nproperty float x\nproperty float y\nproperty float z\nend_header\n\0\0\0\0";
-    let p = scratch("huge.ply");
+    let p = scratch.join("huge.ply");
     std::fs::write(&p, ply).unwrap();
     assert!(Template::load(&p).is_err());
     // npy: a [10^9, 384] header over 24 bytes of data.
@@ -246,14 +247,14 @@ fn headers_claiming_huge_sizes_are_errors_not_allocations() {
     let end = start + text[start..].find(')').unwrap();
     let header = format!("{}{}{}", &text[..start], "1000000000, 384", &text[end..]);
     npy = header.into_bytes();
-    let p = scratch("huge.npy");
+    let p = scratch.join("huge.npy");
     std::fs::write(&p, &npy).unwrap();
     assert!(read_matrix_npy(&p).is_err());
     // WAV: a data chunk that claims 4 GB.
     let mut wav = small_wav();
     let data = wav.windows(4).position(|w| w == b"data").unwrap();
     wav[data + 4..data + 8].copy_from_slice(&u32::MAX.to_le_bytes());
-    let p = scratch("huge.wav");
+    let p = scratch.join("huge.wav");
     std::fs::write(&p, &wav).unwrap();
     if let Ok(clip) = AudioClip::load(&p) {
         assert!(
@@ -284,7 +285,7 @@ fn headers_claiming_huge_sizes_are_errors_not_allocations() {
         edited.extend_from_slice(b"JSON");
         edited.extend_from_slice(&json);
         edited.extend_from_slice(bin);
-        let p = scratch("huge.glb");
+        let p = scratch.join("huge.glb");
         std::fs::write(&p, &edited).unwrap();
         let e = Rig::load(&p).unwrap_err().to_string();
         assert!(e.contains("huge.glb"), "{to}: {e}");
@@ -293,14 +294,14 @@ fn headers_claiming_huge_sizes_are_errors_not_allocations() {
     // unchecked; found by the property test above).
     let bad = text.replacen("\"POSITION\":0", "\"POSITION\":999", 1);
     assert_ne!(bad, text);
-    let p = scratch("bad-index.gltf");
+    let p = scratch.join("bad-index.gltf");
     std::fs::write(&p, &bad).unwrap();
     let e = Rig::load(&p).unwrap_err().to_string();
     assert!(e.contains("bad-index.gltf"), "{e}");
     // safetensors: a header length of 2^63.
     let mut st = std::fs::read(root().join("tests/data/gdpnet/voca_io.safetensors")).unwrap();
     st[..8].copy_from_slice(&(1u64 << 63).to_le_bytes());
-    let p = scratch("huge.safetensors");
+    let p = scratch.join("huge.safetensors");
     std::fs::write(&p, &st).unwrap();
     assert!(Weights::open(&p).is_err());
 }

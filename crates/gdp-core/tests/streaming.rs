@@ -152,8 +152,8 @@ gdp_core::kernel_path_test! {
 
 #[test]
 fn an_encoder_tuned_for_a_window_streams_only_with_it() {
-    let tuned_path =
-        std::env::temp_dir().join(format!("gdp-tuned-{}.safetensors", std::process::id()));
+    let scratch = gdp_core::testing::Scratch::new("tuned");
+    let tuned_path = scratch.join("tuned.safetensors");
     let tuned = StreamConfig {
         context_frames: 25,
         ..StreamConfig::DEFAULT
@@ -195,7 +195,6 @@ fn an_encoder_tuned_for_a_window_streams_only_with_it() {
         .err()
         .expect("a different window is refused")
         .to_string();
-    std::fs::remove_file(&tuned_path).unwrap();
     assert!(
         err.contains("gdp-tuned-") && err.contains("cannot stream"),
         "{err}"

@@ -125,8 +125,13 @@ pub fn render_video(
     wireframe: bool,
 ) -> Result<()> {
     check_video_output(out)?;
-    let dir = std::env::temp_dir().join(format!("gdp-video-{}", std::process::id()));
-    render_frames(animation, motion, character, &dir, size, wireframe)?;
+    // Removed when dropped, whether ffmpeg or the rendering fails or not.
+    let scratch = tempfile::Builder::new()
+        .prefix("gdp-video-")
+        .tempdir()
+        .context("making a temporary folder for the video's frames")?;
+    let dir = scratch.path();
+    render_frames(animation, motion, character, dir, size, wireframe)?;
     let mut cmd = Command::new("ffmpeg");
     cmd.args([
         "-loglevel",
@@ -146,13 +151,12 @@ pub fn render_video(
     cmd.args(["-c:v", "libx264", "-pix_fmt", "yuv420p"])
         .arg(&tmp);
     let status = cmd.status().context("running ffmpeg")?;
-    if let Err(e) = std::fs::remove_dir_all(&dir) {
-        eprintln!(
-            "warning: could not remove the temporary frames in {}: {e}",
-            dir.display()
-        );
+    let frames = dir.display().to_string();
+    if let Err(e) = scratch.close() {
+        eprintln!("warning: could not remove the temporary frames in {frames}: {e}");
     }
     if !status.success() {
+        let _ = std::fs::remove_file(&tmp); // what ffmpeg left of it; `out` is untouched
         bail!("ffmpeg failed ({status}) writing {}", out.display());
     }
     std::fs::rename(&tmp, out).with_context(|| format!("writing {}", out.display()))?;

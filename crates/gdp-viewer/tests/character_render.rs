@@ -55,8 +55,7 @@ fn square_character(path: &std::path::Path) {
 
 #[test]
 fn a_character_is_drawn_in_its_colour_and_moves_with_the_speech() {
-    let dir = std::env::temp_dir().join(format!("gdp-character-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = gdp_core::testing::Scratch::new("character");
     let path = dir.join("square.glb");
     square_character(&path);
     let mut view = CharacterView::load(&path).unwrap();

@@ -7,17 +7,15 @@ mod viewer_support;
 
 use std::path::{Path, PathBuf};
 
+use gdp_core::testing::Scratch;
 use viewer_support::viewer;
 
 fn checkout() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
-fn temp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("gdp-viewer-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+fn temp(name: &str) -> Scratch {
+    Scratch::new(&format!("viewer-{name}"))
 }
 
 fn fox() -> String {

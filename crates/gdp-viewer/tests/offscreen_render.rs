@@ -97,12 +97,10 @@ fn default_face_renders_open_and_closed_mouths_and_styles_differ() {
     let img_closed = offscreen
         .render(&frame_points(&first, closed), None, &camera, false)
         .unwrap();
-    img_open
-        .save(std::env::temp_dir().join("gdp_open.png"))
-        .unwrap();
-    img_closed
-        .save(std::env::temp_dir().join("gdp_closed.png"))
-        .unwrap();
+    // Kept for a look after the run, in cargo's folder for tests' files (target/tmp).
+    let shots = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"));
+    img_open.save(shots.join("gdp_open.png")).unwrap();
+    img_closed.save(shots.join("gdp_closed.png")).unwrap();
 
     // The face covers the centre: not the background colour.
     let bg = img_open.get_pixel(1, 1).0;

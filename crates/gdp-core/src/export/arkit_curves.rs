@@ -150,8 +150,7 @@ mod tests {
         assert_eq!(curves.values[[0, jaw]], 0.5);
         assert_eq!(curves.values[[1, press]], 1.0);
         assert_eq!(curves.values.sum(), 0.5 + 0.25 + 1.0);
-        let dir = std::env::temp_dir().join(format!("gdp-curves-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+        let dir = crate::testing::Scratch::new("curves");
         curves.write_live_link_csv(&dir.join("a.csv")).unwrap();
         let text = std::fs::read_to_string(dir.join("a.csv")).unwrap();
         let lines: Vec<&str> = text.lines().collect();

@@ -121,10 +121,9 @@ impl Template {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::testing::Scratch;
 
-    fn write(name: &str, bytes: &[u8]) -> PathBuf {
-        let dir = std::env::temp_dir().join(format!("gdp-template-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+    fn write(dir: &Path, name: &str, bytes: &[u8]) -> PathBuf {
         let p = dir.join(name);
         std::fs::write(&p, bytes).unwrap();
         p
@@ -132,7 +131,9 @@ mod tests {
 
     #[test]
     fn obj_keeps_vertex_order_and_triangulates_quads() {
+        let dir = Scratch::new("template");
         let p = write(
+            &dir,
             "quad.obj",
             b"# q\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nf 4/1 3/1 2/1 1/1\n",
         );
@@ -155,8 +156,9 @@ mod tests {
         for i in [0i32, 1, 2] {
             bin.extend(i.to_le_bytes());
         }
-        let a = Template::load(write("a.ply", ascii)).unwrap();
-        let b = Template::load(write("b.ply", &bin)).unwrap();
+        let dir = Scratch::new("template");
+        let a = Template::load(write(&dir, "a.ply", ascii)).unwrap();
+        let b = Template::load(write(&dir, "b.ply", &bin)).unwrap();
         assert_eq!(a.vertices, b.vertices);
         assert_eq!(a.triangles, vec![[0, 1, 2]]);
         assert_eq!(b.triangles, vec![[0, 1, 2]]);
@@ -164,8 +166,12 @@ mod tests {
 
     #[test]
     fn malformed_meshes_give_errors_naming_the_problem() {
-        let err =
-            |name: &str, bytes: &[u8]| Template::load(write(name, bytes)).unwrap_err().to_string();
+        let dir = Scratch::new("template");
+        let err = |name: &str, bytes: &[u8]| {
+            Template::load(write(&dir, name, bytes))
+                .unwrap_err()
+                .to_string()
+        };
         assert!(err("bad.obj", b"v 0 0 0\nf 1 2 3\n")
             .contains("line 2: face index 2 refers to no vertex"));
         assert!(err("nan.obj", b"v 0 x 0\n").contains("`x` is not a number"));

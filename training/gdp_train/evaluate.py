@@ -101,6 +101,19 @@ def voice_source(source: str) -> str:
     return source.split(":")[0]
 
 
+def centre_gaps(model, corpus: Corpus, seq, styles: list[int]) -> dict[tuple[str, int | None], np.ndarray]:
+    """The inner-lip centre gap [T] (mm) of one sequence as the model animates it in each style of
+    `styles`, keyed ("model", style), and of the teacher's own targets, keyed ("teacher", None)."""
+    upper, lower = corpus.centre_pair()
+    rest = corpus.subject_rest(seq.name)
+    gaps = {
+        ("model", style): lipsync.centre_gap_mm(rest + predict(model, seq, style), upper, lower) for style in styles
+    }
+    teacher = seq.displacements.reshape(len(seq.displacements), -1, 3)
+    gaps[("teacher", None)] = lipsync.centre_gap_mm(rest + teacher, upper, lower)
+    return gaps
+
+
 def lipsync_scores(
     model_path: Path,
     corpus_dir: Path,
@@ -121,7 +134,6 @@ def lipsync_scores(
     cfg = model.cfg
     styles = [cfg.default_style_index] if styles is None else list(styles)
     corpus = Corpus(corpus_dir, cfg.front_end, cfg.feature_fps, region=region, encoder_window=encoder_window)
-    upper, lower = corpus.centre_pair()
     speakers = {
         (s["name"], c["sequence"]): c["speaker"]
         for s in corpus.meta["subjects"]
@@ -132,18 +144,8 @@ def lipsync_scores(
     for split in splits:
         for seq in corpus.sequences(split):
             phones = read_phones_tsv(seq.folder / "phones.tsv")
-            rest = corpus.subject_rest(seq.name)
-            scores = {
-                ("model", style): lipsync.score(
-                    lipsync.centre_gap_mm(rest + predict(model, seq, style), upper, lower), phones, corpus.fps
-                )
-                for style in styles
-            }
-            scores[("teacher", None)] = lipsync.score(
-                lipsync.centre_gap_mm(rest + seq.displacements.reshape(len(seq.displacements), -1, 3), upper, lower),
-                phones,
-                corpus.fps,
-            )
+            gaps = centre_gaps(model, corpus, seq, styles)
+            scores = {who: lipsync.score(gap, phones, corpus.fps) for who, gap in gaps.items()}
             keys = [(split, voice_source(seq.source), "all")]
             if split == "real":
                 keys.append((split, "real", seq.folder.name))

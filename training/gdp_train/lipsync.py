@@ -139,15 +139,63 @@ def rest_gaps(gap_mm: np.ndarray, phones: list[tuple[str, float, float]], fps: f
     return out
 
 
+@dataclass
+class Bilabial:
+    """One p/b/m of a clip as the closure score judges it."""
+
+    phone: str
+    before: str  # the phone before it ("" at the clip's start)
+    after: str  # the phone after it ("" at the clip's end)
+    start_s: float
+    end_s: float
+    gap_mm: float  # the smallest gap within the phone's span (±1 frame, and any extra frames asked for)
+    threshold_mm: float  # CLOSED_FRACTION of the clip's median open-vowel maximum; NaN with no open vowel
+
+    @property
+    def closed(self) -> bool:
+        return bool(self.gap_mm < self.threshold_mm)
+
+
+def open_vowel_maxima(gap_mm: np.ndarray, phones: list[tuple[str, float, float]], fps: float) -> list[float]:
+    """The largest gap at each open vowel of the clip (how far the mouth opens)."""
+    n = len(gap_mm)
+    return [
+        float(gap_mm[phone_span(s, e, fps, n)].max())
+        for p, s, e in phones
+        if s * fps < n and normalise_phone(p) in OPEN_VOWELS
+    ]
+
+
+def bilabials(
+    gap_mm: np.ndarray, phones: list[tuple[str, float, float]], fps: float, extra_frames: int = 0
+) -> list[Bilabial]:
+    """Every p/b/m that starts inside the animation [T], its smallest gap within its span widened by
+    `extra_frames` more each side (0: the closure score's own span), judged against the clip's
+    threshold."""
+    n = len(gap_mm)
+    maxima = open_vowel_maxima(gap_mm, phones, fps)
+    threshold = CLOSED_FRACTION * float(np.median(maxima)) if maxima else float("nan")
+    names = [normalise_phone(p) for p, _, _ in phones]
+    out = []
+    for i, (_, s, e) in enumerate(phones):
+        if names[i] not in BILABIALS or s * fps >= n:
+            continue
+        span = phone_span(s, e, fps, n)
+        wide = slice(max(0, span.start - extra_frames), min(n, span.stop + extra_frames))
+        before = names[i - 1] if i > 0 else ""
+        after = names[i + 1] if i + 1 < len(names) else ""
+        out.append(Bilabial(names[i], before, after, s, e, float(gap_mm[wide].min()), threshold))
+    return out
+
+
 def score(gap_mm: np.ndarray, phones: list[tuple[str, float, float]], fps: float) -> LipSync:
     """Lip-sync scores of one clip's centre gap [T] against its phones."""
     n = len(gap_mm)
-    spans = [(normalise_phone(p), phone_span(s, e, fps, n)) for p, s, e in phones if s * fps < n]
-    open_maxima = [float(gap_mm[sl].max()) for p, sl in spans if p in OPEN_VOWELS]
-    threshold = CLOSED_FRACTION * float(np.median(open_maxima)) if open_maxima else float("nan")
-    minima = [float(gap_mm[sl].min()) for p, sl in spans if p in BILABIALS]
+    open_maxima = open_vowel_maxima(gap_mm, phones, fps)
+    judged_bilabials = bilabials(gap_mm, phones, fps)
+    minima = [b.gap_mm for b in judged_bilabials]
     judged = len(minima) if open_maxima else 0
-    closed = int(sum(m < threshold for m in minima))
+    closed = sum(b.closed for b in judged_bilabials)
     target = openness_target(phones, n, fps)
     corr = []
     if n > 2 and np.std(gap_mm) > 1e-9 and np.std(target) > 1e-9:

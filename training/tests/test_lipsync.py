@@ -64,6 +64,44 @@ def test_a_clip_without_open_vowels_leaves_its_bilabials_unjudged():
     assert (pooled.bilabials, pooled.closed) == (3, 3) and pooled.closure_rate == 1.0
 
 
+def test_each_bilabial_is_judged_with_its_context_and_a_wider_span_finds_a_late_closure():
+    # The p (0.6-0.7 s, frames 36-41) stays 3 mm open over its span ±1 frame (35-42); the lips meet
+    # at frame 44.
+    gap = gap_curve({"m", "b"})
+    late = int(0.7 * FPS) + 2
+    gap[late] = 0.1
+    judged = lipsync.bilabials(gap, PHONES, FPS)
+    assert [(b.before, b.phone, b.after, b.closed) for b in judged] == [
+        ("pau", "m", "aa", True),
+        ("aa", "p", "ae", False),
+        ("ae", "b", "eh", True),
+    ]
+    assert judged[1].threshold_mm == 2.0 and judged[1].gap_mm == 3.0
+    assert lipsync.score(gap, PHONES, FPS).closed == 2  # the score is the ±1-frame judgement
+    assert not lipsync.bilabials(gap, PHONES, FPS, extra_frames=1)[1].closed
+    assert lipsync.bilabials(gap, PHONES, FPS, extra_frames=2)[1].closed
+
+    from dataclasses import asdict
+
+    from gdp_train.closure_misses import report
+
+    wide = lipsync.bilabials(gap, PHONES, FPS, extra_frames=7)
+    rows = [
+        {
+            "clip": "000",
+            "text": "ma pa ba",
+            **asdict(b),
+            "closed": b.closed,
+            "closed_within": {"1": b.closed, "3": w.closed, "5": w.closed, "8": w.closed},
+        }
+        for b, w in zip(judged, wide)
+    ]
+    text = report(rows)
+    assert "| the phone ±1 frames | 2/3 (66.7%) |" in text and "| the phone ±8 frames | 3/3 (100.0%) |" in text
+    assert "| 000 | 0.60 s | aa [p] ae | 100 ms | 3.00 / 2.00 mm | yes | ma pa ba |" in text
+    assert text.count("| 000 |") == 1  # only the miss is listed
+
+
 def test_openness_correlation_rewards_following_the_vowels():
     follows = lipsync.score(gap_curve({"m", "p", "b"}), PHONES, FPS).openness_correlation
     flat = lipsync.score(

@@ -12,7 +12,9 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from .corpus.alignments import read_phones_tsv
 from .corpus.layout import read_subjects, sequence_source
+from .corpus.teacher import BILABIALS, normalise_phone
 from .features import ensure_features, resample
 
 
@@ -176,13 +178,32 @@ def window_index(n: int, window: int, past: int | None = None) -> np.ndarray:
     return np.clip(t, 0, n - 1)
 
 
+def bilabial_frames(phones: list[tuple[str, float, float]], n_frames: int, fps: float) -> np.ndarray:
+    """[T] bool: the frames whose centre ((t + 0.5) / fps) falls inside a p/b/m phone."""
+    t = (np.arange(n_frames) + 0.5) / fps
+    inside = np.zeros(n_frames, bool)
+    for phone, start, end in phones:
+        if normalise_phone(phone) in BILABIALS:
+            inside |= (t >= start) & (t < end)
+    return inside
+
+
 class FrameData:
     """All frames of a split as tensors; batches are pairs of consecutive frames. Each frame's
     window of features is gathered when a batch asks for it (`windows`): stored whole, the windows
-    would hold every feature frame W times (16 GB for the many-voices corpus with Whisper base)."""
+    would hold every feature frame W times (16 GB for the many-voices corpus with Whisper base).
+    With `bilabial_fps` (the animation's fps), `bilabial` [F] marks the frames inside a p/b/m of
+    their sequence's phones.tsv (none for a sequence without one)."""
 
-    def __init__(self, seqs: list[Sequence], window: int, num_subjects: int, past: int | None = None):
-        feats, rows, disps, subj, pair_ok, groups = [], [], [], [], [], []
+    def __init__(
+        self,
+        seqs: list[Sequence],
+        window: int,
+        num_subjects: int,
+        past: int | None = None,
+        bilabial_fps: float | None = None,
+    ):
+        feats, rows, disps, subj, pair_ok, groups, bilabial = [], [], [], [], [], [], []
         names = sorted({s.name for s in seqs})
         self.offsets = []
         base = 0
@@ -196,6 +217,13 @@ class FrameData:
             ok = np.ones(n, bool)
             ok[-1] = False  # the last frame has no successor
             pair_ok.append(ok)
+            if bilabial_fps is not None:
+                phones = s.folder / "phones.tsv" if s.folder is not None else None
+                bilabial.append(
+                    bilabial_frames(read_phones_tsv(phones), n, bilabial_fps)
+                    if phones is not None and phones.exists()
+                    else np.zeros(n, bool)
+                )
             self.offsets.append((base, n))
             base += n
         self.features = torch.from_numpy(np.concatenate(feats))  # [F, D]
@@ -206,6 +234,7 @@ class FrameData:
         self.groups = torch.from_numpy(np.concatenate(groups))  # which corpus subject speaks each frame
         self.group_names = names
         self.num_subjects = num_subjects
+        self.bilabial = torch.from_numpy(np.concatenate(bilabial)) if bilabial_fps is not None else None  # [F]
 
     def __len__(self) -> int:
         return len(self.targets)

@@ -21,14 +21,30 @@ def velocity(pred: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
     return ((dp - dt) ** 2).sum(dim=1).mean()
 
 
-def lip_gap(pred: torch.Tensor, target: torch.Tensor, upper: torch.Tensor, lower: torch.Tensor) -> torch.Tensor:
-    """Our lip term (not the paper's): squared error of the vertical gap of each inner-lip pair
-    (upper[k], lower[k] vertex positions in the displacement vector), summed over pairs and averaged
-    over frames. The rest face cancels out of gap differences, so displacements suffice. The L2 over
-    all vertices weighs a 1 mm miss at the lips like one on the cheek; a viewer does not."""
+def _gap_error(pred: torch.Tensor, target: torch.Tensor, upper: torch.Tensor, lower: torch.Tensor) -> torch.Tensor:
+    """[2B]: squared error of the vertical gap of each inner-lip pair (upper[k], lower[k] vertex
+    positions in the displacement vector), summed over pairs. The rest face cancels out of gap
+    differences, so displacements suffice."""
     y = pred.view(pred.shape[0], -1, 3)[..., 1], target.view(target.shape[0], -1, 3)[..., 1]
     gap_pred, gap_true = y[0][:, upper] - y[0][:, lower], y[1][:, upper] - y[1][:, lower]
-    return ((gap_pred - gap_true) ** 2).sum(dim=1).mean()
+    return ((gap_pred - gap_true) ** 2).sum(dim=1)
+
+
+def lip_gap(pred: torch.Tensor, target: torch.Tensor, upper: torch.Tensor, lower: torch.Tensor) -> torch.Tensor:
+    """Our lip term (not the paper's): the inner-lip gap error averaged over frames. The L2 over all
+    vertices weighs a 1 mm miss at the lips like one on the cheek; a viewer does not."""
+    return _gap_error(pred, target, upper, lower).mean()
+
+
+def bilabial_gap(
+    pred: torch.Tensor, target: torch.Tensor, upper: torch.Tensor, lower: torch.Tensor, bilabial: torch.Tensor
+) -> torch.Tensor:
+    """Our closure term (not the paper's): the inner-lip gap error on the frames inside a p/b/m
+    only (`bilabial` [2B], 1 there, else 0), averaged over all the batch's frames, so that its weight
+    against L_r does not change with how many bilabials a batch holds. Where the teacher seals the
+    lips this asks the face to seal them too; the misses it aims at are the short p/b/m and those
+    running into a consonant (docs/results.md, "Where the lips miss")."""
+    return (_gap_error(pred, target, upper, lower) * bilabial).mean()
 
 
 def huber(r: torch.Tensor, r_hat: torch.Tensor, xi: float = 1.0) -> torch.Tensor:

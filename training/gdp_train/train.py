@@ -132,7 +132,10 @@ def train(corpus_dir: Path, cfg: dict, out: Path, log: Path | None = None) -> di
         attention=m["attention"],
         constraint=m.get("constraint", "none"),
     )
-    train_data = FrameData(train_seqs, window, len(subjects), gcfg.past_frames)
+    lambda_bilabial = t.get("lambda_bilabial", 0.0)
+    train_data = FrameData(
+        train_seqs, window, len(subjects), gcfg.past_frames, bilabial_fps=corpus.fps if lambda_bilabial else None
+    )
     val_data = FrameData(val_seqs, window, len(subjects), gcfg.past_frames)
     constraint = losses.CONSTRAINTS.get(gcfg.constraint)
     if gcfg.constraint != "none" and constraint is None:
@@ -166,6 +169,9 @@ def train(corpus_dir: Path, cfg: dict, out: Path, log: Path | None = None) -> di
             loss = losses.reconstruction(pred, target) + t["lambda_v"] * losses.velocity(pred, target)
             if lambda_lip:
                 loss = loss + lambda_lip * losses.lip_gap(pred, target, lip_upper, lip_lower)
+            if lambda_bilabial:
+                bilabial = train_data.bilabial[idx].to(device, torch.float32)
+                loss = loss + lambda_bilabial * losses.bilabial_gap(pred, target, lip_upper, lip_lower, bilabial)
             if constraint:
                 loss = loss + t["lambda_c"] * constraint(r, codes[idx.to(device)])
             opt.zero_grad()

@@ -89,6 +89,8 @@ def test_configs_hold_every_setting_the_trainer_reads(name):
         "batch_pairs",
         "lambda_v",
         "lambda_c",
+        "lambda_lip",
+        "lambda_bilabial",
         "lr_schedule",
         "pca_components",
         "seed",

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import torch
 
-from gdp_train.audio_io import read_wav_mono, write_wav
+from gdp_train.audio_io import pcm16, read_wav_mono, write_wav
 from gdp_train.features import ROOT, gdp_binary
 from gdp_train.model import load_gdpnet, one_style
 from gdp_train.stream_encoder import audio_set
@@ -69,7 +69,7 @@ def test_the_twin_streams_what_gdp_stream_does(tmp_path, hop_s, right_s, f32_ker
     monkeypatch.setattr(stream_windows_module, "PASS_BLEND", 0.0)
     twin_unblended = twin_frames(net, window)
     out = tmp_path / "stream.npy"
-    pcm = (np.clip(fox(), -1, 1) * 32767).astype("<i2").tobytes()
+    pcm = pcm16(fox()).tobytes()  # the clip's own samples, as the twin reads them
     subprocess.run(
         [
             str(gdp_binary()),
@@ -95,20 +95,21 @@ def test_the_twin_streams_what_gdp_stream_does(tmp_path, hop_s, right_s, f32_ker
         [[float(x) for x in line.split()[1:4]] for line in TEMPLATE.read_text().splitlines() if line.startswith("v ")]
     )
     assert rust.shape == twin.shape
-    # The twin normalises each pass's log-mel to the whole clip's running peak, the stream to the
-    # peak of the passes so far. Measured (Zen 5, every path, the default style S07): mean 0.0009 mm,
-    # max 0.024 mm (Zen 3 in S00, the default before: 0.0004 / 0.0088 mm); bounds 0.002 / 0.03 mm.
-    # Without the blend the twin is 0.029-0.033 mm off on average (max 1.8-2.4 mm): the bounds sit
-    # below PASS_BLEND's effect, so the twin's copy of the constant is tested, and the unblended
-    # twin must be at least 3x further off.
+    # The twin is the stream to float precision. Measured (Zen 5, the default model, S07, every f32
+    # kernel path): mean under 0.000005 mm, max 0.00003-0.00007 mm. Each of two defects this test
+    # had put 0.002-0.035 mm there: PCM made by truncating x * 32767 (every sample one step nearer
+    # zero than the clip's own), and the whole clip's mel for the stream's running peak (the
+    # stream's is its passes' mels, edges and all; 0.002-0.007 mm at the stream's start). Without
+    # the blend the twin is 0.035-0.04 mm off on average (max 1.4-1.9 mm), so the twin's copy of
+    # PASS_BLEND is tested too.
     gap = np.linalg.norm(rust - (rest + twin), axis=-1)
     gap_unblended = np.linalg.norm(rust - (rest + twin_unblended), axis=-1)
     print(
-        f"twin vs gdp stream: mean {gap.mean():.4f} mm, max {gap.max():.4f} mm; "
+        f"twin vs gdp stream: mean {gap.mean():.5f} mm, max {gap.max():.5f} mm; "
         f"without PASS_BLEND: mean {gap_unblended.mean():.4f} mm, max {gap_unblended.max():.4f} mm"
     )
-    assert gap.mean() < 0.002 and gap.max() < 0.03, (gap.mean(), gap.max())
-    assert gap_unblended.mean() > 3 * gap.mean(), (gap_unblended.mean(), gap.mean())
+    assert gap.mean() < 0.0001 and gap.max() < 0.0005, (gap.mean(), gap.max())
+    assert gap_unblended.mean() > 0.01, gap_unblended.mean()
 
 
 def test_a_short_run_writes_weights_gdp_stream_loads(tmp_path):
@@ -149,7 +150,7 @@ def test_a_short_run_writes_weights_gdp_stream_loads(tmp_path):
     # --tune: only the last block and the final norm move (after two steps, not every f16 weight has).
     moved = {name for name, p in tuned.state_dict().items() if not torch.equal(p, base.state_dict()[name])}
     assert moved and all(name.startswith(("blocks.3.", "final_norm.")) for name in moved), moved
-    pcm = (np.clip(fox(), -1, 1) * 32767).astype("<i2").tobytes()
+    pcm = pcm16(fox()).tobytes()
     done = subprocess.run(
         [str(gdp_binary()), "stream", "--whisper", str(out)], input=pcm, capture_output=True, check=True
     )

@@ -9,12 +9,11 @@ import socket
 import subprocess
 import threading
 
-import numpy as np
 from pylivelinkface import FaceBlendShape, PyLiveLinkFace
 from pythonosc.osc_bundle import OscBundle
 from pythonosc.osc_message import OscMessage
 
-from gdp_train.audio_io import read_wav_mono
+from gdp_train.audio_io import pcm16, read_wav_mono
 from gdp_train.features import ROOT, gdp_binary
 
 FOX = ROOT / "tests/data/speech/espeak_fox_16k.wav"
@@ -74,7 +73,7 @@ def camel(name: str) -> str:
 def test_each_frame_reaches_vmc_and_live_link_receivers_with_its_weights():
     audio, rate = read_wav_mono(FOX)
     assert rate == 16_000
-    pcm = (np.clip(audio, -1, 1) * 32767).astype("<i2").tobytes()
+    pcm = pcm16(audio).tobytes()
     vmc, live_link = Receiver(), Receiver()
     try:
         done = subprocess.run(

@@ -171,8 +171,9 @@ fn write_wav(path: &Path, clip: &AudioClip) -> Result<()> {
         sample_format: hound::SampleFormat::Int,
     };
     let mut w = hound::WavWriter::create(path, spec)?;
+    // round(x · 32768), clamped: a clip read from 16-bit PCM (x = i / 32768) keeps its own samples.
     for &s in clip.samples() {
-        w.write_sample((s.clamp(-1.0, 1.0) * 32767.0) as i16)?;
+        w.write_sample((s * 32768.0).round().clamp(-32768.0, 32767.0) as i16)?;
     }
     w.finalize()?;
     Ok(())

@@ -54,7 +54,7 @@ from .windows import (
     StreamWindow,
     offline_windows,
     pass_mel,
-    running_peak,
+    pass_peaks,
     stream_windows,
 )
 
@@ -64,8 +64,8 @@ OFFLINE_MODEL = ROOT / "assets/models/gdpnet-default.safetensors"
 
 
 class Clip:
-    """audio [N] at 16 kHz, target [T, D] offline features, peak [T_mel + 1] running log-mel peak,
-    phones [(arpabet, start_s, end_s)] where the audio set has them (validation clips)."""
+    """audio [N] at 16 kHz, target [T, D] offline features, phones [(arpabet, start_s, end_s)] where
+    the audio set has them (validation clips)."""
 
     def __init__(self, wav: Path):
         audio, rate = read_wav_mono(wav)
@@ -73,9 +73,16 @@ class Clip:
             raise ValueError(f"{wav}: {rate} Hz; the audio set is written at 16 kHz")
         self.audio = torch.from_numpy(audio.astype(np.float32))
         self.target = torch.from_numpy(np.load(cache_path(wav, OFFLINE_FRONT_END)))
-        self.peak = running_peak(self.audio)
+        self.whole_frames = len(self.audio) // SAMPLES_PER_FEATURE
+        self.peaks: dict[StreamWindow, dict[int, torch.Tensor]] = {}
         phones = wav.parent / PHONES
         self.phones = read_phones_tsv(phones) if phones.exists() else None
+
+    def cut_stream_peaks(self, window: StreamWindow) -> dict[int, torch.Tensor]:
+        """`pass_peaks` of the stream of the clip cut to whole 20 ms frames (as training streams it)."""
+        if window not in self.peaks:
+            self.peaks[window] = pass_peaks(self.audio[: self.whole_frames * SAMPLES_PER_FEATURE], window)
+        return self.peaks[window]
 
 
 def load_clips(audio_dir: Path, split: str) -> list[Clip]:
@@ -126,14 +133,13 @@ class AnimationLoss:
         mels, picks, targets = [], [], []
         while len(mels) < size:
             clip = rng.choices(clips, weights)[0]
-            n_feat = len(clip.audio) // SAMPLES_PER_FEATURE
-            n_feat, n_anim = self.net.counts(n_feat * SAMPLES_PER_FEATURE)
+            n_feat, n_anim = self.net.counts(clip.whole_frames * SAMPLES_PER_FEATURE)
             t = early if early is not None else rng.randrange(0, n_anim)
             lo, hi, frac = self.net.rows(t, n_feat, n_anim)
             end = win.pass_end(int(hi.max()), n_feat)
             if n_feat <= win.frames or (early is None) != (end >= win.frames):
                 continue  # too short a clip, or a pass of another length than the batch's
-            start, mel = pass_mel(clip.audio, win, end, clip.peak)
+            start, mel = pass_mel(clip.audio, win, end, clip.cut_stream_peaks(win)[end])
             mels.append(mel)
             picks.append((lo - start, hi - start, frac))
             f = torch.from_numpy(frac)[:, None]

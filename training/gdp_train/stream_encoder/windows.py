@@ -3,7 +3,7 @@ builds from them (the Python twin of `gdp_core::stream::Streamer`, for training 
 streaming encoder).
 
 Every `hop` feature frames (20 ms each) the stream encodes the last `context + hop + right` frames
-of audio (fewer at its start), its log-mel normalised to the loudest value heard so far. An
+of audio (fewer at its start), its log-mel normalised to the loudest value of the passes so far. An
 animation frame is made from the first pass that reaches `right` frames past the last feature its
 GdpNet window reads (the stream's end standing in for the future at the end), and every row of its
 window comes from that one pass: each frame's features are the freshest encoding of them, seen with
@@ -96,20 +96,31 @@ class GdpNetWindowing:
         return lo, np.minimum(lo + 1, n_feat - 1), (pos - lo).astype(np.float32)
 
 
-def pass_mel(audio: torch.Tensor, window: StreamWindow, end: int, peak_log: torch.Tensor) -> tuple[int, torch.Tensor]:
-    """(first feature frame, normalised log-mel [T_mel, 80]) of the pass ending at feature `end`;
-    `peak_log[i]` is the loudest log10 mel value of the clip's first i mel frames (the stream's
-    running peak up to the pass's end)."""
+def pass_mel(audio: torch.Tensor, window: StreamWindow, end: int, peak: torch.Tensor) -> tuple[int, torch.Tensor]:
+    """(first feature frame, log-mel [T_mel, 80] normalised to `peak`) of the pass ending at feature `end`."""
     start = max(end - window.frames, 0)
     s0, s1 = start * SAMPLES_PER_FEATURE, min(end * SAMPLES_PER_FEATURE, len(audio))
-    log = log10_mel(audio[s0:s1])
-    return start, normalise(log, torch.maximum(peak_log[min(s1 // 160, len(peak_log) - 1)], log.max()))
+    return start, normalise(log10_mel(audio[s0:s1]), peak)
 
 
-def running_peak(audio: torch.Tensor) -> torch.Tensor:
-    """[T_mel + 1]: the loudest log10 mel value of the first i frames of the whole clip's mel."""
-    log = log10_mel(audio).amax(dim=1)
-    return torch.cat([torch.tensor([-torch.inf]), torch.cummax(log, 0).values])
+def pass_peaks(audio: torch.Tensor, window: StreamWindow) -> dict[int, torch.Tensor]:
+    """{end of each pass the stream of `audio` [N] makes: the peak its log-mel is normalised to}.
+    The stream's running peak is the loudest log10 mel value of every pass so far, its own included:
+    each pass's mel is of its own audio, so its edge frames (reflection-padded) count too, and the
+    whole clip's mel would differ from it at the stream's start, until the loudest frame so far is
+    a pass's inner one. Passes end every hop while their audio has arrived, and the last with the
+    stream (feature frames as the offline front-end counts them)."""
+    ends = list(range(window.hop, len(audio) // SAMPLES_PER_FEATURE + 1, window.hop))
+    last = -(-(len(audio) // 160) // 2)
+    if not ends or ends[-1] != last:
+        ends.append(last)
+    peaks, peak = {}, torch.tensor(-torch.inf)
+    for end in ends:
+        start = max(end - window.frames, 0)
+        segment = audio[start * SAMPLES_PER_FEATURE : min(end * SAMPLES_PER_FEATURE, len(audio))]
+        peak = torch.maximum(peak, log10_mel(segment).max())
+        peaks[end] = peak
+    return peaks
 
 
 @torch.no_grad()
@@ -118,12 +129,12 @@ def stream_windows(
 ) -> torch.Tensor:
     """[T, W, D]: every animation frame's GdpNet window as the stream builds it."""
     n_feat, n_anim = net.counts(len(audio))
-    peak = running_peak(audio)
+    peaks = pass_peaks(audio, window)
     passes: dict[int, tuple[int, torch.Tensor]] = {}  # end -> (start, rows [n, D]); frames come in order
 
     def encoded(end: int) -> tuple[int, torch.Tensor]:
         if end not in passes:
-            start, mel = pass_mel(audio, window, end, peak)
+            start, mel = pass_mel(audio, window, end, peaks[end])
             passes[end] = (start, encoder(mel[None])[0])
             for old in [e for e in passes if e < end - window.hop]:
                 del passes[old]

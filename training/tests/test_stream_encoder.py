@@ -100,7 +100,7 @@ def test_the_twin_streams_what_gdp_stream_does(tmp_path, hop_s, right_s, f32_ker
     # had put 0.002-0.035 mm there: PCM made by truncating x * 32767 (every sample one step nearer
     # zero than the clip's own), and the whole clip's mel for the stream's running peak (the
     # stream's is its passes' mels, edges and all; 0.002-0.007 mm at the stream's start). Without
-    # the blend the twin is 0.035-0.04 mm off on average (max 1.4-1.9 mm), so the twin's copy of
+    # the blend the twin is 0.03-0.04 mm off on average (max 1.3-1.9 mm), so the twin's copy of
     # PASS_BLEND is tested too.
     gap = np.linalg.norm(rust - (rest + twin), axis=-1)
     gap_unblended = np.linalg.norm(rust - (rest + twin_unblended), axis=-1)

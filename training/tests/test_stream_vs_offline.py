@@ -30,6 +30,7 @@ needs_shared = pytest.mark.skipif(not REAL.exists(), reason=f"{REAL} is absent (
 def test_stream_matches_offline_on_real_speech(kernel_path):
     rec = Recorder(gdp_binary(), env=kernel_path)
     unfitted = Recorder(gdp_binary(), stream_whisper=WHISPER, env=kernel_path)
+    unfitted.recordings["offline"] = rec.recordings["offline"]  # the same offline face, animated once
     scores = {"offline": lipsync.EMPTY, "stream": lipsync.EMPTY}
     jerk = {"offline": [], "stream": []}
     for audio, phones in aligned_clips(REAL):
@@ -38,7 +39,6 @@ def test_stream_matches_offline_on_real_speech(kernel_path):
             jerk[name].append(np.abs(np.diff(gap, 2)))
         a, b = rec.recordings["offline"][audio], rec.recordings["stream"][audio]
         assert a.shape == b.shape, (a.shape, b.shape)
-        unfitted.offline(audio)
         unfitted.stream(audio)
     assert max(rec.lookahead_ms) <= 200, rec.lookahead_ms  # issue 29: at most 200 ms
     by_clip = {audio: float(d.mean()) for audio, d in rec.distances_mm().items()}
@@ -46,7 +46,7 @@ def test_stream_matches_offline_on_real_speech(kernel_path):
     distances, motion = list(by_clip.values()), [motion_by_clip[audio] for audio in by_clip]
     relative = [d / m for d, m in zip(distances, motion)]
     unfitted_mm = {audio: float(d.mean()) for audio, d in unfitted.distances_mm().items()}
-    relative_unfitted = [unfitted_mm[audio] / motion_by_clip[audio] for audio in by_clip]  # the same offline face
+    relative_unfitted = [unfitted_mm[audio] / motion_by_clip[audio] for audio in by_clip]
     rows = {k: v.row() for k, v in scores.items()}
     jerk_ratio = float(np.concatenate(jerk["stream"]).mean() / np.concatenate(jerk["offline"]).mean())
     print(

@@ -27,6 +27,15 @@ from .whisper_encoder import WhisperEncoder
 
 SAMPLES_PER_FEATURE = 320  # 16 kHz, 50 fps
 PASS_BLEND = 0.5  # as gdp_core::stream::PASS_BLEND
+MEL_HOP = SAMPLES_PER_FEATURE // 2  # Whisper's mel frames: 10 ms, two to a feature frame
+
+
+def feature_frames(n_samples: int) -> int:
+    """Feature frames of `n_samples` at 16 kHz as the offline front-end counts them (and a stream
+    once it has ended): its mel frames, two to a feature, the last one alone rounded up."""
+    return -(-(n_samples // MEL_HOP) // 2)
+
+
 NAME = re.compile(r"^whisper-tiny\.en-stream-c(\d+)-h(\d+)-r(\d+)$")
 
 
@@ -85,7 +94,7 @@ class GdpNetWindowing:
 
     def counts(self, n_samples: int) -> tuple[int, int]:
         """(feature frames, animation frames) of a clip of `n_samples` at 16 kHz."""
-        n_feat = -(-(n_samples // 160) // 2)
+        n_feat = feature_frames(n_samples)
         return n_feat, max(1, round(n_feat * self.fps / self.feature_fps))
 
     def rows(self, t: int, n_feat: int, n_anim: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -111,7 +120,7 @@ def pass_peaks(audio: torch.Tensor, window: StreamWindow) -> dict[int, torch.Ten
     a pass's inner one. Passes end every hop while their audio has arrived, and the last with the
     stream (feature frames as the offline front-end counts them)."""
     ends = list(range(window.hop, len(audio) // SAMPLES_PER_FEATURE + 1, window.hop))
-    last = -(-(len(audio) // 160) // 2)
+    last = feature_frames(len(audio))
     if not ends or ends[-1] != last:
         ends.append(last)
     peaks, peak = {}, torch.tensor(-torch.inf)

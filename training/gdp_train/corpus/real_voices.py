@@ -161,6 +161,13 @@ def summary(corpus: Path) -> list[dict]:
     return list(rows.values())
 
 
+def summary_markdown(corpus: Path) -> str:
+    """`summary` as a markdown table: minutes of speech per split and voice source."""
+    lines = ["| split | voices | sequences | minutes |", "|---|---|---|---|"]
+    lines += [f"| {r['split']} | {r['source']} | {r['sequences']} | {r['seconds'] / 60:.1f} |" for r in summary(corpus)]
+    return "\n".join(lines)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--corpus", type=Path, required=True, help="a corpus made by gdp_train.corpus.generate")
@@ -170,9 +177,7 @@ def main() -> None:
     ap.add_argument("--val-clips", type=int, default=4, help="clips given to the validation subjects instead")
     args = ap.parse_args()
     add_real_voices(args.corpus, args.data, args.styles_per_clip, args.val_clips, args.dataset or args.data.name)
-    print("| split | voices | sequences | minutes |\n|---|---|---|---|")
-    for r in summary(args.corpus):
-        print(f"| {r['split']} | {r['source']} | {r['sequences']} | {r['seconds'] / 60:.1f} |")
+    print(summary_markdown(args.corpus))
 
 
 if __name__ == "__main__":

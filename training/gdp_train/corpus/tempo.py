@@ -30,12 +30,13 @@ import numpy as np
 from ..audio_io import read_audio_mono
 from .alignments import read_phones_tsv
 from .layout import read_subjects
-from .real_voices import add_aligned, summary
+from .real_voices import add_aligned, summary_markdown
 
 RATES = (0.5, 2.0)  # one atempo stage's range; beyond it the stretch is not one WSOLA pass
 ENVELOPE_HOP_S = 0.005
 ENVELOPE_WINDOW_S = 0.010
 MAX_LAG_S = 0.03
+LAG_STEP_S = 0.002
 MIN_ENVELOPE_R = 0.8  # a stretch whose loudness does not follow the original's is refused
 
 
@@ -67,7 +68,7 @@ def stretch_audio(src: Path, dst: Path, rate: float) -> None:
 
 
 def log_envelope(x: np.ndarray, hz: int, times_s: np.ndarray) -> np.ndarray:
-    """[len(times_s)] log RMS of `x` [S] over ENVELOPE_WINDOW_S from each time."""
+    """Log RMS of `x` [S] over ENVELOPE_WINDOW_S from each time, in the shape of `times_s` (any)."""
     energy = np.concatenate([[0.0], np.cumsum(x.astype(np.float64) ** 2)])
     start = np.clip((times_s * hz).astype(int), 0, len(x))
     end = np.clip(start + int(ENVELOPE_WINDOW_S * hz), 0, len(x))
@@ -80,8 +81,9 @@ def stretch_lag_s(original: np.ndarray, original_hz: int, fast: np.ndarray, fast
     MIN_ENVELOPE_R (the stretch did not keep the speech)."""
     times = np.arange(0.0, len(fast) / fast_hz - MAX_LAG_S - ENVELOPE_WINDOW_S, ENVELOPE_HOP_S)
     reference = log_envelope(original, original_hz, times * rate)
-    lags = np.arange(-MAX_LAG_S, MAX_LAG_S + 1e-9, ENVELOPE_HOP_S / 2.5)
-    r = [np.corrcoef(log_envelope(fast, fast_hz, times + lag), reference)[0, 1] for lag in lags]
+    lags = np.arange(-MAX_LAG_S, MAX_LAG_S + 1e-9, LAG_STEP_S)
+    shifted = log_envelope(fast, fast_hz, times[None, :] + lags[:, None])  # [lags, times], one pass over `fast`
+    r = [np.corrcoef(envelope, reference)[0, 1] for envelope in shifted]
     best = int(np.nanargmax(r))
     if not r[best] >= MIN_ENVELOPE_R:
         raise ValueError(f"the {rate:g}x stretch does not follow the original (envelope r {r[best]:.2f})")
@@ -150,9 +152,7 @@ def main() -> None:
     ap.add_argument("--rate", type=float, default=1.25, help="how many times faster")
     args = ap.parse_args()
     add_tempo(args.corpus, args.dataset, args.rate)
-    print("| split | voices | sequences | minutes |\n|---|---|---|---|")
-    for r in summary(args.corpus):
-        print(f"| {r['split']} | {r['source']} | {r['sequences']} | {r['seconds'] / 60:.1f} |")
+    print(summary_markdown(args.corpus))
 
 
 if __name__ == "__main__":

@@ -53,14 +53,19 @@ def test_training_clips_are_said_faster_once_and_validation_clips_are_not(smoke,
     clips = [(tmp_path / "fox_a.wav", "the fox", phones, False), (tmp_path / "fox_b.wav", "the fox", phones, True)]
     add_aligned(corpus, clips, 1, "real_speech_train")
     add_tempo(corpus, "real_speech_train", 1.25)
+    add_tempo(corpus, "real_speech_train", 0.9)
 
-    fast = corpus / "S00/sequences/tempo_fox_a"
+    fast = corpus / "S00/sequences/tempo_fox_a_x1.25"
     assert (fast / "source.txt").read_text().strip() == "tempo:real_speech_train"
-    assert not list(corpus.glob("*/sequences/tempo_fox_b"))  # S01's validation clip stays as it is
+    assert not list(corpus.glob("*/sequences/tempo_fox_b*"))  # S01's validation clip stays as it is
     moved = read_phones_tsv(fast / "phones.tsv")
     assert [p for p, *_ in moved] == ["pau", "m", "aa"] and moved[0][1] == 0.0
     assert abs(moved[-1][2] - seconds / 1.25) < 0.03
     assert len(np.load(fast / "weights.npy")) < len(np.load(corpus / "S00/sequences/real_fox_a/weights.npy"))
-    assert read_subjects(corpus)["real_voices"]["real_speech_train@1.25"]["clips"][0]["subjects"] == ["S00"]
+    slow = read_phones_tsv(corpus / "S00/sequences/tempo_fox_a_x0.9/phones.tsv")
+    assert abs(slow[-1][2] - seconds / 0.9) < 0.03  # a second rate is a second clip, not a replacement
+    voices = read_subjects(corpus)["real_voices"]
+    assert voices["real_speech_train@1.25"]["clips"][0]["subjects"] == ["S00"]
+    assert voices["real_speech_train@0.9"]["clips"][0]["clip"] == "fox_a_x0.9.wav"
     with pytest.raises(ValueError, match="no real voices from 'vctk'"):
         add_tempo(corpus, "vctk", 1.25)

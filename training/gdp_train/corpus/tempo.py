@@ -5,11 +5,11 @@ network's misses are its shortest p/b/m (under 50 ms: 84-87 % closed on held-out
 and more from 80 ms); speed perturbation is the usual remedy in speech recognition.
 
     cp -a ../data/corpus-many ../data/corpus-tempo   # the corpus without it stays as it is
-    python -m gdp_train.corpus.tempo --corpus ../data/corpus-tempo --rate 1.25
+    python -m gdp_train.corpus.tempo --corpus ../data/corpus-tempo --rate 1.25 [0.9 ...]
 
-Each training clip of `--dataset` (its validation subjects' clips are left alone) is added once more,
-to one training subject (round robin, as `real_voices` adds clips), as `tempo_<clip>` with
-source.txt "tempo:<dataset>". The time stretch is ffmpeg's `atempo` (WSOLA: the voice keeps its
+Each training clip of `--dataset` (its validation subjects' clips are left alone) is added once more
+per rate, to one training subject (round robin, as `real_voices` adds clips), as
+`tempo_<clip>_x<rate>` with source.txt "tempo:<dataset>". A rate below 1 says the clips slower. The time stretch is ffmpeg's `atempo` (WSOLA: the voice keeps its
 pitch and formants, only its rate changes), so a phone of d seconds lasts d / rate. WSOLA also delays
 the speech a little (6-14 ms at 1.25, measured on the training clips), so each clip's delay is
 measured, by the lag that best lines up the loudness envelopes of the two recordings, and the phones
@@ -130,7 +130,7 @@ def add_tempo(corpus: Path, dataset: str, rate: float) -> dict:
             audio = next(folder.glob("audio.*"), None)
             if audio is None:
                 raise FileNotFoundError(f"{folder}: no audio file")
-            fast = Path(tmp) / f"{folder.name.removeprefix('real_')}.wav"
+            fast = Path(tmp) / f"{folder.name.removeprefix('real_')}_x{rate:g}.wav"
             stretch_audio(audio, fast, rate)
             try:
                 lag = stretch_lag_s(*read_audio_mono(audio), *read_audio_mono(fast), rate)
@@ -149,9 +149,12 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--corpus", type=Path, required=True, help="a corpus with real voices (corpus.many_voices)")
     ap.add_argument("--dataset", default="real_speech_train", help="whose clips to say faster")
-    ap.add_argument("--rate", type=float, default=1.25, help="how many times faster")
+    ap.add_argument("--rate", type=float, nargs="+", default=[1.25], help="how many times faster (one or more)")
     args = ap.parse_args()
-    add_tempo(args.corpus, args.dataset, args.rate)
+    if len(set(args.rate)) != len(args.rate):
+        ap.error(f"--rate {' '.join(map(str, args.rate))}: a rate given twice would add the same clips twice")
+    for rate in args.rate:
+        add_tempo(args.corpus, args.dataset, rate)
     print(summary_markdown(args.corpus))
 
 

@@ -2,7 +2,9 @@
 each mesh object with its shape keys, and each shape-key action with its keyed curves and key counts;
 and every object whose rotation is animated, with its key count and largest turn in degrees.
 
-    blender --background --factory-startup --python scripts/blender_import_check.py -- FILE.glb
+    blender --background -noaudio --factory-startup --python scripts/blender_import_check.py -- FILE.glb
+
+(-noaudio: no PulseAudio client, which would make a runtime folder in TMPDIR where none exists.)
 """
 
 import json

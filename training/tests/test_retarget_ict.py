@@ -107,6 +107,7 @@ def test_ict_character_file_opens_in_the_validator_and_blender(tmp_path):
         [
             "blender",
             "--background",
+            "-noaudio",  # no PulseAudio client (it would make a runtime folder in TMPDIR)
             "--factory-startup",
             "--python",
             str(ROOT / "scripts/blender_import_check.py"),

@@ -68,8 +68,11 @@ pub fn assert_valid_gltf(file: &Path) {
 /// What Blender shows after importing `file`: `{"meshes": [{"object", "shape_keys", "action",
 /// "curves": {name: {"keys", "max"}}, "materials"}], "images"}`, or `None` when skipped.
 pub fn blender_import(file: &Path) -> Option<serde_json::Value> {
+    // -noaudio: Blender's sound system would start a PulseAudio client, which makes its runtime
+    // folder in TMPDIR on a machine where none exists yet (no XDG_RUNTIME_DIR), and the test
+    // would leave that folder behind.
     let out = Command::new("blender")
-        .args(["--background", "--factory-startup", "--python"])
+        .args(["--background", "-noaudio", "--factory-startup", "--python"])
         .arg(checkout().join("scripts/blender_import_check.py"))
         .arg("--")
         .arg(file)

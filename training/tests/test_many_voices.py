@@ -95,6 +95,8 @@ def test_the_shared_training_voices_hold_out_enough_speakers():
         "m",
     }
     assert {c.folder for c in speakers.values()} >= {"librispeech", "speechocean762", "vctk", "cmu_arctic"}
+    # The validation set takes all of them (corpus.many_voices --val-out), whatever a clip list names.
+    assert (len(speakers), sum(c.speaker in held for c in clips)) == (32, 125)
 
 
 def test_flac_reads_like_its_wav(tmp_path):
@@ -240,6 +242,25 @@ def test_a_clip_list_selects_its_clips_and_names_what_is_missing(tmp_path):
     ]
     with pytest.raises(ValueError, match=r"clips.txt: 1 listed clips are not in the data \(first: p999_001.flac\)"):
         select_clips(clips, ["p225_001.flac", "p999_001.flac"], "clips.txt")
+
+
+def test_the_validation_set_takes_every_held_out_clip_whatever_the_list_names(tmp_path):
+    from gdp_train.corpus.many_voices import clips_for_outputs
+
+    touch(tmp_path / "vctk", ["p227_001.flac", "p227_002.flac", "p225_001.flac", "p225_002.flac"])
+    clips = list_clips(tmp_path)
+    held = held_out_speakers(clips)
+    assert held == {"vctk/p227"}
+    names = ["p225_001.flac", "p227_002.flac"]
+    aligned, corpus = clips_for_outputs(clips, held, names, "clips.txt", validation=True)
+    assert sorted(c.audio.name for c in aligned) == ["p225_001.flac", "p227_001.flac", "p227_002.flac"]
+    assert sorted(a.name for a in corpus) == names
+    aligned, corpus = clips_for_outputs(clips, held, names, "clips.txt", validation=False)
+    assert sorted(c.audio.name for c in aligned) == names and corpus == {c.audio for c in aligned}
+    aligned, corpus = clips_for_outputs(clips, held, None, "clips.txt", validation=True)
+    assert len(aligned) == 4 and corpus == {c.audio for c in clips}
+    with pytest.raises(ValueError, match="clips.txt: 1 listed clips"):
+        clips_for_outputs(clips, held, ["p999_001.flac"], "clips.txt", validation=True)
 
 
 def test_the_committed_clip_list_names_only_shared_recordings():

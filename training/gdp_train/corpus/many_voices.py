@@ -14,9 +14,12 @@ dictionary lacks; both cached), split by speaker
         --alignments ../data/alignments-real-train --val-out ../data/real-val \\
         --corpus ../data/corpus-many --styles-per-clip 2 --workers 2
 
-`--clips FILE` takes only the recordings a list names (one file name a line, `#` comments), so a
-corpus can be made again from the same clips whatever the alignment cache holds by then; the list of
-the corpus behind the many-voices models is `training/configs/corpus-many-clips.txt`.
+`--clips FILE` takes only the recordings a list names into the corpus (one file name a line, `#`
+comments), so a corpus can be made again from the same clips whatever the alignment cache holds by
+then; the list of the corpus behind the many-voices models is `training/configs/corpus-many-clips.txt`.
+The validation set (`--val-out`) is every clip of the held-out speakers whatever the list names: it
+is the rule's, so every build of it is the same set (a list written from one corpus named 108 of the
+held-out speakers' 125 clips, and a set built from it lost 3 speakers and 92 of 420 p/b/m).
 
 Clips that pocketsphinx cannot align (or Whisper cannot transcribe: longer than 30 s) are skipped with
 the reason; the report counts them per folder. Never point --data at ../shared/data/real_speech: it is
@@ -83,6 +86,17 @@ def select_clips(clips: list[Clip], names: list[str], source: str) -> list[Clip]
         raise ValueError(f"{source}: {len(missing)} listed clips are not in the data (first: {', '.join(missing[:5])})")
     wanted = set(names)
     return [c for c in clips if c.audio.name in wanted]
+
+
+def clips_for_outputs(
+    clips: list[Clip], held: set[str], names: list[str] | None, source: str, validation: bool
+) -> tuple[list[Clip], set[Path]]:
+    """The clips to align, and which of them go into the corpus: those `names` lists (all when None),
+    and, with `validation`, every clip of a held-out speaker besides, whatever the list names."""
+    listed = clips if names is None else select_clips(clips, names, source)
+    corpus = {c.audio for c in listed}
+    wanted = corpus | ({c.audio for c in clips if c.speaker in held} if validation else set())
+    return [c for c in clips if c.audio in wanted], corpus
 
 
 def bilabial_count(phones: list) -> int:
@@ -173,11 +187,11 @@ def main() -> None:
     if not clips:
         raise SystemExit(f"{args.data}: no .wav or .flac recordings in its folders")
     held = held_out_speakers(clips)  # by rule over every clip of the folder, whatever --clips takes
-    if args.clips:
-        try:
-            clips = select_clips(clips, read_clip_list(args.clips), str(args.clips))
-        except ValueError as e:
-            raise SystemExit(str(e)) from e
+    names = read_clip_list(args.clips) if args.clips else None
+    try:
+        clips, in_corpus = clips_for_outputs(clips, held, names, str(args.clips), args.val_out is not None)
+    except ValueError as e:
+        raise SystemExit(str(e)) from e
     aligned, skipped = align_all(clips, args.alignments, args.workers, held, args.cached_only)
     rep = report(aligned, skipped, held)
     for s in rep["skipped"]:
@@ -199,14 +213,10 @@ def main() -> None:
         )
         print(f"{args.val_out}: {sum(c.speaker in held for c, _, _ in aligned)} validation clips")
     if args.corpus:
-        add_aligned(
-            args.corpus,
-            [(c.audio, text, phones, c.speaker in held) for c, text, phones in aligned],
-            args.styles_per_clip,
-            "real_speech_train",
-            rep["skipped"],
-        )
-        print(f"{args.corpus}: added {len(aligned)} clips")
+        chosen = [(c.audio, text, phones, c.speaker in held) for c, text, phones in aligned if c.audio in in_corpus]
+        not_aligned = [f"{c.folder}/{reason}" for c, reason in skipped if c.audio in in_corpus]
+        add_aligned(args.corpus, chosen, args.styles_per_clip, "real_speech_train", not_aligned)
+        print(f"{args.corpus}: added {len(chosen)} clips")
 
 
 if __name__ == "__main__":

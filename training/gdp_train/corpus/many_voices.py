@@ -103,6 +103,11 @@ def bilabial_count(phones: list) -> int:
     return sum(normalise_phone(p) in BILABIALS for p, _, _ in phones)
 
 
+def skip_reasons(skipped: list[tuple[Clip, str]]) -> list[str]:
+    """Each clip that did not align as "<folder>/<clip>: <reason>", as the report and the corpus keep it."""
+    return [f"{c.folder}/{reason}" for c, reason in skipped]
+
+
 def report(aligned: list[tuple[Clip, str, list]], skipped: list[tuple[Clip, str]], held: set[str]) -> dict:
     """Per split and folder: clips, speakers, minutes, p/b/m; the validation speakers' make-up."""
     rows: dict[tuple[str, str], dict] = {}
@@ -144,7 +149,7 @@ def report(aligned: list[tuple[Clip, str, list]], skipped: list[tuple[Clip, str]
             }
             for r in rows.values()
         ],
-        "skipped": [f"{c.folder}/{reason}" for c, reason in skipped],
+        "skipped": skip_reasons(skipped),
         "validation_speakers": len(val_speakers),
         "validation_make_up": make_up,
         "validation_accents": sorted({c.accent for c in val_speakers.values()}),
@@ -214,7 +219,7 @@ def main() -> None:
         print(f"{args.val_out}: {sum(c.speaker in held for c, _, _ in aligned)} validation clips")
     if args.corpus:
         chosen = [(c.audio, text, phones, c.speaker in held) for c, text, phones in aligned if c.audio in in_corpus]
-        not_aligned = [f"{c.folder}/{reason}" for c, reason in skipped if c.audio in in_corpus]
+        not_aligned = skip_reasons([(c, reason) for c, reason in skipped if c.audio in in_corpus])
         add_aligned(args.corpus, chosen, args.styles_per_clip, "real_speech_train", not_aligned)
         print(f"{args.corpus}: added {len(chosen)} clips")
 
